@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.22)
+project(pirfnav VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PIRFNAV_BUILD_TESTS "Build the doctest suite" ON)
+option(PIRFNAV_NATIVE "Tune for this CPU (-march=native); off for portable and cross builds" OFF)
+set(PIRFNAV_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder holding rtabmap-samples/ (used by the end-to-end test; skipped when absent)")
+
+# Warnings and no exceptions for everything we compile; the OpenCV edge is
+# the one place that re-enables exceptions (see lib/pirfnav/features).
+set(PIRFNAV_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion)
+set(PIRFNAV_NO_EXCEPTIONS -fno-exceptions)
+if(PIRFNAV_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+include(cmake/Dependencies.cmake)
+
+add_subdirectory(lib)
+add_subdirectory(port)
+add_subdirectory(apps)
+if(PIRFNAV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

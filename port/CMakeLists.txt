@@ -1,0 +1,8 @@
+# Frame sources: one interface (pirfnav/port/frame_source.h), one folder and
+# one target per backend.
+add_library(pirfnav_port INTERFACE)
+target_include_directories(pirfnav_port INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pirfnav_port INTERFACE pirfnav_core)
+
+add_subdirectory(file)
+add_subdirectory(generated)

@@ -1,0 +1,6 @@
+find_package(doctest REQUIRED)
+include(${doctest_DIR}/doctest.cmake)
+
+# Each area has its own test folder and CMakeLists (owned separately).
+add_subdirectory(port_file)
+add_subdirectory(port_generated)
