@@ -9,6 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(PIRFNAV_BUILD_TESTS "Build the doctest suite" ON)
+option(PIRFNAV_EIGEN_NO_MALLOC "Debug: build the core with EIGEN_RUNTIME_NO_MALLOC" OFF)
 option(PIRFNAV_NATIVE "Tune for this CPU (-march=native); off for portable and cross builds" OFF)
 set(PIRFNAV_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder holding rtabmap-samples/ (used by the end-to-end test; skipped when absent)")

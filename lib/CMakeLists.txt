@@ -1,11 +1,39 @@
-# The core: frames -> features -> PIRFs -> map -> decision.
-# Everything here but features/ is plain C++ with Eigen; features/ is the
-# OpenCV edge.
+# The core, in pipeline order: features -> pirf -> map -> decision.
+# Everything but features/ is plain C++ with Eigen and no exceptions;
+# features/ is the OpenCV edge (see its header).
 add_library(pirfnav_core STATIC
   pirfnav/core/status.cc
   pirfnav/core/descriptor.cc
   pirfnav/core/arena.cc
+  pirfnav/core/config.cc
+  pirfnav/core/descriptor_search.cc
+  pirfnav/pirf/frame_window.cc
+  pirfnav/pirf/sequential_matcher.cc
+  pirfnav/pirf/pirf_extractor.cc
+  pirfnav/map/location_map.cc
+  pirfnav/map/virtual_location.cc
+  pirfnav/decision/frame_result.cc
+  pirfnav/decision/loop_detector.cc
+  pirfnav/pirfnav.cc
 )
 target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen)
+# Eigen's GEMM packs its operands in buffers it puts on the stack below this
+# size and on the heap above it; our search blocks (kSearch*Block) need
+# ~200 KiB, so raising the limit keeps ProcessFrame allocation-free.
+target_compile_definitions(pirfnav_core PRIVATE EIGEN_STACK_ALLOCATION_LIMIT=524288)
 target_compile_options(pirfnav_core PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+if(PIRFNAV_EIGEN_NO_MALLOC)
+  # Debug proof: Eigen asserts on any heap allocation while it is disabled.
+  target_compile_definitions(pirfnav_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+endif()
+
+# The OpenCV edge: the only target that may see cv:: and exceptions.
+add_library(pirfnav_features STATIC pirfnav/features/sift_extractor.cc)
+target_link_libraries(pirfnav_features PUBLIC pirfnav_core PRIVATE pirfnav_opencv)
+target_compile_options(pirfnav_features PRIVATE ${PIRFNAV_WARNINGS})
+
+# Frame in, decision out: the SIFT edge glued to the core.
+add_library(pirfnav STATIC pirfnav/pipeline.cc)
+target_link_libraries(pirfnav PUBLIC pirfnav_features pirfnav_core)
+target_compile_options(pirfnav PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})

@@ -1,0 +1,113 @@
+// Every parameter of PIRF-Nav in one struct, with the thesis's defaults.
+//
+// The fields are declared once, in PIRFNAV_CONFIG_FIELDS, and that single
+// list generates the struct, validation, the `--name value` parser, the CLI
+// help and the README table, so a new parameter cannot be half-wired.
+//
+// X(type, name, default, min, max, stage, help)
+//   type is int, double or bool; min/max bound the value (inclusive).
+#pragma once
+
+#include <cstddef>
+#include <cstdio>
+
+#include "pirfnav/core/status.h"
+
+namespace pirfnav {
+
+// Hard caps named by the design: the core is sized for them.
+inline constexpr int kMaxPirfsPerImageCap = 150;   // thesis 4.3.2.3
+inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
+
+#define PIRFNAV_CONFIG_FIELDS(X)                                                \
+  /* ---- features (SIFT, OpenCV) ---- */                                       \
+  X(int, max_keypoints, 1500, 16, 20000, "features",                            \
+    "SIFT keypoints kept per frame, strongest first (capacity of the window)")  \
+  X(double, sift_contrast_threshold, 0.04, 0.0005, 1.0, "features",             \
+    "SIFT contrast threshold (OpenCV default 0.04); lower finds more features") \
+  X(double, sift_edge_threshold, 10.0, 1.0, 100.0, "features",                  \
+    "SIFT edge threshold (OpenCV/Lowe default 10)")                             \
+  X(double, sift_sigma, 1.6, 0.5, 5.0, "features",                              \
+    "SIFT base blur sigma (Lowe default 1.6)")                                  \
+  X(int, sift_octave_layers, 3, 1, 8, "features",                               \
+    "SIFT layers per octave (Lowe default 3)")                                  \
+  /* ---- sequential matching and PIRF extraction (thesis 4.2) ---- */         \
+  X(double, theta, 0.5, 0.01, 1.0, "pirf",                                      \
+    "angle ratio test acos(d.d1)/acos(d.d2) < theta for sequential matching")   \
+  X(int, window_initial, 3, 2, 32, "pirf",                                      \
+    "initial sliding window w (frames a PIRF must be tracked through)")         \
+  X(int, window_max, 5, 2, 32, "pirf",                                          \
+    "largest window w_max; the ring buffer holds this many frames")             \
+  X(bool, window_persist, false, 0, 1, "pirf",                                  \
+    "start each frame at the previous frame's window instead of window_initial")\
+  X(int, n_pirf_min, 10, 1, 150, "pirf",                                        \
+    "n_pirf_min: fewer PIRFs shrink the window; at w=2 the frame is bad")       \
+  X(int, n_pirf_max, 100, 1, 1000, "pirf",                                      \
+    "n_pirf_max: more PIRFs grow the window (up to window_max)")                \
+  X(int, max_pirfs_per_image, 150, 1, kMaxPirfsPerImageCap, "pirf",             \
+    "hard cap on PIRFs per image; the most stable chains are kept")             \
+  /* ---- map and virtual location M_0 (thesis 4.3.2.1) ---- */               \
+  X(int, max_locations, 4000, 1, 1000000, "map",                                \
+    "capacity of the location store")                                           \
+  X(int, max_stored_pirfs, 120000, 1, 50000000, "map",                          \
+    "capacity of the PIRF store (all locations' models together)")              \
+  X(int, virtual_capacity, 3000, 5, kVirtualCapacityCap, "map",                 \
+    "PIRFs in the virtual location M_0")                                        \
+  X(int, virtual_samples_per_model, 5, 1, 150, "map",                           \
+    "PIRFs sampled into M_0 from each new location")                            \
+  X(int, virtual_rebuild_period, 300, 0, 1000000, "map",                        \
+    "rebuild M_0 from all locations every this many input frames (0 = never)") \
+  X(int, seed, 1, 0, 2147483647, "map",                                         \
+    "seed of the PRNG that samples M_0 (runs are reproducible)")                \
+  X(bool, virtual_skip_recent, true, 0, 1, "map",                               \
+    "ignore M_0 samples from locations inside the exclusion window")            \
+  /* ---- loop-closure decision (thesis 4.3.2.1-4.3.2.4) ---- */              \
+  X(double, match_theta, 0.5, 0.01, 1.0, "decision",                            \
+    "angle ratio test theta for step 1 (PIRF of M_t vs model M_i)")             \
+  X(double, lone_second_angle_deg, 90.0, 1.0, 180.0, "decision",                \
+    "angle used as 'second nearest' for a model with a single PIRF")            \
+  X(double, tau1, 3.0, 0.0, 1e6, "decision",                                    \
+    "step 1: best score (or match count) must reach tau1")                      \
+  X(bool, tau1_on_matches, false, 0, 1, "decision",                             \
+    "apply tau1 to the best model's matched-PIRF count instead of its score")   \
+  X(int, omega, 3, 0, 100, "decision",                                          \
+    "step 2: neighbours on each side summed into beta (eq. 4.4)")               \
+  X(double, gaussian_sigma, 2.0, 0.1, 100.0, "decision",                        \
+    "step 2: sigma of the Gaussian p_T over |i-k|")                             \
+  X(bool, gaussian_normalised, false, 0, 1, "decision",                         \
+    "normalise p_T to sum 1 (false: peak 1, the scale tau2=3.1 assumes)")       \
+  X(int, l_n, 7, 1, 1000, "decision",                                           \
+    "step 3: neighbours each side of argmax beta for mean and deviation")       \
+  X(double, tau2, 3.1, -1e6, 1e6, "decision",                                   \
+    "step 4: accept the loop closure when beta_j - T > tau2")                   \
+  X(int, exclusion_window, 10, 0, 1000000, "decision",                          \
+    "E: locations created within the last E frames are not candidates")        \
+  X(double, relocalise_pad, 1.0, -1e6, 1e6, "decision",                         \
+    "value of C_k outside the map in re-localisation (eq. 4.8); 1 = neutral")
+
+struct Config {
+#define PIRFNAV_DECLARE_FIELD(type, name, def, lo, hi, stage, help) \
+  type name = def;
+  PIRFNAV_CONFIG_FIELDS(PIRFNAV_DECLARE_FIELD)
+#undef PIRFNAV_DECLARE_FIELD
+};
+
+// Range of every field, then the relations between fields. The message
+// names the field: "config.window_max = 1 is out of range [2, 32]".
+Status Validate(const Config& config);
+
+// Sets one field from text ("0.5", "true", "12"). NotFound for an unknown
+// name, InvalidArgument for text that does not parse as the field's type.
+// The range is checked by Validate, so values can be set in any order.
+Status SetField(Config* config, const char* name, const char* value);
+
+// Reads "name = value" lines ('#' comments, blank lines allowed).
+Status LoadConfigFile(Config* config, const char* path);
+
+// One line per field: name, type, default, range, help (for --help), and a
+// Markdown table (for the README) when markdown is true.
+void PrintConfigFields(std::FILE* out, bool markdown);
+// "name=value" for every field, one per line (echoes the run's config).
+void PrintConfig(std::FILE* out, const Config& config);
+
+}  // namespace pirfnav

@@ -1,0 +1,76 @@
+// What a caller gets for every frame. Every field has a defined value, and
+// `reason` is always set: a frame that is not a loop closure says why.
+#pragma once
+
+#include <cstdint>
+
+namespace pirfnav {
+
+enum class Decision : std::uint8_t {
+  kNewPlace,     // a new location (added to the map unless the store is full)
+  kLoopClosure,  // revisit of matched_location; M_t discarded
+  kBadImage,     // too few PIRFs even at w = 2: new place, nothing stored
+};
+
+enum class Reason : std::uint8_t {
+  kAccepted,         // loop closure accepted (decision kLoopClosure)
+  kNotEnoughPirfs,   // bad image (includes the first frame)
+  kNoCandidates,     // no location older than the exclusion window yet
+  kVirtualWon,       // M_0 scored at least as high as every location
+  kBelowTau1,        // best step-1 score (or match count) below tau1
+  kRejectedByTau2,   // beta_j - T <= tau2
+  kFeatureError,     // the feature step failed (message in the Status)
+};
+
+enum class StoreOutcome : std::uint8_t {
+  kAdded,       // M_t became a new location
+  kDiscarded,   // loop closure: M_t discarded (thesis 4.3.2.4)
+  kNotStored,   // bad image: no model
+  kStoreFull,   // rejected but the location or PIRF store is full
+};
+
+const char* DecisionName(Decision d);
+const char* ReasonName(Reason r);
+const char* StoreOutcomeName(StoreOutcome s);
+
+// Milliseconds per stage of the pipeline (0 where a stage did not run).
+struct StageTimes {
+  double decode_ms = 0;      // frame source (filled by the caller/port)
+  double features_ms = 0;    // SIFT detect + describe
+  double sequential_ms = 0;  // I_t vs I_{t-1}
+  double pirf_ms = 0;        // chains, adaptive window, averaging
+  double step1_ms = 0;       // M_t vs every model and M_0
+  double steps24_ms = 0;     // neighbours, normalisation, decision, map update
+  double total() const {
+    return decode_ms + features_ms + sequential_ms + pirf_ms + step1_ms +
+           steps24_ms;
+  }
+};
+
+struct FrameResult {
+  int frame = -1;
+  Decision decision = Decision::kBadImage;
+  Reason reason = Reason::kNotEnoughPirfs;
+  StoreOutcome store = StoreOutcome::kNotStored;
+
+  int matched_location = -1;  // accepted loop closure (after re-localisation)
+  int matched_frame = -1;     // the frame that created matched_location
+  int candidate_location = -1;  // best candidate j of step 3, even if rejected
+  int candidate_frame = -1;
+  bool has_score = false;     // steps 2-3 ran
+  double score = 0.0;         // beta_j - T for the candidate (eq. 4.5-4.6)
+  double best_step1_score = 0.0;     // max_i s_i over candidate locations
+  double virtual_step1_score = 0.0;  // s_0
+  int best_step1_matches = 0;        // matched PIRFs of that best location
+
+  int n_keypoints = 0;
+  int n_sequential_matches = 0;
+  int n_pirf = 0;
+  int window = 0;
+  int n_candidates = 0;   // locations searched in step 1
+  int n_locations = 0;    // map size after this frame
+  std::uint32_t n_stored_pirfs = 0;
+  StageTimes time;
+};
+
+}  // namespace pirfnav

@@ -1,0 +1,102 @@
+// Loop-closure detection against the map: steps 1-4 of thesis 4.3.2.
+//
+// Decisions taken where the thesis is open (all configurable, see Config):
+//  - Step 1, n_wk: the number of searched models, M_0 and M_i themselves
+//    included, in which PIRF k found a match; N = searched locations + 1
+//    (M_0). So s_i = sum log(N / n_wk) is never negative and a PIRF matched
+//    only in M_i scores log N (eq. 4.3's "j != i" read literally gives
+//    log(n/0)). Locations inside the exclusion window are not searched and
+//    do not count.
+//  - Step 1, ties: M_0 wins ties with the best location (no evidence of a
+//    loop is not a loop).
+//  - tau1: compared with the best location's score (the thesis's "maximum
+//    score exceeds the threshold"), or with its matched-PIRF count when
+//    tau1_on_matches is set (the thesis's stated purpose).
+//  - Step 2, p_T(i,k) = exp(-(i-k)^2 / 2 sigma^2), peak 1 (tau2 = 3.1 only
+//    makes sense at that scale); normalised to sum 1 when
+//    gaussian_normalised. Scores outside the candidate range count as 0.
+//  - Step 3, the l_n window is clipped to the candidates; sigma is the
+//    population deviation. If no beta_i reaches T (a broad plateau), eq. 4.7
+//    would pick location 0 (every C_i = 1); we keep j = argmax beta.
+//  - Step 4, re-localisation (eq. 4.8) pads C beyond the map with
+//    relocalise_pad (1, the value eq. 4.5 gives a non-peak), so the first
+//    and last omega locations stay reachable.
+//  - Steps 2-3 run even when step 1 already rejected, so that every frame
+//    with candidates reports its best candidate and beta_j - T (for
+//    precision-recall sweeps); only the decision uses the rejection.
+#pragma once
+
+#include <cstdint>
+
+#include "pirfnav/core/config.h"
+#include "pirfnav/decision/frame_result.h"
+#include "pirfnav/map/location_map.h"
+#include "pirfnav/map/virtual_location.h"
+#include "pirfnav/pirf/sequential_matcher.h"
+
+namespace pirfnav {
+
+struct Step1Result {
+  int n_candidates = 0;
+  int best = -1;            // argmax s_i over candidates (-1: none)
+  double best_score = 0.0;
+  int best_matches = 0;
+  double virtual_score = 0.0;
+  int virtual_matches = 0;
+};
+
+// Steps 3's normalisation of eq. 4.5-4.7.
+struct Normalisation {
+  int j = -1;         // argmax C (argmax beta on a plateau)
+  double mean = 0.0;  // mu over beta_{j0-l_n .. j0+l_n}
+  double deviation = 0.0;
+  double T = 0.0;     // mu + sigma (eq. 4.6)
+};
+
+class LoopDetector {
+ public:
+  bool Init(Arena* arena, const Config& config);
+
+  Step1Result Step1(int frame, const Descriptor* m_t, int n_pirf,
+                    const LocationMap& map, VirtualLocation* virtual_location);
+  // Steps 2-4 on the scores of the last Step1(); fills the decision fields
+  // of `result` (not the store outcome).
+  void Steps24(const Step1Result& step1, const LocationMap& map,
+               FrameResult* result);
+
+  // Per-candidate scores of the last frame (valid up to n_candidates).
+  const double* step1_scores() const { return s_; }
+  const double* beta() const { return beta_; }
+  const double* normalised() const { return c_; }
+
+  // The pure parts, for tests and tools.
+  // kernel[d] = p_T(i, i +- d), d = 0..omega.
+  static void GaussianKernel(int omega, double sigma, bool normalised,
+                             double* kernel);
+  static void SmoothNeighbours(const double* s, int n, int omega,
+                               const double* kernel, double* beta);
+  static Normalisation Normalise(const double* beta, int n, int l_n,
+                                 double* c);
+  static int Relocalise(const double* c, int n, int omega,
+                        const double* kernel, double pad, double* c_prime);
+
+  static constexpr int kMaxOmega = 100;  // Config range of omega
+
+ private:
+  static constexpr int kWords = (kMaxPirfsPerImageCap + 63) / 64;
+
+  Config config_;
+  SearchScratch scratch_;
+  std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits
+  int* match_count_ = nullptr;        // per location
+  double* s_ = nullptr;
+  double* beta_ = nullptr;
+  double* c_ = nullptr;
+  double* c_prime_ = nullptr;
+  int n_wk_[kMaxPirfsPerImageCap] = {};
+  bool virtual_matched_[kMaxPirfsPerImageCap] = {};
+  double kernel_[kMaxOmega + 1] = {};
+  float lone_angle_ = 0.f;
+};
+
+}  // namespace pirfnav

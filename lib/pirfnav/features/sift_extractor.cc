@@ -1,0 +1,85 @@
+#include "pirfnav/features/sift_extractor.h"
+
+#include <cstring>
+#include <new>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+namespace pirfnav {
+
+struct SiftExtractor::Impl {
+  cv::Ptr<cv::SIFT> sift;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+};
+
+SiftExtractor::~SiftExtractor() { delete impl_; }
+
+Status SiftExtractor::Init(const Config& config) {
+  PIRFNAV_TRY(Validate(config));
+  delete impl_;
+  impl_ = new (std::nothrow) Impl;
+  if (impl_ == nullptr) {
+    return Status::Error(StatusCode::kResourceExhausted, "SIFT: out of memory");
+  }
+  max_keypoints_ = config.max_keypoints;
+  try {
+    impl_->sift = cv::SIFT::create(config.max_keypoints,
+                                   config.sift_octave_layers,
+                                   config.sift_contrast_threshold,
+                                   config.sift_edge_threshold,
+                                   config.sift_sigma);
+    // Room for OpenCV's over-detection before it trims to nfeatures.
+    impl_->keypoints.reserve(static_cast<std::size_t>(config.max_keypoints) * 4);
+    impl_->descriptors.create(config.max_keypoints, kDescriptorLength, CV_32F);
+  } catch (const cv::Exception& e) {
+    return Status::Error(StatusCode::kInternal, "SIFT init: %s", e.what());
+  } catch (const std::bad_alloc&) {
+    return Status::Error(StatusCode::kResourceExhausted, "SIFT init: out of memory");
+  }
+  return Status::Ok();
+}
+
+Result<int> SiftExtractor::Extract(const GrayImageView& image,
+                                   Descriptor* out) {
+  if (impl_ == nullptr) {
+    return Status::Error(StatusCode::kFailedPrecondition,
+                         "SiftExtractor::Extract before Init");
+  }
+  if (image.empty() || image.stride < image.width) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "SIFT: empty image (%dx%d, stride %td)", image.width,
+                         image.height, image.stride);
+  }
+  try {
+    const cv::Mat gray(image.height, image.width, CV_8UC1,
+                       const_cast<std::uint8_t*>(image.data),
+                       static_cast<std::size_t>(image.stride));
+    impl_->keypoints.clear();
+    impl_->sift->detectAndCompute(gray, cv::noArray(), impl_->keypoints,
+                                  impl_->descriptors);
+  } catch (const cv::Exception& e) {
+    return Status::Error(StatusCode::kInternal, "SIFT: %s", e.what());
+  } catch (const std::bad_alloc&) {
+    return Status::Error(StatusCode::kResourceExhausted, "SIFT: out of memory");
+  }
+  const cv::Mat& d = impl_->descriptors;
+  int n = d.rows < max_keypoints_ ? d.rows : max_keypoints_;
+  if (n > 0 && (d.type() != CV_32F || d.cols != kDescriptorLength)) {
+    return Status::Error(StatusCode::kInternal,
+                         "SIFT: unexpected descriptor layout (%d cols)", d.cols);
+  }
+  int written = 0;
+  for (int i = 0; i < n; ++i) {
+    std::memcpy(out[written].v, d.ptr<float>(i), sizeof(Descriptor));
+    // A zero descriptor (flat patch) has no direction: drop it.
+    if (out[written].Normalize()) ++written;
+  }
+  return written;
+}
+
+void SetFeatureThreads(int threads) { cv::setNumThreads(threads); }
+
+}  // namespace pirfnav

@@ -1,0 +1,56 @@
+// The map: locations L_1..L_n in creation order, each with its model M_i.
+//
+// All models live in one contiguous PIRF store, location after location, so
+// that step 1 can treat the store as one matrix and a location as a row
+// range (group_begin). Creation order means index neighbours are time
+// neighbours, which steps 2 and 4 rely on.
+//
+// Policy when full: Add() returns ResourceExhausted and changes nothing;
+// the caller still reports a decision for the frame (forgetting is a later
+// policy, see issue "Long-term operation").
+#pragma once
+
+#include <cstdint>
+
+#include "pirfnav/core/arena.h"
+#include "pirfnav/core/descriptor.h"
+#include "pirfnav/core/status.h"
+
+namespace pirfnav {
+
+struct Location {
+  int source_frame = -1;      // the input frame whose model this is
+  std::uint32_t first_pirf = 0;
+  std::uint16_t n_pirf = 0;
+};
+
+class LocationMap {
+ public:
+  bool Init(Arena* arena, int max_locations, int max_stored_pirfs);
+
+  Status Add(int source_frame, const Descriptor* pirfs, int n_pirf);
+  void Clear();
+
+  int size() const { return size_; }
+  int capacity() const { return max_locations_; }
+  std::uint32_t stored_pirfs() const { return group_begin_[size_]; }
+  std::uint32_t pirf_capacity() const { return max_pirfs_; }
+  const Location& location(int i) const { return locations_[i]; }
+  const Descriptor* pirfs() const { return pirfs_; }
+  // size() + 1 entries: location i owns PIRFs [group_begin[i], group_begin[i+1]).
+  const std::uint32_t* group_begin() const { return group_begin_; }
+
+  // Locations eligible as loop-closure candidates at `frame`: those created
+  // more than `exclusion_window` frames ago. They form a prefix of the map.
+  int CandidateCount(int frame, int exclusion_window) const;
+
+ private:
+  Location* locations_ = nullptr;
+  std::uint32_t* group_begin_ = nullptr;
+  Descriptor* pirfs_ = nullptr;
+  int max_locations_ = 0;
+  std::uint32_t max_pirfs_ = 0;
+  int size_ = 0;
+};
+
+}  // namespace pirfnav

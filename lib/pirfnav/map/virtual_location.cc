@@ -1,0 +1,102 @@
+#include "pirfnav/map/virtual_location.h"
+
+#include <algorithm>
+
+namespace pirfnav {
+
+bool VirtualLocation::Init(Arena* arena, int capacity, int samples_per_model,
+                           std::uint64_t seed) {
+  capacity_ = capacity;
+  samples_per_model_ = samples_per_model;
+  const auto n = static_cast<std::size_t>(capacity);
+  pirfs_ = arena->Take<Descriptor>(n);
+  source_frame_ = arena->Take<int>(n);
+  enabled_ = arena->Take<std::uint8_t>(n);
+  Reset(seed);
+  return pirfs_ && source_frame_ && enabled_;
+}
+
+void VirtualLocation::Reset(std::uint64_t seed) {
+  rng_ = Rng(seed);
+  size_ = 0;
+  replacements_ = 0;
+  rebuilds_ = 0;
+}
+
+int VirtualLocation::SampleWithoutReplacement(int n, int k) {
+  // Partial Fisher-Yates over 0..n-1.
+  n = std::min(n, static_cast<int>(sizeof picks_ / sizeof picks_[0]));
+  k = std::min(k, n);
+  for (int i = 0; i < n; ++i) picks_[i] = i;
+  for (int i = 0; i < k; ++i) {
+    const int j = i + static_cast<int>(rng_.Below(static_cast<std::uint32_t>(n - i)));
+    std::swap(picks_[i], picks_[j]);
+  }
+  return k;
+}
+
+void VirtualLocation::Put(int slot, int source_frame, const Descriptor& pirf) {
+  pirfs_[slot] = pirf;
+  source_frame_[slot] = source_frame;
+}
+
+void VirtualLocation::AddModelSamples(int source_frame, const Descriptor* pirfs,
+                                      int n_pirf) {
+  const int k = SampleWithoutReplacement(n_pirf, samples_per_model_);
+  int replaced[256];
+  int n_replaced = 0;
+  for (int i = 0; i < k; ++i) {
+    const Descriptor& sample = pirfs[picks_[i]];
+    if (size_ < capacity_) {
+      Put(size_++, source_frame, sample);
+      continue;
+    }
+    // Full: replace a slot not already replaced by this model's samples.
+    int slot;
+    bool fresh;
+    do {
+      slot = static_cast<int>(rng_.Below(static_cast<std::uint32_t>(capacity_)));
+      fresh = std::find(replaced, replaced + n_replaced, slot) ==
+              replaced + n_replaced;
+    } while (!fresh);
+    replaced[n_replaced++] = slot;
+    Put(slot, source_frame, sample);
+    ++replacements_;
+  }
+}
+
+void VirtualLocation::Rebuild(const LocationMap& map) {
+  size_ = 0;
+  ++rebuilds_;
+  const int n = map.size();
+  if (n == 0) return;
+  const int share = capacity_ / n;
+  int extra_left = capacity_ % n;
+  for (int i = 0; i < n; ++i) {
+    // Selection sampling (Knuth's algorithm S): exactly extra_left of the
+    // remaining n - i models get one more sample, uniformly.
+    int quota = share;
+    if (extra_left > 0 &&
+        static_cast<int>(rng_.Below(static_cast<std::uint32_t>(n - i))) <
+            extra_left) {
+      ++quota;
+      --extra_left;
+    }
+    const Location& loc = map.location(i);
+    const int k = SampleWithoutReplacement(loc.n_pirf, quota);
+    const Descriptor* model = map.pirfs() + loc.first_pirf;
+    for (int s = 0; s < k && size_ < capacity_; ++s) {
+      Put(size_++, loc.source_frame, model[picks_[s]]);
+    }
+  }
+}
+
+const std::uint8_t* VirtualLocation::EnabledMask(int frame,
+                                                 int exclusion_window) {
+  for (int i = 0; i < size_; ++i) {
+    enabled_[i] = frame - source_frame_[i] > exclusion_window ? 1 : 0;
+  }
+  return enabled_;
+}
+
+}  // namespace pirfnav

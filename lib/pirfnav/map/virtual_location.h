@@ -1,0 +1,67 @@
+// The virtual location M_0: the hypothesis "no loop closure" (thesis
+// 4.3.2.1), scored like any model in step 1.
+//
+//  - Each location added to the map contributes samples_per_model (5) of its
+//    PIRFs, drawn without replacement (all of them if it has fewer).
+//  - Until M_0 holds capacity (3000) PIRFs they are appended; after that each
+//    new sample replaces a distinct, uniformly chosen old one.
+//  - Rebuild() empties M_0 and refills it evenly from all current models:
+//    capacity / n each, the remainder given to randomly chosen models; a
+//    model with fewer PIRFs than its share gives all it has (the shortfall
+//    is not redistributed, so M_0 may hold fewer than capacity).
+//  - Every sample remembers its source frame, so step 1 can ignore samples
+//    of locations inside the exclusion window (Config::virtual_skip_recent):
+//    those share tracked features with M_t and would make M_0 a "seen a
+//    moment ago" detector that wins true revisits.
+// The PRNG is seeded from the config, so runs are reproducible.
+#pragma once
+
+#include <cstdint>
+
+#include "pirfnav/core/arena.h"
+#include "pirfnav/core/descriptor.h"
+#include "pirfnav/core/rng.h"
+#include "pirfnav/map/location_map.h"
+
+namespace pirfnav {
+
+class VirtualLocation {
+ public:
+  bool Init(Arena* arena, int capacity, int samples_per_model,
+            std::uint64_t seed);
+
+  void AddModelSamples(int source_frame, const Descriptor* pirfs, int n_pirf);
+  void Rebuild(const LocationMap& map);
+  // Empties M_0 and restarts the PRNG from `seed`.
+  void Reset(std::uint64_t seed);
+
+  int size() const { return size_; }
+  int capacity() const { return capacity_; }
+  const Descriptor* pirfs() const { return pirfs_; }
+  const int* source_frames() const { return source_frame_; }
+  // Per-sample mask for step 1: 1 where the sample's location was created
+  // more than exclusion_window frames before `frame`. Returns the mask.
+  const std::uint8_t* EnabledMask(int frame, int exclusion_window);
+
+  std::uint64_t replacements() const { return replacements_; }
+  std::uint64_t rebuilds() const { return rebuilds_; }
+  const Rng& rng() const { return rng_; }
+
+ private:
+  // Draws k distinct indices of [0, n) into picks_ (k <= n <= 150 here).
+  int SampleWithoutReplacement(int n, int k);
+  void Put(int slot, int source_frame, const Descriptor& pirf);
+
+  Descriptor* pirfs_ = nullptr;
+  int* source_frame_ = nullptr;
+  std::uint8_t* enabled_ = nullptr;
+  int picks_[256] = {};
+  int capacity_ = 0;
+  int samples_per_model_ = 0;
+  int size_ = 0;
+  std::uint64_t replacements_ = 0;
+  std::uint64_t rebuilds_ = 0;
+  Rng rng_;
+};
+
+}  // namespace pirfnav

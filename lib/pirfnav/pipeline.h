@@ -1,0 +1,42 @@
+// Pipeline: a grayscale frame in, a FrameResult out.
+//
+// Glues the OpenCV edge (SiftExtractor) to the allocation-free core
+// (PirfNav) with a preallocated descriptor buffer. This is what the apps
+// use; embedders who have their own features call PirfNav directly.
+#pragma once
+
+#include "pirfnav/features/sift_extractor.h"
+#include "pirfnav/pirfnav.h"
+
+namespace pirfnav {
+
+class Pipeline {
+ public:
+  Pipeline() = default;
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+  ~Pipeline();
+
+  Status Init(const Config& config);
+
+  // Extracts features and runs the core. A feature-step failure still
+  // yields a result (decision kBadImage, reason kFeatureError) and breaks
+  // the feature chains, so the next frame starts afresh; the Status says
+  // what went wrong.
+  Status Process(int frame_index, const GrayImageView& image,
+                 FrameResult* result);
+
+  const PirfNav& core() const { return core_; }
+  PirfNav& core() { return core_; }
+  // Bytes of the core plus the descriptor buffer (OpenCV's own working
+  // memory is not included: it is allocated inside OpenCV per call).
+  std::size_t fixed_bytes() const;
+
+ private:
+  SiftExtractor sift_;
+  PirfNav core_;
+  Descriptor* descriptors_ = nullptr;  // max_keypoints
+  int capacity_ = 0;
+};
+
+}  // namespace pirfnav

@@ -1,0 +1,196 @@
+#include "pirfnav/pirfnav.h"
+
+#include <chrono>
+#include <cstring>
+
+namespace pirfnav {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+}  // namespace
+
+void MemoryBudget::Print(std::FILE* out) const {
+  std::fprintf(out,
+               "memory: window %zu B, locations %zu B, PIRF store %zu B, "
+               "virtual location %zu B, scratch %zu B, total %zu B (%.1f MiB)\n",
+               window, locations, pirf_store, virtual_location, scratch, total,
+               static_cast<double>(total) / (1024.0 * 1024.0));
+}
+
+// One carving routine serves both sizing and filling, so the budget can
+// never disagree with what Init takes.
+Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
+  bool ok = true;
+  std::size_t mark = arena->used();
+  auto part = [&](std::size_t* field) {
+    *field += arena->used() - mark;
+    mark = arena->used();
+  };
+  ok = window_.Init(arena, config_.window_max, config_.max_keypoints) && ok;
+  part(&budget->window);
+  ok = map_.Init(arena, config_.max_locations, config_.max_stored_pirfs) && ok;
+  part(&budget->pirf_store);
+  ok = virtual_.Init(arena, config_.virtual_capacity,
+                     config_.virtual_samples_per_model,
+                     static_cast<std::uint64_t>(config_.seed)) && ok;
+  part(&budget->virtual_location);
+  ok = search_.Init(arena) && ok;
+  ok = extractor_.Init(arena, config_) && ok;
+  ok = detector_.Init(arena, config_) && ok;
+  model_ = arena->Take<Descriptor>(
+      static_cast<std::size_t>(config_.max_pirfs_per_image));
+  ok = model_ != nullptr && ok;
+  part(&budget->scratch);
+  // The location records are small; report them apart from the PIRFs.
+  const std::size_t records =
+      static_cast<std::size_t>(config_.max_locations) *
+      (sizeof(Location) + sizeof(std::uint32_t)) + sizeof(std::uint32_t);
+  budget->locations = records;
+  budget->pirf_store -= records < budget->pirf_store ? records : 0;
+  budget->total = arena->used();
+  if (!ok) {
+    return Status::Error(StatusCode::kInternal,
+                         "arena too small while carving stores (sizing bug)");
+  }
+  return Status::Ok();
+}
+
+Result<MemoryBudget> PirfNav::Budget(const Config& config) {
+  Status s = Validate(config);
+  if (!s.ok()) return s;
+  PirfNav sizing;
+  sizing.config_ = config;
+  Arena arena;
+  arena.BeginSizing();
+  MemoryBudget budget;
+  sizing.Carve(&arena, &budget).IgnoreError();  // sizing pass: no storage
+  return budget;
+}
+
+Status PirfNav::Init(const Config& config) {
+  Result<MemoryBudget> budget = Budget(config);
+  PIRFNAV_TRY(budget.status());
+  config_ = config;
+  PIRFNAV_TRY(arena_.Allocate(budget.value().total));
+  budget_ = MemoryBudget{};
+  PIRFNAV_TRY(Carve(&arena_, &budget_));
+  budget_.total = budget.value().total;
+  Reset();
+  initialised_ = true;
+  return Status::Ok();
+}
+
+Status PirfNav::Init(const Config& config, void* buffer, std::size_t bytes) {
+  Result<MemoryBudget> budget = Budget(config);
+  PIRFNAV_TRY(budget.status());
+  if (bytes < budget.value().total) {
+    return Status::Error(StatusCode::kResourceExhausted,
+                         "buffer of %zu bytes is smaller than the %zu bytes "
+                         "this config needs",
+                         bytes, budget.value().total);
+  }
+  config_ = config;
+  PIRFNAV_TRY(arena_.Adopt(buffer, bytes));
+  budget_ = MemoryBudget{};
+  PIRFNAV_TRY(Carve(&arena_, &budget_));
+  budget_.total = budget.value().total;
+  Reset();
+  initialised_ = true;
+  return Status::Ok();
+}
+
+void PirfNav::Reset() {
+  window_.Clear();
+  map_.Clear();
+  virtual_.Reset(static_cast<std::uint64_t>(config_.seed));
+  last_window_ = config_.window_initial;
+  last_frame_ = -1;
+  frames_processed_ = 0;
+}
+
+Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
+                             int n, FrameResult* result) {
+  if (!initialised_) {
+    return Status::Error(StatusCode::kFailedPrecondition,
+                         "PirfNav::ProcessFrame called before Init");
+  }
+  if (frame_index <= last_frame_) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "frame index %d does not follow %d", frame_index,
+                         last_frame_);
+  }
+  if (n < 0 || (n > 0 && descriptors == nullptr)) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "frame %d: %d descriptors at %p", frame_index, n,
+                         static_cast<const void*>(descriptors));
+  }
+  *result = FrameResult{};
+  result->frame = frame_index;
+  last_frame_ = frame_index;
+  ++frames_processed_;
+
+  // Sequential matching: I_t against I_{t-1} only.
+  auto start = std::chrono::steady_clock::now();
+  WindowFrame& current = window_.Push(frame_index);
+  current.count = n < config_.max_keypoints ? n : config_.max_keypoints;
+  std::memcpy(static_cast<void*>(current.descriptors), descriptors,
+              static_cast<std::size_t>(current.count) * sizeof(Descriptor));
+  const WindowFrame* previous = window_.size() > 1 ? &window_.Back(1) : nullptr;
+  result->n_keypoints = current.count;
+  result->n_sequential_matches = MatchSequential(
+      previous, &current, config_.window_max,
+      static_cast<float>(config_.theta),
+      static_cast<float>(config_.lone_second_angle_deg * 3.14159265358979 / 180.0),
+      &search_);
+  result->time.sequential_ms = MsSince(start);
+
+  // PIRFs of I_t with the adaptive window.
+  start = std::chrono::steady_clock::now();
+  const PirfExtraction pirfs = extractor_.Extract(
+      window_, config_.window_persist ? last_window_ : config_.window_initial,
+      model_);
+  last_window_ = pirfs.window;
+  result->window = pirfs.window;
+  result->n_pirf = pirfs.n_pirf;
+  result->time.pirf_ms = MsSince(start);
+
+  if (!pirfs.bad_image) {
+    start = std::chrono::steady_clock::now();
+    const Step1Result step1 =
+        detector_.Step1(frame_index, model_, pirfs.n_pirf, map_, &virtual_);
+    result->time.step1_ms = MsSince(start);
+
+    start = std::chrono::steady_clock::now();
+    detector_.Steps24(step1, map_, result);
+    if (result->decision == Decision::kLoopClosure) {
+      result->store = StoreOutcome::kDiscarded;
+    } else if (map_.Add(frame_index, model_, pirfs.n_pirf).ok()) {
+      result->store = StoreOutcome::kAdded;
+      virtual_.AddModelSamples(frame_index, model_, pirfs.n_pirf);
+    } else {
+      result->store = StoreOutcome::kStoreFull;
+    }
+  } else {
+    start = std::chrono::steady_clock::now();
+    result->decision = Decision::kBadImage;
+    result->reason = Reason::kNotEnoughPirfs;
+    result->store = StoreOutcome::kNotStored;
+  }
+
+  // M_0 is re-created every virtual_rebuild_period input frames.
+  if (config_.virtual_rebuild_period > 0 &&
+      frames_processed_ % config_.virtual_rebuild_period == 0) {
+    virtual_.Rebuild(map_);
+  }
+  result->n_locations = map_.size();
+  result->n_stored_pirfs = map_.stored_pirfs();
+  result->time.steps24_ms = MsSince(start);
+  return Status::Ok();
+}
+
+}  // namespace pirfnav

@@ -1,0 +1,92 @@
+// PirfNav: the core pipeline on one frame's features.
+//
+//   descriptors of I_t -> sequential matching -> PIRFs (M_t)
+//                      -> step 1..4 against the map -> FrameResult
+//
+// Init() takes every byte the pipeline will ever use, sized from the
+// config's capacities (see MemoryBudget), from the heap in one block or
+// from a buffer the caller hands in. ProcessFrame() never allocates.
+// OpenCV is not involved here: the SIFT edge lives in pirfnav/features.
+#pragma once
+
+#include <cstddef>
+#include <cstdio>
+
+#include "pirfnav/core/arena.h"
+#include "pirfnav/core/config.h"
+#include "pirfnav/decision/frame_result.h"
+#include "pirfnav/decision/loop_detector.h"
+#include "pirfnav/map/location_map.h"
+#include "pirfnav/map/virtual_location.h"
+#include "pirfnav/pirf/frame_window.h"
+#include "pirfnav/pirf/pirf_extractor.h"
+#include "pirfnav/pirf/sequential_matcher.h"
+
+namespace pirfnav {
+
+// Bytes taken at Init, per part (alignment padding included in total).
+struct MemoryBudget {
+  std::size_t window = 0;      // ring buffer of w_max frames
+  std::size_t locations = 0;   // location records
+  std::size_t pirf_store = 0;  // all models' PIRFs
+  std::size_t virtual_location = 0;
+  std::size_t scratch = 0;     // M_t, step-1 scores, search blocks
+  std::size_t total = 0;
+  void Print(std::FILE* out) const;
+};
+
+class PirfNav {
+ public:
+  PirfNav() = default;
+  PirfNav(const PirfNav&) = delete;
+  PirfNav& operator=(const PirfNav&) = delete;
+
+  // What Init() will take for this config (validates it first).
+  static Result<MemoryBudget> Budget(const Config& config);
+
+  // Validates config (InvalidArgument naming the field) and takes memory
+  // from the heap (one block) ...
+  Status Init(const Config& config);
+  // ... or from `buffer` (at least Budget(config).total bytes, any alignment).
+  Status Init(const Config& config, void* buffer, std::size_t bytes);
+
+  // Processes frame `frame_index` (strictly increasing; gaps allowed for
+  // skipped input) given its descriptors (unit length, n <= max_keypoints;
+  // extra ones are ignored). Fills every field of *result except
+  // time.decode_ms and time.features_ms, which belong to the caller.
+  Status ProcessFrame(int frame_index, const Descriptor* descriptors, int n,
+                      FrameResult* result);
+
+  // Forgets everything learnt (map, M_0, window, PRNG reset to the seed);
+  // keeps the memory.
+  void Reset();
+
+  const Config& config() const { return config_; }
+  const LocationMap& map() const { return map_; }
+  const VirtualLocation& virtual_location() const { return virtual_; }
+  const FrameWindow& window() const { return window_; }
+  const MemoryBudget& budget() const { return budget_; }
+  // M_t of the last processed frame.
+  const Descriptor* last_model() const { return model_; }
+  int frames_processed() const { return frames_processed_; }
+
+ private:
+  Status Carve(Arena* arena, MemoryBudget* budget);
+
+  Config config_;
+  Arena arena_;
+  MemoryBudget budget_;
+  FrameWindow window_;
+  SearchScratch search_;
+  PirfExtractor extractor_;
+  LocationMap map_;
+  VirtualLocation virtual_;
+  LoopDetector detector_;
+  Descriptor* model_ = nullptr;  // M_t, max_pirfs_per_image
+  int last_window_ = 0;
+  int last_frame_ = -1;
+  int frames_processed_ = 0;
+  bool initialised_ = false;
+};
+
+}  // namespace pirfnav
