@@ -1,0 +1,9 @@
+# Evaluation against ground truth (offline tooling shared by apps and tests).
+add_library(pirfnav_eval STATIC common/evaluation.cc)
+target_include_directories(pirfnav_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(pirfnav_eval PUBLIC pirfnav_core)
+target_compile_options(pirfnav_eval PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+
+add_executable(pirfnav-run pirfnav-run/main.cc)
+target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_eval pirfnav_port_file pirfnav_port_generated)
+target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})

@@ -1,0 +1,145 @@
+#include "evaluation.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+namespace pirfnav {
+
+Status GroundTruth::Load(const char* path) {
+  std::FILE* f = std::fopen(path, "r");
+  if (f == nullptr) {
+    return Status::Error(StatusCode::kNotFound, "ground truth %s: %s", path,
+                         std::strerror(errno));
+  }
+  char line[256];
+  int line_no = 0;
+  Status status;
+  while (status.ok() && std::fgets(line, sizeof line, f)) {
+    ++line_no;
+    char* hash = std::strchr(line, '#');
+    if (hash) *hash = '\0';
+    char* p = line;
+    while (*p == ' ' || *p == '\t') ++p;
+    if (*p == '\0' || *p == '\n' || *p == '\r') continue;
+    char* end = nullptr;
+    const long q = std::strtol(p, &end, 10);
+    if (end == p || *end != ',') {
+      status = Status::Error(StatusCode::kDataLoss,
+                             "ground truth %s:%d: expected 'query,reference'",
+                             path, line_no);
+      break;
+    }
+    p = end + 1;
+    const long r = std::strtol(p, &end, 10);
+    if (end == p || q < 0 || r < 0 || q > 10000000 || r > 10000000) {
+      status = Status::Error(StatusCode::kDataLoss,
+                             "ground truth %s:%d: bad frame index", path,
+                             line_no);
+      break;
+    }
+    Add(static_cast<int>(q), static_cast<int>(r));
+  }
+  std::fclose(f);
+  return status;
+}
+
+void GroundTruth::Add(int query, int reference) {
+  if (query >= static_cast<int>(refs_.size())) refs_.resize(query + 1);
+  refs_[query].push_back(reference);
+}
+
+const std::vector<int>& GroundTruth::references(int query) const {
+  static const std::vector<int> kNone;
+  if (query < 0 || query >= static_cast<int>(refs_.size())) return kNone;
+  return refs_[query];
+}
+
+bool GroundTruth::Matches(int query, int reported, int tolerance) const {
+  for (int r : references(query)) {
+    if (std::abs(r - reported) <= tolerance) return true;
+  }
+  return false;
+}
+
+Outcome ToOutcome(const FrameResult& r) {
+  Outcome o;
+  o.frame = r.frame;
+  o.reported = r.decision == Decision::kLoopClosure ? r.matched_frame : -1;
+  o.in_sweep = r.has_score && (r.reason == Reason::kAccepted ||
+                               r.reason == Reason::kRejectedByTau2);
+  o.candidate = r.decision == Decision::kLoopClosure ? r.matched_frame
+                                                     : r.candidate_frame;
+  o.score = r.score;
+  return o;
+}
+
+Metrics Evaluate(const std::vector<Outcome>& outcomes, const GroundTruth& gt,
+                 int tolerance) {
+  Metrics m;
+  for (const Outcome& o : outcomes) {
+    if (gt.has_references(o.frame)) ++m.queries;
+    if (o.reported < 0) continue;
+    if (gt.Matches(o.frame, o.reported, tolerance)) {
+      ++m.true_positives;
+    } else {
+      ++m.false_positives;
+    }
+  }
+  return m;
+}
+
+std::vector<SweepPoint> SweepScore(const std::vector<Outcome>& outcomes,
+                                   const GroundTruth& gt, int tolerance) {
+  std::vector<double> thresholds;
+  for (const Outcome& o : outcomes) {
+    if (o.in_sweep) thresholds.push_back(o.score);
+  }
+  std::sort(thresholds.begin(), thresholds.end());
+  thresholds.erase(std::unique(thresholds.begin(), thresholds.end()),
+                   thresholds.end());
+  std::vector<SweepPoint> sweep;
+  // Each threshold just below a score admits that score.
+  for (double t : thresholds) {
+    SweepPoint p;
+    p.threshold = t;
+    for (const Outcome& o : outcomes) {
+      if (gt.has_references(o.frame)) ++p.metrics.queries;
+      if (!o.in_sweep || o.score < t) continue;
+      if (gt.Matches(o.frame, o.candidate, tolerance)) {
+        ++p.metrics.true_positives;
+      } else {
+        ++p.metrics.false_positives;
+      }
+    }
+    sweep.push_back(p);
+  }
+  return sweep;
+}
+
+double BestRecallAtFullPrecision(const std::vector<SweepPoint>& sweep,
+                                 double* threshold) {
+  double best = 0.0;
+  for (const SweepPoint& p : sweep) {
+    if (p.metrics.false_positives == 0 && p.metrics.recall() > best) {
+      best = p.metrics.recall();
+      if (threshold) *threshold = p.threshold;
+    }
+  }
+  return best;
+}
+
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double pos = p * static_cast<double>(values.size() - 1);
+  const auto lo = static_cast<std::size_t>(pos);
+  const std::size_t hi = std::min(lo + 1, values.size() - 1);
+  const double frac = pos - static_cast<double>(lo);
+  return values[lo] * (1.0 - frac) + values[hi] * frac;
+}
+
+double Median(std::vector<double> values) { return Percentile(std::move(values), 0.5); }
+
+}  // namespace pirfnav

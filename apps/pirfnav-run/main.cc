@@ -1,0 +1,369 @@
+// pirfnav-run: PIRF-Nav loop-closure detection over recorded frames.
+//
+// Reads a folder or list of images (or, with no FRAMES, a generated
+// sequence with known revisits), decides for every frame whether it closes
+// a loop, writes one CSV line per input frame and, given ground truth,
+// prints precision, recall, the score sweep and per-stage median times.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "evaluation.h"
+#include "pirfnav/core/config.h"
+#include "pirfnav/pipeline.h"
+#include "pirfnav/port/file_source.h"
+#include "pirfnav/port/generated_source.h"
+
+namespace {
+
+using namespace pirfnav;
+
+// Exit codes (also in --help and the README).
+constexpr int kExitOk = 0;
+constexpr int kExitRuntime = 1;  // could not init or write output
+constexpr int kExitUsage = 2;    // bad command line or config value
+constexpr int kExitInput = 3;    // FRAMES, ground truth or config not readable
+
+void PrintHelp() {
+  std::printf(
+      "usage: pirfnav-run [FRAMES] [options] [--PARAM VALUE ...]\n"
+      "\n"
+      "FRAMES  a folder of images (.pgm .ppm .jpg .png, natural order) or a\n"
+      "        list file (one path a line, or 'left right' pairs). Without\n"
+      "        FRAMES a GENERATED sequence with known revisits is used.\n"
+      "\n"
+      "options:\n"
+      "  --out FILE            per-frame CSV (default: none)\n"
+      "  --ground-truth FILE   CSV 'query,reference' (0-based, # comments)\n"
+      "  --tolerance K         a reported frame within K of a reference is\n"
+      "                        correct (default 0)\n"
+      "  --config FILE         'name = value' lines for any parameter below\n"
+      "  --scale S             resize frames by S in (0,1] (default 1)\n"
+      "  --right FRAMES        right images, paired side by side with FRAMES\n"
+      "  --threads N           OpenCV threads (default 1)\n"
+      "  --generated-laps N    laps of the generated sequence (default 2)\n"
+      "  --write-generated-gt FILE  write the generated sequence's ground truth\n"
+      "  --quiet               no progress on stderr\n"
+      "  --print-config        print the effective parameters and exit\n"
+      "  --help                this text\n"
+      "\n"
+      "parameters (--NAME VALUE; thesis defaults, see README):\n");
+  PrintConfigFields(stdout, false);
+  std::printf(
+      "\nexit codes: 0 ok; 1 runtime failure (init, output); 2 bad command\n"
+      "line or parameter; 3 input (FRAMES, ground truth, config) unreadable.\n"
+      "Unreadable or corrupt frames are skipped, reported and counted; they\n"
+      "do not change the exit code.\n");
+}
+
+struct Options {
+  const char* frames = nullptr;
+  const char* out = nullptr;
+  const char* ground_truth = nullptr;
+  const char* right = nullptr;
+  const char* write_generated_gt = nullptr;
+  int tolerance = 0;
+  int threads = 1;
+  int generated_laps = 2;
+  double scale = 1.0;
+  bool quiet = false;
+  bool print_config = false;
+};
+
+bool ParseInt(const char* s, int* out) {
+  char* end = nullptr;
+  long v = std::strtol(s, &end, 10);
+  if (end == s || *end != '\0' || v < 0 || v > 1000000000) return false;
+  *out = static_cast<int>(v);
+  return true;
+}
+
+// Returns -1 to continue, or an exit code.
+int ParseArgs(int argc, char** argv, Options* o, Config* config) {
+  // --config first, so that --PARAM on the command line overrides the file.
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (!std::strcmp(argv[i], "--config")) {
+      Status s = LoadConfigFile(config, argv[i + 1]);
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+        return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
+      }
+    }
+  }
+  for (int i = 1; i < argc; ++i) {
+    const char* a = argv[i];
+    auto value = [&]() -> const char* {
+      if (i + 1 >= argc) return nullptr;
+      return argv[++i];
+    };
+    if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
+      PrintHelp();
+      return kExitOk;
+    }
+    if (!std::strcmp(a, "--quiet")) { o->quiet = true; continue; }
+    if (!std::strcmp(a, "--print-config")) { o->print_config = true; continue; }
+    if (a[0] != '-' || a[1] != '-') {
+      if (o->frames != nullptr) {
+        std::fprintf(stderr, "pirfnav-run: more than one FRAMES argument: %s\n", a);
+        return kExitUsage;
+      }
+      o->frames = a;
+      continue;
+    }
+    const char* v = value();
+    if (v == nullptr) {
+      std::fprintf(stderr, "pirfnav-run: %s needs a value (see --help)\n", a);
+      return kExitUsage;
+    }
+    bool ok = true;
+    if (!std::strcmp(a, "--out")) o->out = v;
+    else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
+    else if (!std::strcmp(a, "--right")) o->right = v;
+    else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
+    else if (!std::strcmp(a, "--config")) continue;  // already read
+    else if (!std::strcmp(a, "--tolerance")) ok = ParseInt(v, &o->tolerance);
+    else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
+    else if (!std::strcmp(a, "--generated-laps")) ok = ParseInt(v, &o->generated_laps) && o->generated_laps >= 1;
+    else if (!std::strcmp(a, "--scale")) {
+      o->scale = std::strtod(v, nullptr);
+      ok = o->scale > 0.0 && o->scale <= 1.0;
+    } else {
+      Status s = SetField(config, a + 2, v);
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+        return kExitUsage;
+      }
+      continue;
+    }
+    if (!ok) {
+      std::fprintf(stderr, "pirfnav-run: bad value '%s' for %s\n", v, a);
+      return kExitUsage;
+    }
+  }
+  return -1;
+}
+
+void WriteCsvHeader(std::FILE* f) {
+  std::fputs(
+      "frame,match,candidate,score,decision,reason,store,matched_location,"
+      "candidate_location,n_keypoints,n_seq_matches,n_pirf,window,"
+      "n_candidates,n_locations,n_stored_pirfs,s_best,s_virtual,m_best,"
+      "decode_ms,features_ms,sequential_ms,pirf_ms,step1_ms,steps24_ms\n",
+      f);
+}
+
+void WriteCsvRow(std::FILE* f, const FrameResult& r) {
+  std::fprintf(f,
+               "%d,%d,%d,%.4f,%s,%s,%s,%d,%d,%d,%d,%d,%d,%d,%d,%u,%.4f,%.4f,%d,"
+               "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
+               r.frame,
+               r.decision == Decision::kLoopClosure ? r.matched_frame : -1,
+               r.candidate_frame, r.has_score ? r.score : 0.0,
+               DecisionName(r.decision), ReasonName(r.reason),
+               StoreOutcomeName(r.store), r.matched_location,
+               r.candidate_location, r.n_keypoints, r.n_sequential_matches,
+               r.n_pirf, r.window, r.n_candidates, r.n_locations,
+               r.n_stored_pirfs, r.best_step1_score, r.virtual_step1_score,
+               r.best_step1_matches, r.time.decode_ms, r.time.features_ms,
+               r.time.sequential_ms, r.time.pirf_ms, r.time.step1_ms,
+               r.time.steps24_ms);
+}
+
+void WriteSkippedRow(std::FILE* f, int frame, double decode_ms) {
+  std::fprintf(f,
+               "%d,-1,-1,0.0000,skipped,decode_error,not_stored,-1,-1,0,0,0,0,"
+               "0,0,0,0,0,0,%.3f,0,0,0,0,0\n",
+               frame, decode_ms);
+}
+
+void PrintSummary(const std::vector<FrameResult>& results, int skipped,
+                  const GroundTruth* gt, int tolerance) {
+  int loops = 0, bad = 0, new_places = 0, full = 0;
+  int reasons[8] = {};
+  std::vector<double> stage[7];
+  for (const FrameResult& r : results) {
+    loops += r.decision == Decision::kLoopClosure;
+    bad += r.decision == Decision::kBadImage;
+    new_places += r.decision == Decision::kNewPlace;
+    full += r.store == StoreOutcome::kStoreFull;
+    ++reasons[static_cast<int>(r.reason)];
+    const double t[7] = {r.time.decode_ms,   r.time.features_ms,
+                         r.time.sequential_ms, r.time.pirf_ms,
+                         r.time.step1_ms,    r.time.steps24_ms,
+                         r.time.total()};
+    for (int i = 0; i < 7; ++i) stage[i].push_back(t[i]);
+  }
+  std::printf("frames: %zu processed, %d skipped (unreadable)\n",
+              results.size(), skipped);
+  std::printf("decisions: %d loop closures, %d new places, %d bad images, "
+              "%d not stored (store full)\n",
+              loops, new_places, bad, full);
+  std::printf("reasons:");
+  for (int i = 0; i < 7; ++i) {
+    if (reasons[i]) std::printf(" %s=%d", ReasonName(static_cast<Reason>(i)), reasons[i]);
+  }
+  std::printf("\n");
+  if (!results.empty()) {
+    std::printf("map: %d locations, %u PIRFs stored\n",
+                results.back().n_locations, results.back().n_stored_pirfs);
+  }
+  const char* names[7] = {"decode", "features", "sequential", "pirf",
+                          "step1", "steps2-4", "total"};
+  std::printf("median ms/frame:");
+  for (int i = 0; i < 7; ++i) std::printf(" %s %.2f", names[i], Median(stage[i]));
+  std::printf("\n");
+  if (gt == nullptr) return;
+
+  std::vector<Outcome> outcomes;
+  for (const FrameResult& r : results) outcomes.push_back(ToOutcome(r));
+  const Metrics m = Evaluate(outcomes, *gt, tolerance);
+  std::printf("ground truth (tolerance %d): %d queries, %d true positives, "
+              "%d false positives\n",
+              tolerance, m.queries, m.true_positives, m.false_positives);
+  std::printf("precision %.3f  recall %.3f\n", m.precision(), m.recall());
+  const std::vector<SweepPoint> sweep = SweepScore(outcomes, *gt, tolerance);
+  double threshold = 0.0;
+  const double best = BestRecallAtFullPrecision(sweep, &threshold);
+  std::printf("sweep over score (frames past step 1): best recall at "
+              "precision 1.00 = %.3f (score >= %.3f)\n",
+              best, threshold);
+  std::printf("sweep: threshold precision recall\n");
+  const std::size_t stride = sweep.size() > 12 ? sweep.size() / 12 : 1;
+  for (std::size_t i = 0; i < sweep.size(); i += stride) {
+    std::printf("  %8.3f %.3f %.3f\n", sweep[i].threshold,
+                sweep[i].metrics.precision(), sweep[i].metrics.recall());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  Config config;
+  int code = ParseArgs(argc, argv, &o, &config);
+  if (code >= 0) return code;
+  Status valid = Validate(config);
+  if (!valid.ok()) {
+    std::fprintf(stderr, "pirfnav-run: %s\n", valid.message());
+    return kExitUsage;
+  }
+  if (o.print_config) {
+    PrintConfig(stdout, config);
+    return kExitOk;
+  }
+  SetFeatureThreads(o.threads);
+
+  // The source: files, or the generated sequence.
+  FileSource files;
+  GeneratedSource generated;
+  FrameSource* source = nullptr;
+  GroundTruth gt;
+  bool have_gt = false;
+  if (o.frames != nullptr) {
+    FileSourceOptions fo;
+    fo.scale = o.scale;
+    fo.right = o.right;
+    Status s = files.Open(o.frames, fo);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+      return kExitInput;
+    }
+    source = &files;
+  } else {
+    GeneratedSequenceOptions go;
+    go.laps = o.generated_laps;
+    Status s = generated.Open(go);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: generated sequence: %s\n", s.message());
+      return kExitRuntime;
+    }
+    std::printf("input: GENERATED sequence (no FRAMES given): %d frames %dx%d, "
+                "%d per lap, %d laps, %d new-territory frames; revisits known\n",
+                generated.size(), go.width, go.height, go.frames_per_lap,
+                go.laps, go.new_territory_frames);
+    if (o.ground_truth == nullptr) {
+      // Its own ground truth, from the camera poses.
+      std::vector<int> refs(64);
+      for (int q = 0; q < generated.size(); ++q) {
+        Result<int> n = generated.References(q, generated.default_tolerance_px(),
+                                             refs.data(), static_cast<int>(refs.size()));
+        for (int k = 0; n.ok() && k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
+      }
+      have_gt = true;
+    }
+    if (o.write_generated_gt != nullptr) {
+      std::FILE* f = std::fopen(o.write_generated_gt, "w");
+      if (f == nullptr || !generated.WriteGroundTruthCsv(f, generated.default_tolerance_px()).ok()) {
+        std::fprintf(stderr, "pirfnav-run: cannot write %s\n", o.write_generated_gt);
+        if (f) std::fclose(f);
+        return kExitRuntime;
+      }
+      std::fclose(f);
+    }
+    source = &generated;
+  }
+  if (o.ground_truth != nullptr) {
+    Status s = gt.Load(o.ground_truth);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+      return kExitInput;
+    }
+    have_gt = true;
+  }
+
+  Pipeline pipeline;
+  Status init = pipeline.Init(config);
+  if (!init.ok()) {
+    std::fprintf(stderr, "pirfnav-run: %s\n", init.message());
+    return init.code() == StatusCode::kInvalidArgument ? kExitUsage : kExitRuntime;
+  }
+  if (!o.quiet) pipeline.core().budget().Print(stderr);
+
+  std::FILE* out = nullptr;
+  if (o.out != nullptr) {
+    out = std::fopen(o.out, "w");
+    if (out == nullptr) {
+      std::fprintf(stderr, "pirfnav-run: cannot write %s: %s\n", o.out, std::strerror(errno));
+      return kExitRuntime;
+    }
+    WriteCsvHeader(out);
+  }
+
+  std::vector<FrameResult> results;
+  results.reserve(source->size() > 0 ? static_cast<std::size_t>(source->size()) : 1024);
+  int skipped = 0;
+  for (;;) {
+    Frame frame;
+    Status s = source->Next(&frame);
+    if (s.code() == StatusCode::kOutOfRange) break;
+    if (!s.ok()) {
+      ++skipped;
+      std::fprintf(stderr, "pirfnav-run: skipping frame %d: %s\n", frame.index, s.message());
+      if (out) WriteSkippedRow(out, frame.index, frame.decode_ms);
+      continue;
+    }
+    FrameResult r;
+    Status p = pipeline.Process(frame.index, frame.image, &r);
+    r.time.decode_ms = frame.decode_ms;
+    if (!p.ok()) {
+      std::fprintf(stderr, "pirfnav-run: frame %d (%s): %s\n", frame.index, frame.name, p.message());
+    }
+    results.push_back(r);
+    if (out) WriteCsvRow(out, r);
+    if (!o.quiet) {
+      if (r.decision == Decision::kLoopClosure) {
+        std::fprintf(stderr, "frame %d: loop closure with frame %d (score %.2f)\n",
+                     r.frame, r.matched_frame, r.score);
+      } else if (r.frame % 25 == 0) {
+        std::fprintf(stderr, "frame %d/%d: %s (%s), %d locations\n", r.frame,
+                     source->size(), DecisionName(r.decision), ReasonName(r.reason),
+                     r.n_locations);
+      }
+    }
+  }
+  if (out) std::fclose(out);
+  PrintSummary(results, skipped, have_gt ? &gt : nullptr, o.tolerance);
+  return kExitOk;
+}
