@@ -134,8 +134,22 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   last_frame_ = frame_index;
   ++frames_processed_;
 
-  // Sequential matching: I_t against I_{t-1} only.
+  // A frame with fewer keypoints than n_pirf_min can never give n_pirf_min
+  // PIRFs. It is a bad image; with skip_featureless_frames it also stays out
+  // of the window, so a transient blank view (a wall, blur, a hand over the
+  // lens) does not cut every chain: the next frame matches the last frame
+  // that had content, as if the blank one had been dropped by the camera.
   auto start = std::chrono::steady_clock::now();
+  if (config_.skip_featureless_frames && n < config_.n_pirf_min) {
+    result->n_keypoints = n;
+    result->decision = Decision::kBadImage;
+    result->reason = Reason::kNotEnoughPirfs;
+    result->store = StoreOutcome::kNotStored;
+    FinishFrame(result, start);
+    return Status::Ok();
+  }
+
+  // Sequential matching: I_t against I_{t-1} only.
   WindowFrame& current = window_.Push(frame_index);
   current.count = n < config_.max_keypoints ? n : config_.max_keypoints;
   std::memcpy(static_cast<void*>(current.descriptors), descriptors,
@@ -182,6 +196,12 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     result->store = StoreOutcome::kNotStored;
   }
 
+  FinishFrame(result, start);
+  return Status::Ok();
+}
+
+void PirfNav::FinishFrame(FrameResult* result,
+                          std::chrono::steady_clock::time_point start) {
   // M_0 is re-created every virtual_rebuild_period input frames.
   if (config_.virtual_rebuild_period > 0 &&
       frames_processed_ % config_.virtual_rebuild_period == 0) {
@@ -190,7 +210,6 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   result->n_locations = map_.size();
   result->n_stored_pirfs = map_.stored_pirfs();
   result->time.steps24_ms = MsSince(start);
-  return Status::Ok();
 }
 
 }  // namespace pirfnav

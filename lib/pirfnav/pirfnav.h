@@ -9,6 +9,7 @@
 // OpenCV is not involved here: the SIFT edge lives in pirfnav/features.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <cstdio>
 
@@ -72,6 +73,9 @@ class PirfNav {
 
  private:
   Status Carve(Arena* arena, MemoryBudget* budget);
+  // Bookkeeping every frame ends with (M_0 rebuild schedule, map sizes).
+  void FinishFrame(FrameResult* result,
+                   std::chrono::steady_clock::time_point start);
 
   Config config_;
   Arena arena_;

@@ -21,9 +21,9 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
 
 #define PIRFNAV_CONFIG_FIELDS(X)                                                \
   /* ---- features (SIFT, OpenCV) ---- */                                       \
-  X(int, max_keypoints, 1500, 16, 20000, "features",                            \
+  X(int, max_keypoints, 2000, 16, 20000, "features",                            \
     "SIFT keypoints kept per frame, strongest first (capacity of the window)")  \
-  X(double, sift_contrast_threshold, 0.04, 0.0005, 1.0, "features",             \
+  X(double, sift_contrast_threshold, 0.01, 0.0005, 1.0, "features",             \
     "SIFT contrast threshold (OpenCV default 0.04); lower finds more features") \
   X(double, sift_edge_threshold, 10.0, 1.0, 100.0, "features",                  \
     "SIFT edge threshold (OpenCV/Lowe default 10)")                             \
@@ -31,8 +31,10 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "SIFT base blur sigma (Lowe default 1.6)")                                  \
   X(int, sift_octave_layers, 3, 1, 8, "features",                               \
     "SIFT layers per octave (Lowe default 3)")                                  \
+  X(bool, root_sift, true, 0, 1, "features",                                   \
+    "RootSIFT: compare sqrt of L1-normalised SIFT (Hellinger kernel)")          \
   /* ---- sequential matching and PIRF extraction (thesis 4.2) ---- */         \
-  X(double, theta, 0.5, 0.01, 1.0, "pirf",                                      \
+  X(double, theta, 0.7, 0.01, 1.0, "pirf",                                      \
     "angle ratio test acos(d.d1)/acos(d.d2) < theta for sequential matching")   \
   X(int, window_initial, 3, 2, 32, "pirf",                                      \
     "initial sliding window w (frames a PIRF must be tracked through)")         \
@@ -40,6 +42,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "largest window w_max; the ring buffer holds this many frames")             \
   X(bool, window_persist, false, 0, 1, "pirf",                                  \
     "start each frame at the previous frame's window instead of window_initial")\
+  X(bool, skip_featureless_frames, true, 0, 1, "pirf",                          \
+    "a frame with < n_pirf_min keypoints is bad and does not cut the chains")   \
   X(int, n_pirf_min, 10, 1, 150, "pirf",                                        \
     "n_pirf_min: fewer PIRFs shrink the window; at w=2 the frame is bad")       \
   X(int, n_pirf_max, 100, 1, 1000, "pirf",                                      \

@@ -1,5 +1,6 @@
 #include "pirfnav/features/sift_extractor.h"
 
+#include <cmath>
 #include <cstring>
 #include <new>
 #include <vector>
@@ -25,6 +26,7 @@ Status SiftExtractor::Init(const Config& config) {
     return Status::Error(StatusCode::kResourceExhausted, "SIFT: out of memory");
   }
   max_keypoints_ = config.max_keypoints;
+  root_sift_ = config.root_sift;
   try {
     impl_->sift = cv::SIFT::create(config.max_keypoints,
                                    config.sift_octave_layers,
@@ -74,6 +76,15 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
   int written = 0;
   for (int i = 0; i < n; ++i) {
     std::memcpy(out[written].v, d.ptr<float>(i), sizeof(Descriptor));
+    if (root_sift_) {
+      // Hellinger kernel (Arandjelovic & Zisserman 2012): sqrt of the
+      // L1-normalised histogram; its L2 norm is then 1 already.
+      float l1 = 0.f;
+      for (float x : out[written].v) l1 += x;
+      if (l1 > 0.f) {
+        for (float& x : out[written].v) x = std::sqrt(x / l1);
+      }
+    }
     // A zero descriptor (flat patch) has no direction: drop it.
     if (out[written].Normalize()) ++written;
   }

@@ -33,6 +33,7 @@ class SiftExtractor {
   struct Impl;
   Impl* impl_ = nullptr;
   int max_keypoints_ = 0;
+  bool root_sift_ = false;
 };
 
 // OpenCV's worker threads for the whole process. Set once at start-up:
