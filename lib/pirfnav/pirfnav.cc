@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstring>
 
+#include <Eigen/Core>
+
 namespace pirfnav {
 namespace {
 
@@ -129,6 +131,13 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                          "frame %d: %d descriptors at %p", frame_index, n,
                          static_cast<const void*>(descriptors));
   }
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+  // Debug builds prove the claim: Eigen asserts if it allocates in here.
+  struct NoMalloc {
+    NoMalloc() { Eigen::internal::set_is_malloc_allowed(false); }
+    ~NoMalloc() { Eigen::internal::set_is_malloc_allowed(true); }
+  } no_malloc;
+#endif
   *result = FrameResult{};
   result->frame = frame_index;
   last_frame_ = frame_index;

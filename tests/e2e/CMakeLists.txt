@@ -1,0 +1,9 @@
+# End-to-end runs over real and generated sequences (separate executables:
+# they exit 77 = skipped when their data is absent).
+add_executable(test_e2e_rtabmap test_rtabmap_samples.cc)
+target_link_libraries(test_e2e_rtabmap PRIVATE pirfnav pirfnav_eval pirfnav_port_file)
+target_compile_definitions(test_e2e_rtabmap PRIVATE
+  PIRFNAV_DEFAULT_DATA_DIR="${PIRFNAV_DATA_DIR}")
+target_compile_options(test_e2e_rtabmap PRIVATE ${PIRFNAV_WARNINGS})
+add_test(NAME e2e.rtabmap_samples COMMAND test_e2e_rtabmap)
+set_tests_properties(e2e.rtabmap_samples PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
