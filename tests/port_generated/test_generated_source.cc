@@ -1,0 +1,441 @@
+// Tests of the generated sequence: determinism, option checks, indexing,
+// ground truth, and - with OpenCV's SIFT, which the pipeline will use - that
+// the world really is trackable and that revisits are recognisable.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "pirfnav/port/generated_source.h"
+
+// Counts heap allocations so a test can assert that Next() makes none.
+// GCC's -Wmismatched-new-delete cannot tell that these replacements pair
+// malloc with free on purpose.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+using pirfnav::GeneratedSegment;
+using pirfnav::GeneratedSequenceOptions;
+using pirfnav::GeneratedSource;
+using pirfnav::Result;
+using pirfnav::StatusCode;
+
+std::vector<std::uint8_t> Render(const GeneratedSource& src, int index) {
+  const GeneratedSequenceOptions& o = src.options();
+  std::vector<std::uint8_t> pixels(static_cast<std::size_t>(o.width) * o.height);
+  const pirfnav::GrayImageSpan span{pixels.data(), o.width, o.height, o.width};
+  const pirfnav::Status s = src.RenderTo(index, span);
+  REQUIRE_MESSAGE(s.ok(), s.message());
+  return pixels;
+}
+
+double MeanAbsDiff(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+  REQUIRE(a.size() == b.size());
+  double sum = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) sum += std::abs(int{a[i]} - int{b[i]});
+  return sum / static_cast<double>(a.size());
+}
+
+struct Features {
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+};
+
+Features Sift(std::vector<std::uint8_t>& pixels, const GeneratedSequenceOptions& o) {
+  static cv::Ptr<cv::SIFT> sift = cv::SIFT::create();  // default parameters
+  const cv::Mat image(o.height, o.width, CV_8UC1, pixels.data());
+  Features f;
+  sift->detectAndCompute(image, cv::noArray(), f.keypoints, f.descriptors);
+  return f;
+}
+
+struct Match {
+  cv::Point2f from, to;
+};
+
+// Lowe's ratio test (0.8) on brute-force 2-NN matches.
+std::vector<Match> RatioMatches(const Features& a, const Features& b) {
+  std::vector<Match> out;
+  if (a.descriptors.empty() || b.descriptors.rows < 2) return out;
+  cv::BFMatcher matcher(cv::NORM_L2);
+  std::vector<std::vector<cv::DMatch>> knn;
+  matcher.knnMatch(a.descriptors, b.descriptors, knn, 2);
+  for (const auto& m : knn) {
+    if (m.size() == 2 && m[0].distance < 0.8f * m[1].distance) {
+      out.push_back({a.keypoints[m[0].queryIdx].pt, b.keypoints[m[0].trainIdx].pt});
+    }
+  }
+  return out;
+}
+
+// Matches whose displacement agrees with the known camera motion.
+int Consistent(const std::vector<Match>& matches, double dx, double dy, double tol) {
+  int n = 0;
+  for (const Match& m : matches) {
+    const double ex = m.to.x - m.from.x - dx, ey = m.to.y - m.from.y - dy;
+    if (ex * ex + ey * ey <= tol * tol) ++n;
+  }
+  return n;
+}
+
+TEST_CASE("option validation names the offending field") {
+  struct Case {
+    const char* field;
+    void (*mutate)(GeneratedSequenceOptions&);
+  };
+  const Case cases[] = {
+      {"width", [](GeneratedSequenceOptions& o) { o.width = 8; }},
+      {"height", [](GeneratedSequenceOptions& o) { o.height = 100000; }},
+      {"step_px", [](GeneratedSequenceOptions& o) { o.step_px = 0; }},
+      {"frames_per_lap", [](GeneratedSequenceOptions& o) { o.frames_per_lap = 0; }},
+      // Route (9 x 64 px) shorter than the 640 px frame.
+      {"frames_per_lap", [](GeneratedSequenceOptions& o) { o.frames_per_lap = 9; }},
+      {"laps", [](GeneratedSequenceOptions& o) { o.laps = 0; }},
+      {"laps", [](GeneratedSequenceOptions& o) { o.laps = 1 << 30; }},
+      {"new_territory_frames", [](GeneratedSequenceOptions& o) { o.new_territory_frames = -1; }},
+      {"revisit_offset_px", [](GeneratedSequenceOptions& o) { o.revisit_offset_px = 9.0f; }},
+      {"revisit_gain", [](GeneratedSequenceOptions& o) { o.revisit_gain = -0.1f; }},
+      {"revisit_noise", [](GeneratedSequenceOptions& o) { o.revisit_noise = 100; }},
+  };
+  for (const Case& c : cases) {
+    GeneratedSequenceOptions o;
+    c.mutate(o);
+    GeneratedSource src;
+    const pirfnav::Status s = src.Open(o);
+    CAPTURE(c.field);
+    CAPTURE(s.message());
+    CHECK(s.code() == StatusCode::kInvalidArgument);
+    CHECK(std::strstr(s.message(), c.field) != nullptr);
+    CHECK_FALSE(src.is_open());
+  }
+}
+
+TEST_CASE("calls before Open fail cleanly") {
+  GeneratedSource src;
+  pirfnav::Frame frame;
+  CHECK(src.Next(&frame).code() == StatusCode::kFailedPrecondition);
+  CHECK(src.size() == 0);
+  CHECK(src.Info(0).status().code() == StatusCode::kFailedPrecondition);
+  CHECK(src.WriteGroundTruthCsv(stdout, 24.0).code() == StatusCode::kFailedPrecondition);
+}
+
+TEST_CASE("frame count and indices and names") {
+  GeneratedSequenceOptions o;
+  o.frames_per_lap = 60;
+  o.laps = 3;
+  o.new_territory_frames = 7;
+  GeneratedSource src;
+  REQUIRE(src.Open(o).ok());
+  CHECK(src.size() == 3 * 60 + 7);
+  pirfnav::Frame frame;
+  for (int i = 0; i < src.size(); ++i) {
+    const pirfnav::Status s = src.Next(&frame);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    CHECK(frame.index == i);
+    CHECK(frame.image.width == 640);
+    CHECK(frame.image.height == 480);
+    CHECK(frame.image.stride == 640);
+    char expected[32];
+    std::snprintf(expected, sizeof(expected), "generated/%06d", i);
+    CHECK(std::string(frame.name) == expected);
+  }
+  CHECK(src.Next(&frame).code() == StatusCode::kOutOfRange);
+
+  // Segments: [0,60) lap 1, [60,67) detour, [67,127) lap 2, [127,187) lap 3.
+  CHECK(src.Info(59).value().segment == GeneratedSegment::kFirstLap);
+  CHECK(src.Info(60).value().segment == GeneratedSegment::kNewTerritory);
+  CHECK(src.Info(66).value().place == 6);
+  CHECK(src.Info(67).value().segment == GeneratedSegment::kRevisit);
+  CHECK(src.Info(67).value().lap == 2);
+  CHECK(src.Info(67).value().place == 0);
+  CHECK(src.Info(127 + 5).value().lap == 3);
+  CHECK(src.Info(127 + 5).value().place == 5);
+  CHECK(src.Info(187).status().code() == StatusCode::kInvalidArgument);
+
+  REQUIRE(src.Seek(185).ok());
+  REQUIRE(src.Next(&frame).ok());
+  CHECK(frame.index == 185);
+  CHECK(src.Seek(188).code() == StatusCode::kInvalidArgument);
+}
+
+TEST_CASE("same seed gives identical frames and another seed different ones") {
+  GeneratedSequenceOptions o;
+  GeneratedSource a, b, c;
+  REQUIRE(a.Open(o).ok());
+  REQUIRE(b.Open(o).ok());
+  o.seed = 2;
+  REQUIRE(c.Open(o).ok());
+  for (int index : {0, 37, 119, 120, 125, 130, 200, 249}) {
+    CAPTURE(index);
+    const auto fa = Render(a, index);
+    CHECK(fa == Render(b, index));
+    CHECK(MeanAbsDiff(fa, Render(c, index)) > 20.0);
+  }
+  // Next() and RenderTo() agree.
+  pirfnav::Frame frame;
+  REQUIRE(a.Seek(200).ok());
+  REQUIRE(a.Next(&frame).ok());
+  CHECK(std::memcmp(frame.image.data, Render(b, 200).data(), 640 * 480) == 0);
+}
+
+TEST_CASE("the closed route is seamless: the last lap-1 frame continues into lap 2") {
+  GeneratedSequenceOptions o;
+  o.revisit_offset_px = 0;
+  o.revisit_gain = 0;
+  o.revisit_noise = 0;
+  GeneratedSource src;
+  REQUIRE(src.Open(o).ok());
+  const int f = o.frames_per_lap, first_revisit = f + o.new_territory_frames;
+  // Without perturbation a revisit is pixel-identical to its lap-1 frame...
+  CHECK(Render(src, first_revisit + 17) == Render(src, 17));
+  // ...and lap-2 frame 0 is lap-1's last frame shifted by one step.
+  const auto last = Render(src, f - 1), next = Render(src, first_revisit);
+  for (int y = 0; y < o.height; y += 7) {
+    REQUIRE(std::memcmp(&last[y * 640 + o.step_px], &next[y * 640], 640 - o.step_px) == 0);
+  }
+}
+
+TEST_CASE("ground truth: revisits refer to the lap-1 frames near them and nothing else does") {
+  GeneratedSequenceOptions o;
+  o.laps = 3;
+  GeneratedSource src;
+  REQUIRE(src.Open(o).ok());
+  const int f = o.frames_per_lap, n = o.new_territory_frames;
+  const double tol = src.default_tolerance_px();
+  CHECK(tol == 128.0);
+  int refs[64];
+  for (int q = 0; q < f + n; ++q) {
+    CAPTURE(q);
+    Result<int> count = src.References(q, tol, refs, 64);
+    REQUIRE(count.ok());
+    if (q < f - 2 || q >= f) {
+      CHECK(count.value() == 0);  // new places, and the detour
+    } else {
+      // Lap 1 closes: its last two frames are within two steps of frame 0.
+      CHECK(count.value() == q - (f - 3));
+      CHECK(refs[0] == 0);
+    }
+  }
+  for (int q = f + n; q < src.size(); ++q) {
+    const int k = (q - f - n) % f;
+    CAPTURE(q);
+    Result<int> count = src.References(q, tol, refs, 64);
+    REQUIRE(count.ok());
+    // Offsets are at most 2 px, so the frames 0 and +-1 steps away are
+    // always within 128 px and +-3 steps never are.
+    REQUIRE(count.value() >= 3);
+    REQUIRE(count.value() <= 5);
+    bool has_k = false;
+    for (int i = 0; i < count.value(); ++i) {
+      int d = refs[i] - k;
+      if (d > f / 2) d -= f;
+      if (d < -f / 2) d += f;
+      CHECK(d >= -2);
+      CHECK(d <= 2);
+      has_k = has_k || refs[i] == k;
+    }
+    CHECK(has_k);
+  }
+  // Near the lap start references wrap round the closed route.
+  Result<int> wrap = src.References(f + n, tol, refs, 64);
+  REQUIRE(wrap.ok());
+  bool has_last = false;
+  for (int i = 0; i < wrap.value(); ++i) has_last = has_last || refs[i] == f - 1;
+  CHECK(has_last);
+  // snprintf-style: the full count even when the array is short.
+  Result<int> full = src.References(f + n + 50, tol, refs, 0);
+  Result<int> one = src.References(f + n + 50, tol, refs, 1);
+  CHECK(full.value() == one.value());
+  CHECK(src.References(f + n, -1.0, refs, 64).status().code() == StatusCode::kInvalidArgument);
+
+  // The CSV lists exactly those pairs, after a header of '#' lines.
+  std::FILE* file = std::tmpfile();
+  REQUIRE(file != nullptr);
+  REQUIRE(src.WriteGroundTruthCsv(file, tol).ok());
+  std::rewind(file);
+  char line[512];
+  int pairs = 0, header = 0, expected = 0;
+  bool saw_generated = false;
+  while (std::fgets(line, sizeof(line), file)) {
+    if (line[0] == '#') {
+      REQUIRE(pairs == 0);  // header first
+      ++header;
+      saw_generated = saw_generated || std::strstr(line, "GENERATED") != nullptr;
+      continue;
+    }
+    int q = -1, r = -1;
+    REQUIRE(std::sscanf(line, "%d,%d", &q, &r) == 2);
+    CHECK((q >= f + n || q >= f - 2));
+    CHECK(r >= 0);
+    CHECK(r < f);
+    ++pairs;
+  }
+  std::fclose(file);
+  for (int q = 0; q < src.size(); ++q) expected += src.References(q, tol, nullptr, 0).value();
+  CHECK(header > 0);
+  CHECK(saw_generated);
+  CHECK(pairs == expected);
+}
+
+TEST_CASE("revisits are close to the original but not identical") {
+  GeneratedSource src;
+  REQUIRE(src.Open(GeneratedSequenceOptions{}).ok());
+  const int f = 120, first_revisit = 130;
+  for (int k : {0, 30, 77, 119}) {
+    CAPTURE(k);
+    const auto original = Render(src, k);
+    const auto revisit = Render(src, first_revisit + k);
+    const auto far = Render(src, (k + f / 2) % f);
+    const double near_diff = MeanAbsDiff(original, revisit);
+    const double far_diff = MeanAbsDiff(original, far);
+    MESSAGE("k=", k, " mean |revisit - original| = ", near_diff,
+            ", |far - original| = ", far_diff);
+    CHECK(near_diff > 1.0);
+    CHECK(near_diff < 0.6 * far_diff);
+  }
+}
+
+TEST_CASE("the largest allowed perturbation and odd sizes stay inside the panorama") {
+  GeneratedSequenceOptions o;
+  o.width = 97;  // odd sizes, a route exactly one frame long, one-frame detour
+  o.height = 33;
+  o.step_px = 97;
+  o.frames_per_lap = 1;
+  o.new_territory_frames = 1;
+  o.laps = 40;
+  o.revisit_offset_px = 8.0f;
+  o.revisit_gain = 0.5f;
+  o.revisit_noise = 64;
+  GeneratedSource src;
+  const pirfnav::Status s = src.Open(o);
+  REQUIRE_MESSAGE(s.ok(), s.message());
+  pirfnav::Frame frame;
+  int frames = 0;
+  while (src.Next(&frame).ok()) ++frames;
+  CHECK(frames == 41);
+  int refs[4];
+  // The only lap-1 frame is within 8*sqrt(2) px of every revisit.
+  CHECK(src.References(2, 12.0, refs, 4).value() == 1);
+}
+
+TEST_CASE("many laps cost no memory and render anywhere") {
+  GeneratedSequenceOptions o;
+  GeneratedSource two, many;
+  REQUIRE(two.Open(o).ok());
+  o.laps = 800;  // ~96 000 frames
+  REQUIRE(many.Open(o).ok());
+  CHECK(many.memory_bytes() == two.memory_bytes());
+  CHECK(many.size() == 800 * 120 + 10);
+  MESSAGE("memory_bytes = ", many.memory_bytes(), " for ", many.size(), " frames");
+  CHECK(many.memory_bytes() < 8u * 1024 * 1024);
+  const int last = many.size() - 1;
+  CHECK(many.Info(last).value().lap == 800);
+  int refs[8];
+  Result<int> count = many.References(last, many.default_tolerance_px(), refs, 8);
+  REQUIRE(count.ok());
+  CHECK(count.value() >= 3);
+  (void)Render(many, last);
+}
+
+TEST_CASE("Next() does not allocate and is fast") {
+  GeneratedSource src;
+  GeneratedSequenceOptions o;
+  o.laps = 3;
+  REQUIRE(src.Open(o).ok());
+  pirfnav::Frame frame;
+  double clean_ms = 0, revisit_ms = 0;
+  const long before = g_allocations.load();
+  for (int i = 0; i < src.size(); ++i) {
+    if (!src.Next(&frame).ok()) break;
+    (i < 130 ? clean_ms : revisit_ms) += frame.decode_ms;
+  }
+  const long after = g_allocations.load();
+  CHECK(after == before);
+  CHECK(frame.index == src.size() - 1);
+  MESSAGE("render ms/frame: lap 1 + detour ", clean_ms / 130, ", revisits ",
+          revisit_ms / (src.size() - 130));
+}
+
+TEST_CASE("SIFT finds several hundred keypoints per frame") {
+  GeneratedSource src;
+  REQUIRE(src.Open(GeneratedSequenceOptions{}).ok());
+  int min_count = 1 << 30, max_count = 0;
+  long total = 0, frames = 0;
+  // Lap 1, detour and lap 2 frames.
+  for (int index : {0, 15, 40, 60, 90, 119, 120, 125, 129, 130, 170, 249}) {
+    auto pixels = Render(src, index);
+    const int count = static_cast<int>(Sift(pixels, src.options()).keypoints.size());
+    CAPTURE(index);
+    CHECK(count >= 200);
+    min_count = std::min(min_count, count);
+    max_count = std::max(max_count, count);
+    total += count;
+    ++frames;
+  }
+  MESSAGE("SIFT keypoints per 640x480 frame: min ", min_count, ", mean ", total / frames,
+          ", max ", max_count);
+}
+
+TEST_CASE("SIFT tracks features across 5 frames and recognises revisits") {
+  GeneratedSource src;
+  const GeneratedSequenceOptions o;
+  REQUIRE(src.Open(o).ok());
+  const int f = o.frames_per_lap, first_revisit = f + o.new_territory_frames;
+
+  // Tracking: frame k and k+4 (4 steps = 256 px apart, the span of a
+  // 5-frame PIRF window) share many features whose motion is the camera's.
+  for (int k : {10, 70}) {
+    auto a = Render(src, k);
+    auto b = Render(src, k + 4);
+    const auto matches = RatioMatches(Sift(a, o), Sift(b, o));
+    const int consistent = Consistent(matches, -4.0 * o.step_px, 0.0, 2.0);
+    MESSAGE("frame ", k, " -> ", k + 4, ": ", matches.size(), " ratio matches, ", consistent,
+            " consistent with the camera motion");
+    CHECK(consistent >= 150);
+  }
+
+  // Recognition: lap-2 frame k vs its lap-1 reference and a far lap-1 frame.
+  for (int k : {5, 33, 64, 100}) {
+    auto revisit = Render(src, first_revisit + k);
+    auto reference = Render(src, k);
+    auto far = Render(src, (k + f / 2) % f);  // half the route away: no shared pixel
+    const Features fr = Sift(revisit, o);
+    const auto near_matches = RatioMatches(fr, Sift(reference, o));
+    const auto far_matches = RatioMatches(fr, Sift(far, o));
+    const pirfnav::GeneratedFrameInfo info = src.Info(first_revisit + k).value();
+    const int consistent = Consistent(near_matches, info.x_px - k * o.step_px, info.y_px, 2.0);
+    MESSAGE("lap-2 frame ", k, ": ", near_matches.size(), " ratio matches with its lap-1 "
+            "reference (", consistent, " at the true offset), ", far_matches.size(),
+            " with a far lap-1 frame");
+    CHECK(consistent >= 150);
+    CHECK(near_matches.size() >= 5 * (far_matches.size() + 1));
+  }
+}
+
+}  // namespace
