@@ -103,6 +103,10 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
       return kExitOk;
     }
     if (!std::strcmp(a, "--quiet")) { o->quiet = true; continue; }
+    if (!std::strcmp(a, "--params-markdown")) {  // the README's table
+      PrintConfigFields(stdout, true);
+      return kExitOk;
+    }
     if (!std::strcmp(a, "--print-config")) { o->print_config = true; continue; }
     if (a[0] != '-' || a[1] != '-') {
       if (o->frames != nullptr) {

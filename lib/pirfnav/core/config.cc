@@ -156,7 +156,7 @@ void PrintConfigFields(std::FILE* out, bool markdown) {
     std::fprintf(out, "| `%s` | %s | %s | ", #name, stage,               \
                  TypeName(&defaults.name));                              \
     PrintValue(out, defaults.name);                                      \
-    std::fprintf(out, " | [%g, %g] | %s |\n", static_cast<double>(lo),   \
+    std::fprintf(out, " | [%.10g, %.10g] | %s |\n", static_cast<double>(lo),   \
                  static_cast<double>(hi), help);                         \
   } else {                                                               \
     std::fprintf(out, "  --%-26s %-6s default ", #name,                  \

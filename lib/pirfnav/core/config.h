@@ -77,7 +77,7 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   X(int, omega, 3, 0, 100, "decision",                                          \
     "step 2: neighbours on each side summed into beta (eq. 4.4)")               \
   X(double, gaussian_sigma, 2.0, 0.1, 100.0, "decision",                        \
-    "step 2: sigma of the Gaussian p_T over |i-k|")                             \
+    "step 2: sigma of the Gaussian p_T over the index distance i-k")                             \
   X(bool, gaussian_normalised, false, 0, 1, "decision",                         \
     "normalise p_T to sum 1 (false: peak 1, the scale tau2=3.1 assumes)")       \
   X(int, l_n, 7, 1, 1000, "decision",                                           \
