@@ -4,3 +4,5 @@ include(${doctest_DIR}/doctest.cmake)
 # Each area has its own test folder and CMakeLists (owned separately).
 add_subdirectory(port_file)
 add_subdirectory(port_generated)
+add_subdirectory(core)
+add_subdirectory(e2e)
