@@ -75,32 +75,35 @@ Result<MemoryBudget> PirfNav::Budget(const Config& config) {
 }
 
 Status PirfNav::Init(const Config& config) {
-  Result<MemoryBudget> budget = Budget(config);
-  PIRFNAV_TRY(budget.status());
-  config_ = config;
-  PIRFNAV_TRY(arena_.Allocate(budget.value().total));
-  budget_ = MemoryBudget{};
-  PIRFNAV_TRY(Carve(&arena_, &budget_));
-  budget_.total = budget.value().total;
-  Reset();
-  initialised_ = true;
-  return Status::Ok();
+  return InitInto(config, nullptr, 0);
 }
 
 Status PirfNav::Init(const Config& config, void* buffer, std::size_t bytes) {
+  if (buffer == nullptr) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "PirfNav::Init: external buffer is null");
+  }
+  return InitInto(config, buffer, bytes);
+}
+
+Status PirfNav::InitInto(const Config& config, void* buffer,
+                         std::size_t bytes) {
+  initialised_ = false;
   Result<MemoryBudget> budget = Budget(config);
   PIRFNAV_TRY(budget.status());
-  if (bytes < budget.value().total) {
+  const std::size_t needed = budget.value().total;
+  if (buffer != nullptr && bytes < needed) {
     return Status::Error(StatusCode::kResourceExhausted,
                          "buffer of %zu bytes is smaller than the %zu bytes "
                          "this config needs",
-                         bytes, budget.value().total);
+                         bytes, needed);
   }
   config_ = config;
-  PIRFNAV_TRY(arena_.Adopt(buffer, bytes));
+  PIRFNAV_TRY(buffer != nullptr ? arena_.Adopt(buffer, bytes)
+                                : arena_.Allocate(needed));
   budget_ = MemoryBudget{};
   PIRFNAV_TRY(Carve(&arena_, &budget_));
-  budget_.total = budget.value().total;
+  budget_.total = needed;
   Reset();
   initialised_ = true;
   return Status::Ok();

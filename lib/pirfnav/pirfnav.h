@@ -72,6 +72,8 @@ class PirfNav {
   int frames_processed() const { return frames_processed_; }
 
  private:
+  // buffer == nullptr: take one heap block.
+  Status InitInto(const Config& config, void* buffer, std::size_t bytes);
   Status Carve(Arena* arena, MemoryBudget* budget);
   // Bookkeeping every frame ends with (M_0 rebuild schedule, map sizes).
   void FinishFrame(FrameResult* result,
