@@ -7,3 +7,9 @@ target_compile_definitions(test_e2e_rtabmap PRIVATE
 target_compile_options(test_e2e_rtabmap PRIVATE ${PIRFNAV_WARNINGS})
 add_test(NAME e2e.rtabmap_samples COMMAND test_e2e_rtabmap)
 set_tests_properties(e2e.rtabmap_samples PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+add_executable(test_e2e_generated test_generated.cc)
+target_link_libraries(test_e2e_generated PRIVATE pirfnav pirfnav_eval pirfnav_port_generated)
+target_compile_options(test_e2e_generated PRIVATE ${PIRFNAV_WARNINGS})
+add_test(NAME e2e.generated COMMAND test_e2e_generated)
+set_tests_properties(e2e.generated PROPERTIES TIMEOUT 600)

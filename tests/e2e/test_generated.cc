@@ -1,0 +1,71 @@
+// End to end on the GENERATED sequence the main job falls back to: a
+// synthetic route, a detour never revisited, then a second lap. Guards the
+// whole pipeline on a machine without any dataset.
+#include <cstdio>
+#include <vector>
+
+#include "evaluation.h"
+#include "pirfnav/pipeline.h"
+#include "pirfnav/port/generated_source.h"
+
+namespace {
+
+// Measured at the defaults (x86-64): recall 0.99 and precision 0.96 at a
+// tolerance of 2 frames (the generated ground truth already spans +-2
+// places). The floors catch a broken stage, not a marginal frame.
+constexpr int kTolerance = 2;
+constexpr double kRecallFloor = 0.85;
+constexpr double kPrecisionFloor = 0.90;
+
+int Fail(const char* what) {
+  std::fprintf(stderr, "FAIL: %s\n", what);
+  return 1;
+}
+
+}  // namespace
+
+int main() {
+  pirfnav::GeneratedSource source;
+  pirfnav::Status s = source.Open(pirfnav::GeneratedSequenceOptions{});
+  if (!s.ok()) return Fail(s.message());
+  pirfnav::GroundTruth gt;
+  int refs[64];
+  for (int q = 0; q < source.size(); ++q) {
+    pirfnav::Result<int> n =
+        source.References(q, source.default_tolerance_px(), refs, 64);
+    if (!n.ok()) return Fail(n.status().message());
+    for (int k = 0; k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
+  }
+  pirfnav::SetFeatureThreads(1);
+  pirfnav::Pipeline pipeline;
+  s = pipeline.Init(pirfnav::Config{});
+  if (!s.ok()) return Fail(s.message());
+
+  std::vector<pirfnav::Outcome> outcomes;
+  int loops_in_lap2 = 0;
+  for (;;) {
+    pirfnav::Frame frame;
+    s = source.Next(&frame);
+    if (s.code() == pirfnav::StatusCode::kOutOfRange) break;
+    if (!s.ok()) return Fail(s.message());
+    pirfnav::FrameResult r;
+    s = pipeline.Process(frame.index, frame.image, &r);
+    if (!s.ok()) return Fail(s.message());
+    outcomes.push_back(pirfnav::ToOutcome(r));
+    const auto info = source.Info(frame.index);
+    if (info.ok() && info.value().segment == pirfnav::GeneratedSegment::kRevisit &&
+        r.decision == pirfnav::Decision::kLoopClosure) {
+      ++loops_in_lap2;
+    }
+  }
+  const pirfnav::Metrics m = pirfnav::Evaluate(outcomes, gt, kTolerance);
+  std::printf("generated: %zu frames, %d queries, TP %d, FP %d, precision "
+              "%.3f, recall %.3f (tolerance %d), %d closures in lap 2\n",
+              outcomes.size(), m.queries, m.true_positives, m.false_positives,
+              m.precision(), m.recall(), kTolerance, loops_in_lap2);
+  if (m.queries < 100) return Fail("generated ground truth has too few queries");
+  if (m.recall() < kRecallFloor) return Fail("recall below the floor");
+  if (m.precision() < kPrecisionFloor) return Fail("precision below the floor");
+  std::printf("PASS\n");
+  return 0;
+}
