@@ -13,3 +13,5 @@ target_link_libraries(test_e2e_generated PRIVATE pirfnav pirfnav_eval pirfnav_po
 target_compile_options(test_e2e_generated PRIVATE ${PIRFNAV_WARNINGS})
 add_test(NAME e2e.generated COMMAND test_e2e_generated)
 set_tests_properties(e2e.generated PROPERTIES TIMEOUT 600)
+
+add_test(NAME e2e.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:pirfnav-run>)
