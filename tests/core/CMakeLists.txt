@@ -1,0 +1,26 @@
+# Unit tests of the core (tests/core is owned by the core test engineer).
+#
+# test_core  : every core component with hand-computed expectations.
+# test_alloc : its own executable because it replaces the global allocation
+#              functions (operator new/delete and malloc & co) to count them.
+
+add_executable(test_core
+  test_main.cc
+  test_basics.cc
+  test_config.cc
+  test_search.cc
+  test_pirf.cc
+  test_map.cc
+  test_decision.cc
+  test_pipeline_runs.cc
+  test_evaluation.cc
+)
+target_link_libraries(test_core PRIVATE pirfnav_core pirfnav_eval doctest::doctest)
+target_compile_options(test_core PRIVATE ${PIRFNAV_WARNINGS})
+# The prefix makes `ctest -R core` select exactly these tests.
+doctest_discover_tests(test_core TEST_PREFIX "core.")
+
+add_executable(test_alloc test_alloc.cc)
+target_link_libraries(test_alloc PRIVATE pirfnav_core pirfnav_features doctest::doctest)
+target_compile_options(test_alloc PRIVATE ${PIRFNAV_WARNINGS})
+doctest_discover_tests(test_alloc TEST_PREFIX "alloc.")

@@ -1,0 +1,327 @@
+// Allocation accounting: the core's ProcessFrame must never touch the heap;
+// the OpenCV SIFT step does, and this test measures and names it.
+//
+// This executable replaces, for the whole process:
+//  - malloc, calloc, realloc, aligned_alloc, posix_memalign, memalign,
+//    valloc, pvalloc (forwarding to glibc's __libc_* entry points), so
+//    allocations by Eigen, libstdc++, OpenCV and glibc itself are counted;
+//  - every global operator new / delete (counted separately, then served
+//    by the counted malloc).
+// mallinfo2() (glibc >= 2.33) is a second, independent check: the bytes in
+// use (uordblks + hblkhd) must be unchanged across each core call.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <malloc.h>
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+#include <vector>
+
+#include "pirfnav/features/sift_extractor.h"
+#include "pirfnav/pirfnav.h"
+#include "test_util.h"
+
+// ------------------------------------------------------------------ counting
+
+namespace {
+std::atomic<long> g_mallocs{0};  // every malloc-family call
+std::atomic<long> g_news{0};     // every operator new / new[] call
+
+inline void CountMalloc() { g_mallocs.fetch_add(1, std::memory_order_relaxed); }
+inline void CountNew() { g_news.fetch_add(1, std::memory_order_relaxed); }
+}  // namespace
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void __libc_free(void*);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+
+void* malloc(std::size_t n) noexcept {
+  CountMalloc();
+  return __libc_malloc(n);
+}
+void free(void* p) noexcept { __libc_free(p); }
+void* calloc(std::size_t a, std::size_t b) noexcept {
+  CountMalloc();
+  return __libc_calloc(a, b);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  CountMalloc();
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t align, std::size_t n) noexcept {
+  CountMalloc();
+  return __libc_memalign(align, n);
+}
+void* aligned_alloc(std::size_t align, std::size_t n) noexcept {
+  CountMalloc();
+  return __libc_memalign(align, n);
+}
+int posix_memalign(void** out, std::size_t align, std::size_t n) noexcept {
+  CountMalloc();
+  if (align < sizeof(void*) || (align & (align - 1)) != 0) return EINVAL;
+  void* p = __libc_memalign(align, n);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void* valloc(std::size_t n) noexcept {
+  CountMalloc();
+  return __libc_memalign(4096, n);
+}
+void* pvalloc(std::size_t n) noexcept {
+  CountMalloc();
+  return __libc_memalign(4096, (n + 4095) & ~std::size_t{4095});
+}
+}  // extern "C"
+
+namespace {
+void* NewImpl(std::size_t n) {
+  CountNew();
+  void* p = std::malloc(n == 0 ? 1 : n);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+void* NewAligned(std::size_t n, std::align_val_t al) {
+  CountNew();
+  void* p = nullptr;
+  const std::size_t a = std::max(static_cast<std::size_t>(al), sizeof(void*));
+  if (posix_memalign(&p, a, n == 0 ? 1 : n) != 0) throw std::bad_alloc();
+  return p;
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return NewImpl(n); }
+void* operator new[](std::size_t n) { return NewImpl(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  try { return NewImpl(n); } catch (...) { return nullptr; }
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+  try { return NewImpl(n); } catch (...) { return nullptr; }
+}
+void* operator new(std::size_t n, std::align_val_t al) { return NewAligned(n, al); }
+void* operator new[](std::size_t n, std::align_val_t al) { return NewAligned(n, al); }
+void* operator new(std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
+  try { return NewAligned(n, al); } catch (...) { return nullptr; }
+}
+void* operator new[](std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
+  try { return NewAligned(n, al); } catch (...) { return nullptr; }
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+
+namespace pirfnav {
+namespace {
+
+struct Snapshot {
+  long mallocs, news;
+  std::size_t in_use;  // mallinfo2: arena bytes in use + mmapped bytes
+};
+Snapshot Take() {
+  const struct mallinfo2 mi = mallinfo2();
+  return {g_mallocs.load(std::memory_order_relaxed), g_news.load(std::memory_order_relaxed),
+          mi.uordblks + mi.hblkhd};
+}
+
+TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
+  const Snapshot a = Take();
+  void* p = std::malloc(100);
+  int* q = new int[10];
+  auto* d = new Descriptor;  // alignas(64): the aligned operator new
+  const Snapshot b = Take();
+  delete d;
+  delete[] q;
+  std::free(p);
+  const Snapshot c = Take();
+  // (No assertion between the snapshots: doctest itself may allocate.)
+  CHECK(b.mallocs - a.mallocs == 3);  // malloc + the two news' mallocs
+  CHECK(b.news - a.news == 2);
+  CHECK(b.in_use > a.in_use);
+  // Eigen's heap path is seen too (a dynamic matrix mallocs its storage).
+  const Snapshot e0 = Take();
+  {
+    Eigen::MatrixXf m(64, 64);
+    m.setZero();
+    CHECK(m(0, 0) == 0.f);
+  }
+  const Snapshot e1 = Take();
+  CHECK(e1.mallocs - e0.mallocs >= 1);
+  // Freed chunks may stay in glibc's per-thread cache, which mallinfo2
+  // still reports as in use, so only "not more than before the frees".
+  CHECK(c.in_use <= b.in_use);
+  CHECK(c.mallocs == b.mallocs);  // free is not an allocation
+}
+
+// ------------------------------------------------------------- the core
+
+// A cyclic route of 320 positions; each frame sees 360 world features, the
+// view shifting by 85 features a frame, so a feature is seen in 5 frames:
+// from frame 4 on, the window grows 3 -> 4 -> 5 (190 and 105 chains exceed
+// n_pirf_max = 100) and a frame's PIRFs are the 20 features [85p, 85p + 20)
+// of its position p. Lap 1 (frames 0..319) is new ground; lap 2 (frames
+// 320..999) revisits it. With the default config M_0 is rebuilt at frames
+// 300, 600, 900 (the first rebuild fills it to its 3000 capacity from 299
+// locations: 10 each + 10 extra) and the locations added after it (frames
+// 301..319) replace M_0 samples. Sequential matching of 360 x 360
+// descriptors runs full 160 x 256 search blocks.
+TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
+  const Config config;  // the defaults
+  REQUIRE(Validate(config).ok());
+  constexpr int kPositions = 320, kPerFrame = 360, kShift = 85;
+  constexpr int kPool = kPositions * kShift;  // 27200 world features
+  constexpr int kFrames = 1000;
+
+  std::vector<Descriptor> world(kPool);
+  for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
+  std::vector<Descriptor> frame(kPerFrame);
+
+  PirfNav nav;
+  const Snapshot before_init = Take();
+  REQUIRE(nav.Init(config).ok());
+  const Snapshot after_init = Take();
+  // Init takes exactly one block (the arena), sized by Budget().
+  CHECK(after_init.news - before_init.news == 1);
+  CHECK(after_init.in_use - before_init.in_use >= nav.budget().total);
+  MESSAGE("Init: " << nav.budget().total << " bytes in one block");
+
+  long allocating_calls = 0, total_mallocs = 0, total_news = 0;
+  long in_use_changes = 0;
+  int accepted = 0, rejected = 0, bad = 0;
+  std::uint64_t max_replacements = 0;
+  for (int t = 0; t < kFrames; ++t) {
+    const int pos = t % kPositions;
+    Rng noise(900000u + static_cast<std::uint64_t>(t));
+    for (int i = 0; i < kPerFrame; ++i) {
+      frame[i] = test::Observe(world[(pos * kShift + i) % kPool], 0.02f, &noise);
+    }
+    FrameResult r;
+    const Snapshot a = Take();
+    const Status s = nav.ProcessFrame(t, frame.data(), kPerFrame, &r);
+    const Snapshot b = Take();
+    REQUIRE(s.ok());
+    const long m = b.mallocs - a.mallocs, n = b.news - a.news;
+    if (m != 0 || n != 0) ++allocating_calls;
+    total_mallocs += m;
+    total_news += n;
+    if (b.in_use != a.in_use) ++in_use_changes;
+    if (r.decision == Decision::kLoopClosure) ++accepted;
+    if (r.decision == Decision::kNewPlace && r.reason != Reason::kNoCandidates) ++rejected;
+    if (r.decision == Decision::kBadImage) ++bad;
+    max_replacements = std::max(max_replacements, nav.virtual_location().replacements());
+  }
+  MESSAGE("frames " << kFrames << ": accepted " << accepted << ", rejected " << rejected
+                    << ", bad " << bad << ", locations " << nav.map().size()
+                    << ", M_0 rebuilds " << nav.virtual_location().rebuilds()
+                    << ", M_0 replacements " << max_replacements);
+  // The scenario exercised what it claims.
+  CHECK(accepted > 0);
+  CHECK(rejected > 0);
+  CHECK(bad >= 1);  // frame 0
+  CHECK(nav.virtual_location().rebuilds() == 3);  // frames 300, 600, 900
+  CHECK(max_replacements > 0);
+  CHECK(nav.virtual_location().size() == config.virtual_capacity);
+  // The claim.
+  CHECK(allocating_calls == 0);
+  CHECK(total_mallocs == 0);
+  CHECK(total_news == 0);
+  CHECK(in_use_changes == 0);
+}
+
+// --------------------------------------------------------- the SIFT edge
+
+// A 320x240 textured scene (smooth blobs plus a checker of varying cell
+// size) panned by 2 pixels a frame.
+void RenderScene(int frame, std::vector<std::uint8_t>* pixels) {
+  const int w = 320, h = 240;
+  pixels->resize(static_cast<std::size_t>(w) * h);
+  const int dx = 2 * frame;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const double u = x + dx, v = y;
+      double value = 128.0 + 50.0 * std::sin(u * 0.07) * std::cos(v * 0.05) +
+                     30.0 * std::sin(u * 0.013 + v * 0.021);
+      const int cell = 8 + static_cast<int>(u / 64.0) % 4 * 4;
+      if ((static_cast<int>(u) / cell + y / cell) % 2 == 0) value += 35.0;
+      (*pixels)[static_cast<std::size_t>(y) * w + x] =
+          static_cast<std::uint8_t>(std::clamp(value, 0.0, 255.0));
+    }
+  }
+}
+
+TEST_CASE("OpenCV SIFT step (NOT allocation-free): allocations per frame are "
+          "bounded and memory returns to baseline") {
+  // The feature step is the library's OpenCV edge; OpenCV allocates inside
+  // detectAndCompute (pyramids, keypoint lists). This is measured and
+  // documented here; only the core after it is allocation-free.
+  const Config config;
+  SiftExtractor sift;
+  REQUIRE(sift.Init(config).ok());
+  std::vector<Descriptor> out(static_cast<std::size_t>(config.max_keypoints));
+  std::vector<std::uint8_t> pixels;
+  constexpr int kFrames = 50, kWarmup = 5;
+  std::vector<long> mallocs, news;
+  std::vector<std::size_t> in_use_after;
+  std::vector<int> keypoints;
+  for (int t = 0; t < kFrames; ++t) {
+    RenderScene(t, &pixels);
+    const GrayImageView view{pixels.data(), 320, 240, 320};
+    const Snapshot a = Take();
+    Result<int> n = sift.Extract(view, out.data());
+    const Snapshot b = Take();
+    REQUIRE(n.ok());
+    mallocs.push_back(b.mallocs - a.mallocs);
+    news.push_back(b.news - a.news);
+    in_use_after.push_back(b.in_use);
+    keypoints.push_back(n.value());
+  }
+  std::printf("SIFT 320x240, per frame: keypoints / malloc-family calls / operator new calls\n");
+  for (int t = 0; t < kFrames; ++t) {
+    std::printf("  frame %2d: %4d kp  %6ld mallocs  %5ld news  in use %zu B\n", t,
+                keypoints[t], mallocs[t], news[t], in_use_after[t]);
+  }
+  const long max_steady = *std::max_element(mallocs.begin() + kWarmup, mallocs.end());
+  const long min_steady = *std::min_element(mallocs.begin() + kWarmup, mallocs.end());
+  MESSAGE("SIFT allocations per frame after warm-up: " << min_steady << ".." << max_steady
+                                                       << " (first frame " << mallocs[0] << ")");
+  // The scene has texture: SIFT finds features on every frame.
+  for (int t = 0; t < kFrames; ++t) CHECK(keypoints[t] > 20);
+  // Bounded: the per-frame count does not grow with the frame index. It
+  // varies with the keypoints found, so allow 2x the smallest steady frame.
+  CHECK(max_steady <= 2 * min_steady + 100);
+  // Memory returns to baseline: after warm-up, bytes in use after each
+  // frame stay within 256 KiB of the level after the warm-up frames.
+  const std::size_t baseline = in_use_after[kWarmup - 1];
+  std::size_t worst = 0;
+  for (int t = kWarmup; t < kFrames; ++t) {
+    const std::size_t d = in_use_after[t] > baseline ? in_use_after[t] - baseline
+                                                     : baseline - in_use_after[t];
+    worst = std::max(worst, d);
+  }
+  MESSAGE("SIFT: largest drift of bytes in use from baseline: " << worst);
+  CHECK(worst < 256u * 1024u);
+  CHECK(in_use_after[kFrames - 1] <= baseline + 64u * 1024u);
+}
+
+}  // namespace
+}  // namespace pirfnav

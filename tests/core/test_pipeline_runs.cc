@@ -1,0 +1,312 @@
+// PirfNav end to end on synthetic descriptors: Init (heap and caller
+// buffer), argument checks, and the decision / reason / store outcome of
+// every kind of frame.
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <algorithm>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "pirfnav/pirfnav.h"
+#include "test_util.h"
+
+namespace pirfnav {
+namespace {
+
+TEST_CASE("Budget: hand-computed byte counts") {
+  // The capacities the arithmetic below uses (the thesis-sized defaults,
+  // with 1500 keypoints), pinned so the numbers do not follow tuning.
+  Config c;
+  c.max_keypoints = 1500;
+  c.window_max = 5;
+  c.max_locations = 4000;
+  c.max_stored_pirfs = 120000;
+  c.virtual_capacity = 3000;
+  c.max_pirfs_per_image = 150;
+  Result<MemoryBudget> b = PirfNav::Budget(c);
+  REQUIRE(b.ok());
+  // Every Take pads by 64 in the sizing pass.
+  // window: 5 WindowFrame (40 B) = 200 + 64; per slot (1500 features):
+  //   descriptors 768000 + 64, match_prev 6000 + 64, match_cos 6000 + 64,
+  //   chain_len 1500 + 64 = 781756; 264 + 5 * 781756 = 3909044.
+  CHECK(b.value().window == 3909044u);
+  // map: Location (12 B) x 4000 = 48000 + 64, group_begin 4001 x 4 = 16004
+  //   + 64, PIRFs 120000 x 512 = 61440000 + 64 -> 61504196, reported as
+  //   locations = 4000 x (12 + 4) + 4 = 64004 and pirf_store = the rest.
+  CHECK(b.value().locations == 64004u);
+  CHECK(b.value().pirf_store == 61504196u - 64004u);
+  // M_0: 3000 x 512 + 64, 3000 x 4 + 64, 3000 x 1 + 64 = 1551192.
+  CHECK(b.value().virtual_location == 1551192u);
+  // scratch: search (160 x 256 floats = 163840 + 64; 160 NearestTwo x 12 =
+  //   1920 + 64) = 165888; extractor candidates 1500 x 8 + 64 = 12064;
+  //   detector: matched bits 4000 x 3 x 8 + 64 = 96064, match_count 16064,
+  //   4 x (4000 doubles + 64) = 128256, its own search 165888 -> 406272;
+  //   M_t 150 x 512 + 64 = 76864. Total 661088.
+  CHECK(b.value().scratch == 661088u);
+  CHECK(b.value().total == 3909044u + 61504196u + 1551192u + 661088u);
+  CHECK(b.value().window + b.value().locations + b.value().pirf_store +
+            b.value().virtual_location + b.value().scratch ==
+        b.value().total);
+
+  Config bad;
+  bad.omega = -1;
+  Result<MemoryBudget> e = PirfNav::Budget(bad);
+  CHECK(e.status().code() == StatusCode::kInvalidArgument);
+}
+
+TEST_CASE("Init with a caller buffer of exactly Budget().total bytes, one less fails") {
+  const Config c;
+  Result<MemoryBudget> b = PirfNav::Budget(c);
+  REQUIRE(b.ok());
+  const std::size_t total = b.value().total;
+  // Over-allocate so we can hand in a deliberately misaligned start.
+  std::vector<unsigned char> storage(total + 64);
+  for (std::size_t offset : {std::size_t{0}, std::size_t{1}, std::size_t{37}}) {
+    CAPTURE(offset);
+    PirfNav nav;
+    const Status s = nav.Init(c, storage.data() + offset, total);
+    REQUIRE(s.ok());
+    CHECK(nav.budget().total == total);
+    // It works: a frame goes through.
+    FrameResult r;
+    const Descriptor d = test::Axis(0);
+    CHECK(nav.ProcessFrame(0, &d, 1, &r).ok());
+    CHECK(r.decision == Decision::kBadImage);
+  }
+  PirfNav nav;
+  const Status s = nav.Init(c, storage.data(), total - 1);
+  CHECK(s.code() == StatusCode::kResourceExhausted);
+  FrameResult r;
+  CHECK(nav.ProcessFrame(0, nullptr, 0, &r).code() == StatusCode::kFailedPrecondition);
+
+  Config bad;
+  bad.tau1 = -1.0;
+  PirfNav nav2;
+  const Status sb = nav2.Init(bad, storage.data(), total);
+  CHECK(sb.code() == StatusCode::kInvalidArgument);
+  CHECK(std::string(sb.message()).find("config.tau1") != std::string::npos);
+  PirfNav nav3;
+  CHECK(nav3.Init(c, nullptr, total).code() == StatusCode::kInvalidArgument);
+}
+
+TEST_CASE("ProcessFrame argument checks") {
+  Config c;
+  c.max_keypoints = 16;
+  c.max_locations = 8;
+  c.max_stored_pirfs = 1000;
+  PirfNav nav;
+  FrameResult r;
+  CHECK(nav.ProcessFrame(0, nullptr, 0, &r).code() == StatusCode::kFailedPrecondition);
+  REQUIRE(nav.Init(c).ok());
+  CHECK(nav.ProcessFrame(5, nullptr, 0, &r).ok());
+  CHECK(r.frame == 5);
+  CHECK(nav.ProcessFrame(5, nullptr, 0, &r).code() == StatusCode::kInvalidArgument);
+  CHECK(nav.ProcessFrame(4, nullptr, 0, &r).code() == StatusCode::kInvalidArgument);
+  CHECK(nav.ProcessFrame(6, nullptr, 1, &r).code() == StatusCode::kInvalidArgument);
+  const Descriptor d = test::Axis(0);
+  CHECK(nav.ProcessFrame(6, &d, -1, &r).code() == StatusCode::kInvalidArgument);
+  CHECK(nav.frames_processed() == 1);  // rejected calls are not frames
+  // More descriptors than max_keypoints: the extra ones are ignored.
+  std::vector<Descriptor> many(40);
+  for (int i = 0; i < 40; ++i) many[i] = test::Axis(i);
+  CHECK(nav.ProcessFrame(7, many.data(), 40, &r).ok());
+  CHECK(r.n_keypoints == 16);
+}
+
+// The synthetic route of test_util.h: 60 features per frame, shifted by 6
+// per frame (a feature is seen in 10 consecutive frames), a loop of 60
+// positions. Frame t of a lap sees features [6t, 6t + 60) mod 360.
+//  - frame 0: all chains have length 1 -> bad image.
+//  - frame 1: 54 chains of 2 -> w shrinks to 2: 54 PIRFs.
+//  - frame >= 2: 48 chains of >= 3 at w = 3 (in [10, 100]).
+//  - frames 1..11: no location is older than E = 10 frames -> no candidates.
+//  - lap 2 (frames 60..119) revisits lap 1.
+struct RunLog {
+  std::vector<FrameResult> results;
+  std::vector<int> n_locations;
+};
+
+Config RouteConfig() {
+  Config c;
+  c.max_keypoints = 256;
+  c.max_locations = 500;
+  c.max_stored_pirfs = 30000;
+  return c;
+}
+
+RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0) {
+  test::Route route;
+  RunLog log;
+  std::vector<Descriptor> d(route.per_frame);
+  for (int t = first_frame; t < first_frame + frames; ++t) {
+    route.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
+    FrameResult r;
+    REQUIRE(nav->ProcessFrame(t, d.data(), route.per_frame, &r).ok());
+    log.results.push_back(r);
+    log.n_locations.push_back(nav->map().size());
+  }
+  return log;
+}
+
+TEST_CASE("PirfNav run: bad image, no candidates, rejections added, revisits accepted") {
+  PirfNav nav;
+  REQUIRE(nav.Init(RouteConfig()).ok());
+  const RunLog log = RunRoute(&nav, 120);
+  const auto& r = log.results;
+
+  // Frame 0: the first frame is always a bad image; nothing stored.
+  CHECK(r[0].decision == Decision::kBadImage);
+  CHECK(r[0].reason == Reason::kNotEnoughPirfs);
+  CHECK(r[0].store == StoreOutcome::kNotStored);
+  CHECK(r[0].n_pirf == 0);
+  CHECK(r[0].window == 2);
+  CHECK(r[0].n_locations == 0);
+  CHECK_FALSE(r[0].has_score);
+
+  // Frame 1: 54 sequential matches, 54 PIRFs at w = 2.
+  CHECK(r[1].n_sequential_matches == 54);
+  CHECK(r[1].window == 2);
+  CHECK(r[1].n_pirf == 54);
+  // Frame 2 on: w = 3, 48 PIRFs.
+  CHECK(r[2].window == 3);
+  CHECK(r[2].n_pirf == 48);
+
+  // Frames 1..11: new places with no candidates, each added.
+  for (int t = 1; t <= 11; ++t) {
+    CAPTURE(t);
+    CHECK(r[t].decision == Decision::kNewPlace);
+    CHECK(r[t].reason == Reason::kNoCandidates);
+    CHECK(r[t].store == StoreOutcome::kAdded);
+    CHECK(r[t].n_locations == t);
+    CHECK(r[t].n_candidates == 0);
+  }
+  // Frame 12: location 0 (frame 1) is 11 > 10 frames old: one candidate.
+  CHECK(r[12].n_candidates == 1);
+
+  // Lap 1 before the loop closes (frames 12..45 share no feature with any
+  // candidate): every ratio test fails on unrelated random directions, so
+  // s_i = s_0 = 0 and M_0 wins the tie. Rejected, added, the map grows.
+  for (int t = 12; t <= 45; ++t) {
+    CAPTURE(t);
+    CHECK(r[t].decision == Decision::kNewPlace);
+    CHECK(r[t].reason == Reason::kVirtualWon);
+    CHECK(r[t].best_step1_score == 0.0);
+    CHECK(r[t].store == StoreOutcome::kAdded);
+    CHECK(r[t].n_locations == t);
+    CHECK(r[t].has_score);
+  }
+
+  // From here on every frame revisits: lap 1 closes on its own start
+  // (position 54 sees features [324, 384) mod 360, which frame 1 saw), then
+  // lap 2 replays it. An accepted frame discards M_t (the map stops
+  // growing) and reports a location that shares PIRF features with it:
+  // PIRFs of position p are features [6p, 6p + 48), so overlap means a
+  // cyclic position distance < 8.
+  int accepted = 0;
+  for (int t = 46; t < 120; ++t) {
+    CAPTURE(t);
+    if (r[t].decision != Decision::kLoopClosure) {
+      CHECK(t < 60);  // only possible before the map has the whole loop
+      CHECK(r[t].store == StoreOutcome::kAdded);
+      CHECK(log.n_locations[t] == log.n_locations[t - 1] + 1);
+      continue;
+    }
+    ++accepted;
+    CHECK(r[t].reason == Reason::kAccepted);
+    CHECK(r[t].store == StoreOutcome::kDiscarded);
+    CHECK(log.n_locations[t] == log.n_locations[t - 1]);
+    CHECK(nav.map().location(r[t].matched_location).source_frame == r[t].matched_frame);
+    const int d = std::abs(r[t].matched_frame - t % 60);
+    CHECK(std::min(d, 60 - d) < 8);
+    // Mid-lap 2, where the same position and both neighbours are stored,
+    // the match is exactly the lap-1 frame at the same position.
+    if (t >= 65 && t <= 105) CHECK(r[t].matched_frame == t - 60);
+  }
+  CHECK(accepted >= 60);  // all of lap 2 at least
+  CHECK(r[119].n_locations == r[59].n_locations);
+}
+
+TEST_CASE("PirfNav run: a full store still decides every frame") {
+  Config c = RouteConfig();
+  c.max_locations = 20;
+  PirfNav nav;
+  REQUIRE(nav.Init(c).ok());
+  const RunLog log = RunRoute(&nav, 120);
+  const auto& r = log.results;
+  for (int t = 1; t <= 20; ++t) CHECK(r[t].store == StoreOutcome::kAdded);
+  CHECK(log.n_locations[20] == 20);
+  int full = 0, accepted_while_full = 0;
+  for (int t = 21; t < 120; ++t) {
+    CAPTURE(t);
+    CHECK(r[t].n_locations == 20);  // never grows past capacity
+    CHECK(r[t].n_stored_pirfs == log.results[20].n_stored_pirfs);
+    if (r[t].decision == Decision::kLoopClosure) {
+      CHECK(r[t].store == StoreOutcome::kDiscarded);
+      ++accepted_while_full;
+    } else {
+      CHECK(r[t].decision == Decision::kNewPlace);
+      CHECK(r[t].store == StoreOutcome::kStoreFull);
+      CHECK(r[t].reason != Reason::kAccepted);
+      ++full;
+    }
+  }
+  CHECK(full > 0);
+  // Lap 2 positions 2..19 revisit stored locations: still recognised.
+  CHECK(accepted_while_full >= 10);
+  for (int t = 62; t < 80; ++t) CHECK(r[t].decision == Decision::kLoopClosure);
+
+  // PIRF store full instead of the location records: 54 + 48 + 48 = 150
+  // PIRFs after frames 1..3; max 160 refuses frame 4's 48.
+  Config p = RouteConfig();
+  p.max_stored_pirfs = 160;
+  PirfNav nav_p;
+  REQUIRE(nav_p.Init(p).ok());
+  const RunLog lp = RunRoute(&nav_p, 8);
+  CHECK(lp.results[3].store == StoreOutcome::kAdded);
+  CHECK(lp.results[3].n_stored_pirfs == 150u);
+  CHECK(lp.results[4].store == StoreOutcome::kStoreFull);
+  CHECK(lp.results[4].decision == Decision::kNewPlace);
+  CHECK(lp.results[4].reason == Reason::kNoCandidates);
+  CHECK(lp.results[4].n_stored_pirfs == 150u);
+  CHECK(lp.results[7].n_locations == 3);
+}
+
+TEST_CASE("PirfNav: identical runs are identical, Reset forgets everything") {
+  PirfNav a, b;
+  REQUIRE(a.Init(RouteConfig()).ok());
+  REQUIRE(b.Init(RouteConfig()).ok());
+  const RunLog la = RunRoute(&a, 90);
+  const RunLog lb = RunRoute(&b, 90);
+  int diffs = 0;
+  for (int t = 0; t < 90; ++t) {
+    const FrameResult& x = la.results[t];
+    const FrameResult& y = lb.results[t];
+    if (x.decision != y.decision || x.reason != y.reason || x.store != y.store ||
+        x.matched_frame != y.matched_frame || x.score != y.score ||
+        x.n_pirf != y.n_pirf) {
+      ++diffs;
+    }
+  }
+  CHECK(diffs == 0);
+
+  a.Reset();
+  CHECK(a.map().size() == 0);
+  CHECK(a.virtual_location().size() == 0);
+  CHECK(a.frames_processed() == 0);
+  CHECK(a.window().size() == 0);
+  // Frame indices may start over, and the run replays exactly.
+  const RunLog again = RunRoute(&a, 90);
+  int diffs2 = 0;
+  for (int t = 0; t < 90; ++t) {
+    if (again.results[t].decision != la.results[t].decision ||
+        again.results[t].score != la.results[t].score) {
+      ++diffs2;
+    }
+  }
+  CHECK(diffs2 == 0);
+}
+
+}  // namespace
+}  // namespace pirfnav
