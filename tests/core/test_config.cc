@@ -33,7 +33,7 @@ struct TempFile {
   ~TempFile() { std::remove(path.c_str()); }
 };
 
-TEST_CASE("Config defaults are the thesis's values") {
+TEST_CASE("Config defaults: the thesis values, theta from the project sweep") {
   const Config c;
   // Sequential-matching theta: the thesis uses 0.5 (4.2); the project's
   // default is 0.7, chosen from its own precision-recall sweep (commit
