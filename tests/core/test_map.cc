@@ -195,13 +195,7 @@ TEST_CASE("M_0: samples are distinct PIRFs of their model, small models give all
 // uniformly chosen old one"), not the slots this same model has just
 // appended. Capacity 7: model 1 appends 5; model 2 appends 2 (slots 5, 6)
 // and replaces 3 of slots 0..4. All 5 samples of model 2 must be present.
-TEST_CASE("M_0: filling up mid-model never overwrites this model's own new samples"
-          * doctest::skip()) {
-  // SKIPPED: library bug, VirtualLocation::AddModelSamples
-  // (lib/pirfnav/map/virtual_location.cc:55-62) draws the replaced slot from
-  // [0, capacity), and only excludes slots *replaced* by this model, not the
-  // slots it *appended* a moment earlier, so a sample can overwrite its own
-  // model's sample and M_0 ends up with fewer than 5 of the new model.
+TEST_CASE("M_0: filling up mid-model never overwrites this model's own new samples") {
   int failures = 0;
   for (std::uint64_t seed = 0; seed < 50; ++seed) {
     VRig r(7, 5, seed);

@@ -48,10 +48,13 @@ void VirtualLocation::AddModelSamples(int source_frame, const Descriptor* pirfs,
   for (int i = 0; i < k; ++i) {
     const Descriptor& sample = pirfs[picks_[i]];
     if (size_ < capacity_) {
+      // Remembered too: if M_0 fills up mid-model, the remaining samples
+      // must not overwrite the ones this model just appended.
+      replaced[n_replaced++] = size_;
       Put(size_++, source_frame, sample);
       continue;
     }
-    // Full: replace a slot not already replaced by this model's samples.
+    // Full: replace a slot not already taken by this model's samples.
     int slot;
     bool fresh;
     do {

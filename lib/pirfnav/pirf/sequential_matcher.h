@@ -17,8 +17,8 @@ struct SearchScratch {
 // Fills current.match_prev / match_cos / chain_len from previous (which may
 // be null: first frame, every chain has length 1). Returns the number of
 // features of `current` that matched. Several features may match the same
-// previous feature (the ratio test is not one-to-one; the thesis's Figure
-// 3.3 example has such a pair).
+// previous feature (the ratio test is not one-to-one), so chains can merge
+// going back in time; each feature of I_t still has exactly one chain.
 int MatchSequential(const WindowFrame* previous, WindowFrame* current,
                     int max_chain, float theta, float lone_second_angle,
                     SearchScratch* scratch);
