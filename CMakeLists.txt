@@ -11,6 +11,7 @@ endif()
 option(PIRFNAV_BUILD_TESTS "Build the doctest suite" ON)
 option(PIRFNAV_EIGEN_NO_MALLOC "Debug: build the core with EIGEN_RUNTIME_NO_MALLOC" OFF)
 option(PIRFNAV_NATIVE "Tune for this CPU (-march=native); off for portable and cross builds" OFF)
+option(PIRFNAV_WITH_V4L2 "V4L2 camera backend" ON)
 set(PIRFNAV_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder holding rtabmap-samples/ (used by the end-to-end test; skipped when absent)")
 

@@ -6,3 +6,6 @@ target_link_libraries(pirfnav_port INTERFACE pirfnav_core)
 
 add_subdirectory(file)
 add_subdirectory(generated)
+if(PIRFNAV_WITH_V4L2)
+  add_subdirectory(v4l2)
+endif()
