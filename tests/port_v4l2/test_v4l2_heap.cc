@@ -1,0 +1,270 @@
+// Heap use of the V4L2 backend after Start(): 1,000 frames from the fake
+// device per format, counting every operator new and every malloc-family
+// call made while Next() runs.
+//
+// Its own executable because it replaces the global allocation functions.
+// (Named "heap", not "alloc": CI's `ctest -R alloc` in the core-only
+// no-malloc build must not pick up this target's not-built placeholder.)
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+#include <turbojpeg.h>
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <vector>
+
+#include "fake_v4l2_device.h"
+#include "pirfnav/port/v4l2_source.h"
+
+// ---- counting allocation functions ---------------------------------------
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_news{0};
+std::atomic<long> g_mallocs{0};
+std::atomic<long> g_frees{0};
+}  // namespace
+
+// glibc's real allocator under its internal names, so malloc & co can be
+// replaced here and still allocate.
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t n, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
+void __libc_free(void* p);
+
+void* malloc(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_realloc(p, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_memalign(alignment, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  void* p = __libc_memalign(alignment, size);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void free(void* p) {
+  if (p != nullptr && g_counting.load(std::memory_order_relaxed)) ++g_frees;
+  __libc_free(p);
+}
+}  // extern "C"
+
+namespace {
+void* CountedNew(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_news;
+  return __libc_malloc(size == 0 ? 1 : size);
+}
+void* CountedNewAligned(std::size_t size, std::align_val_t alignment) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_news;
+  return __libc_memalign(static_cast<std::size_t>(alignment),
+                         size == 0 ? 1 : size);
+}
+}  // namespace
+
+// The tests themselves are built with exceptions; a failed test allocation
+// throws as the standard requires.
+void* operator new(std::size_t size) {
+  if (void* p = CountedNew(size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  return CountedNew(size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  return CountedNew(size);
+}
+void* operator new(std::size_t size, std::align_val_t a) {
+  if (void* p = CountedNewAligned(size, a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t a) {
+  return operator new(size, a);
+}
+void operator delete(void* p) noexcept { __libc_free(p); }
+void operator delete[](void* p) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  __libc_free(p);
+}
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+  __libc_free(p);
+}
+
+namespace {
+
+using pirfnav::Frame;
+using pirfnav::Status;
+using pirfnav::StatusCode;
+using pirfnav::V4l2PixelFormat;
+using pirfnav::V4l2Source;
+using pirfnav::V4l2SourceOptions;
+using pirfnav::testing::FakeV4l2Device;
+using pirfnav::testing::MakeRawFrame;
+
+constexpr int kFrames = 1000;
+
+struct Counts {
+  long news;
+  long mallocs;
+  long frees;
+};
+
+// Generator state: a few ready frames copied in turn (no allocation in the
+// generator itself); every 100th frame is reported one byte short, so the
+// error path runs too.
+struct Feed {
+  std::vector<std::vector<std::uint8_t>> frames;
+  bool short_every_100 = true;
+};
+
+std::uint32_t FeedFrame(void* context, std::uint8_t* data, std::size_t length,
+                        std::uint32_t sequence) {
+  const Feed& feed = *static_cast<const Feed*>(context);
+  const std::vector<std::uint8_t>& f = feed.frames[sequence % feed.frames.size()];
+  const std::size_t n = f.size() < length ? f.size() : length;
+  std::memcpy(data, f.data(), n);
+  const bool cut = feed.short_every_100 && sequence % 100 == 99;
+  return static_cast<std::uint32_t>(cut ? n - 1 : n);
+}
+
+// Streams kFrames frames with counting on, after an uncounted warm-up frame
+// (first-use work such as the libjpeg handle's lazy set-up).
+Counts Stream(FakeV4l2Device& dev, V4l2Source& source, int* ok, int* lost) {
+  Frame frame;
+  REQUIRE(source.Next(&frame).ok());
+  *ok = 0;
+  *lost = 0;
+  g_news = 0;
+  g_mallocs = 0;
+  g_frees = 0;
+  g_counting = true;
+  for (int i = 0; i < kFrames; ++i) {
+    const Status s = source.Next(&frame);
+    if (s.ok()) {
+      ++*ok;
+    } else if (s.code() == StatusCode::kDataLoss) {
+      ++*lost;
+    }
+  }
+  g_counting = false;
+  (void)dev;
+  return Counts{g_news.load(), g_mallocs.load(), g_frees.load()};
+}
+
+TEST_CASE("heap: the counters see operator new and malloc") {
+  // Guards against a vacuous zero (e.g. the replacements not linked in).
+  g_news = 0;
+  g_mallocs = 0;
+  g_counting = true;
+  auto* p = new std::vector<int>(100);
+  void* q = std::malloc(64);
+  g_counting = false;
+  std::free(q);
+  delete p;
+  CHECK(g_news >= 2);  // the vector object and its storage
+  CHECK(g_mallocs == 1);
+}
+
+TEST_CASE("heap: raw formats make no allocation in 1000 frames") {
+  for (V4l2PixelFormat format :
+       {V4l2PixelFormat::kGrey, V4l2PixelFormat::kYuyv,
+        V4l2PixelFormat::kNv12, V4l2PixelFormat::kYuv420}) {
+    CAPTURE(pirfnav::V4l2PixelFormatName(format));
+    FakeV4l2Device dev;
+    dev.logging = false;
+    V4l2SourceOptions options;
+    options.syscalls = &dev;
+    options.formats[0] = format;
+    options.format_count = 1;
+    V4l2Source source;
+    REQUIRE(source.Open(dev.path, options).ok());
+    REQUIRE(source.Start().ok());
+    Feed feed;
+    for (std::uint32_t s = 0; s < 3; ++s) {
+      feed.frames.push_back(MakeRawFrame(dev.format(), s));
+    }
+    dev.SetGenerator(FeedFrame, &feed);
+    int ok = 0, lost = 0;
+    const Counts c = Stream(dev, source, &ok, &lost);
+    CHECK(ok == kFrames - 10);
+    CHECK(lost == 10);
+    CHECK(c.news == 0);
+    CHECK(c.mallocs == 0);
+    CHECK(c.frees == 0);
+  }
+}
+
+TEST_CASE("heap: MJPEG makes no operator new and libjpeg frees what it takes") {
+  const int w = 640, h = 480;
+  Feed feed;
+  tjhandle tj = tjInitCompress();
+  REQUIRE(tj != nullptr);
+  for (int k = 0; k < 3; ++k) {
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const auto v = static_cast<std::uint8_t>((x + 2 * y + 40 * k) & 0xFF);
+        std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+        p[0] = p[1] = p[2] = v;
+      }
+    }
+    unsigned char* jpeg = nullptr;
+    unsigned long size = 0;
+    REQUIRE(tjCompress2(tj, rgb.data(), w, 3 * w, h, TJPF_RGB, &jpeg, &size,
+                        TJSAMP_422, 90, 0) == 0);
+    feed.frames.emplace_back(jpeg, jpeg + size);
+    tjFree(jpeg);
+  }
+  tjDestroy(tj);
+
+  FakeV4l2Device dev;
+  dev.logging = false;
+  V4l2SourceOptions options;
+  options.syscalls = &dev;
+  options.formats[0] = V4l2PixelFormat::kMjpeg;
+  options.format_count = 1;
+  V4l2Source source;
+  REQUIRE(source.Open(dev.path, options).ok());
+  REQUIRE(source.Start().ok());
+  dev.SetGenerator(FeedFrame, &feed);
+  int ok = 0, lost = 0;
+  const Counts c = Stream(dev, source, &ok, &lost);
+  CHECK(ok == kFrames - 10);
+  CHECK(lost == 10);  // cut JPEGs: decoded, found truncated, skipped
+  // Our code: nothing. libjpeg (inside tjDecompress2) mallocs its
+  // per-image pools and frees them before returning, so nothing is kept
+  // and memory stays flat; the count per frame is reported, not hidden.
+  CHECK(c.news == 0);
+  CHECK(c.mallocs == c.frees);
+  MESSAGE("libjpeg mallocs per MJPEG frame: "
+          << static_cast<double>(c.mallocs) / kFrames);
+  CHECK(c.mallocs <= 16L * kFrames);
+}
+
+}  // namespace
