@@ -291,7 +291,7 @@ int main(int argc, char** argv) {
       // Its own ground truth, from the camera poses.
       std::vector<int> refs(64);
       for (int q = 0; q < generated.size(); ++q) {
-        Result<int> n = generated.References(q, generated.default_tolerance_px(),
+        Result<int> n = generated.References(q, generated.half_view_tolerance_px(),
                                              refs.data(), static_cast<int>(refs.size()));
         for (int k = 0; n.ok() && k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
       }
@@ -299,7 +299,7 @@ int main(int argc, char** argv) {
     }
     if (o.write_generated_gt != nullptr) {
       std::FILE* f = std::fopen(o.write_generated_gt, "w");
-      if (f == nullptr || !generated.WriteGroundTruthCsv(f, generated.default_tolerance_px()).ok()) {
+      if (f == nullptr || !generated.WriteGroundTruthCsv(f, generated.half_view_tolerance_px()).ok()) {
         std::fprintf(stderr, "pirfnav-run: cannot write %s\n", o.write_generated_gt);
         if (f) std::fclose(f);
         return kExitRuntime;

@@ -10,12 +10,14 @@
 
 namespace {
 
-// Measured at the defaults (x86-64): recall 0.99 and precision 0.96 at a
-// tolerance of 2 frames (the generated ground truth already spans +-2
-// places). The floors catch a broken stage, not a marginal frame.
-constexpr int kTolerance = 2;
-constexpr double kRecallFloor = 0.85;
-constexpr double kPrecisionFloor = 0.90;
+// Ground truth: lap-1 frames whose view overlaps the query's by at least
+// half (GeneratedSource::half_view_tolerance_px), scored at tolerance 0.
+// Measured at the defaults (x86-64): precision 0.992 (one aliased frame of
+// the detour), recall 0.984. The floors catch a broken stage, not a
+// marginal frame.
+constexpr int kTolerance = 0;
+constexpr double kRecallFloor = 0.90;
+constexpr double kPrecisionFloor = 0.95;
 
 int Fail(const char* what) {
   std::fprintf(stderr, "FAIL: %s\n", what);
@@ -32,7 +34,7 @@ int main() {
   int refs[64];
   for (int q = 0; q < source.size(); ++q) {
     pirfnav::Result<int> n =
-        source.References(q, source.default_tolerance_px(), refs, 64);
+        source.References(q, source.half_view_tolerance_px(), refs, 64);
     if (!n.ok()) return Fail(n.status().message());
     for (int k = 0; k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
   }

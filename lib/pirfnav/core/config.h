@@ -72,7 +72,7 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "angle used as 'second nearest' for a model with a single PIRF")            \
   X(double, tau1, 3.0, 0.0, 1e6, "decision",                                    \
     "step 1: best score (or match count) must reach tau1")                      \
-  X(bool, tau1_on_matches, false, 0, 1, "decision",                             \
+  X(bool, tau1_on_matches, true, 0, 1, "decision",                             \
     "apply tau1 to the best model's matched-PIRF count instead of its score")   \
   X(int, omega, 3, 0, 100, "decision",                                          \
     "step 2: neighbours on each side summed into beta (eq. 4.4)")               \

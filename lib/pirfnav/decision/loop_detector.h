@@ -9,9 +9,11 @@
 //    do not count.
 //  - Step 1, ties: M_0 wins ties with the best location (no evidence of a
 //    loop is not a loop).
-//  - tau1: compared with the best location's score (the thesis's "maximum
-//    score exceeds the threshold"), or with its matched-PIRF count when
-//    tau1_on_matches is set (the thesis's stated purpose).
+//  - tau1: compared with the best location's matched-PIRF count (default,
+//    tau1_on_matches), the purpose the thesis gives it (4.4.3: "filter out
+//    images with very few matched PIRFs"); or with its score, as 4.3.2
+//    words it. The score grows with log N, so once the map holds ~20
+//    locations a single matched PIRF would clear tau1 = 3 as a score.
 //  - Step 2, p_T(i,k) = exp(-(i-k)^2 / 2 sigma^2), peak 1 (tau2 = 3.1 only
 //    makes sense at that scale); normalised to sum 1 when
 //    gaussian_normalised. Scores outside the candidate range count as 0.

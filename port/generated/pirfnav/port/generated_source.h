@@ -107,6 +107,11 @@ class GeneratedSource final : public FrameSource {
   // The tolerance used for the ground truth unless told otherwise: frames
   // within two steps share more than 95% of their pixels at the defaults.
   double default_tolerance_px() const { return 2.0 * options_.step_px; }
+  // "Same place" as an evaluation uses it: the two views share at least
+  // half of their pixels (camera positions within half a frame width).
+  // Looser than default_tolerance_px(): a detector that reports a frame
+  // three steps away has found the right place, not a false one.
+  double half_view_tolerance_px() const { return 0.5 * options_.width; }
 
   // Ground truth for one query: the lap-1 frames whose camera position is
   // within tolerance_px of the query's (Euclidean, along the closed loop),
