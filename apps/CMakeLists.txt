@@ -7,3 +7,9 @@ target_compile_options(pirfnav_eval PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXC
 add_executable(pirfnav-run pirfnav-run/main.cc)
 target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_eval pirfnav_port_file pirfnav_port_generated)
 target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+
+# Benchmark: per-stage times, step-1 scaling with the map, memory (see
+# apps/pirfnav-bench/main.cc). Uses valgrind's client requests when present.
+add_executable(pirfnav-bench pirfnav-bench/main.cc)
+target_link_libraries(pirfnav-bench PRIVATE pirfnav pirfnav_eval pirfnav_port_file pirfnav_port_generated)
+target_compile_options(pirfnav-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})

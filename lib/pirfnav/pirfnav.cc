@@ -118,6 +118,28 @@ void PirfNav::Reset() {
   frames_processed_ = 0;
 }
 
+Status PirfNav::AddLocation(int source_frame, const Descriptor* pirfs,
+                            int n_pirf) {
+  if (!initialised_) {
+    return Status::Error(StatusCode::kFailedPrecondition,
+                         "PirfNav::AddLocation called before Init");
+  }
+  if (source_frame <= last_frame_) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "location frame %d does not follow %d", source_frame,
+                         last_frame_);
+  }
+  if (pirfs == nullptr || n_pirf < 1 || n_pirf > config_.max_pirfs_per_image) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "location of %d PIRFs (allowed 1..%d)", n_pirf,
+                         config_.max_pirfs_per_image);
+  }
+  PIRFNAV_TRY(map_.Add(source_frame, pirfs, n_pirf));
+  virtual_.AddModelSamples(source_frame, pirfs, n_pirf);
+  last_frame_ = source_frame;
+  return Status::Ok();
+}
+
 Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                              int n, FrameResult* result) {
   if (!initialised_) {

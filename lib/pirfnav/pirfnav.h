@@ -58,6 +58,13 @@ class PirfNav {
   Status ProcessFrame(int frame_index, const Descriptor* descriptors, int n,
                       FrameResult* result);
 
+  // Adds a location to the map as if frame `source_frame` had been a new
+  // place (M_0 samples included): for loading a map built elsewhere or for
+  // benchmarking at a given map size. source_frame must exceed every frame
+  // seen so far, later ProcessFrame() indices must exceed it, and n_pirf is
+  // in [1, max_pirfs_per_image]. ResourceExhausted when the map is full.
+  Status AddLocation(int source_frame, const Descriptor* pirfs, int n_pirf);
+
   // Forgets everything learnt (map, M_0, window, PRNG reset to the seed);
   // keeps the memory.
   void Reset();
