@@ -332,6 +332,39 @@ int FakeV4l2Device::Ioctl(int fd, unsigned long request, void* arg) {
       Log("STREAMOFF");
       return 0;
     }
+    case VIDIOC_G_PARM:
+    case VIDIOC_S_PARM: {
+      const bool set = request == VIDIOC_S_PARM;
+      const char* what = set ? "S_PARM" : "G_PARM";
+      if (int r = Scripted(FakeOp::kParm, what)) return r;
+      if (int r = CheckFd(fd, what)) return r;
+      if (!has_frame_rate) {
+        Log(std::string(what) + " -> ENOTTY");
+        return -ENOTTY;
+      }
+      auto* parm = static_cast<v4l2_streamparm*>(arg);
+      if (parm->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
+      v4l2_fract& t = parm->parm.capture.timeperframe;
+      std::string entry = what;
+      if (set) {
+        // Appended piece by piece: GCC 12's -Wrestrict misfires on
+        // " " + std::to_string(...) here.
+        entry += ' ';
+        entry += std::to_string(t.numerator);
+        entry += '/';
+        entry += std::to_string(t.denominator);
+        if (t.numerator != 0 && t.denominator != 0) {
+          fps = std::clamp<std::uint32_t>(t.denominator / t.numerator, 1,
+                                          max_fps);
+        }
+      }
+      std::memset(&parm->parm, 0, sizeof(parm->parm));
+      parm->parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
+      t.numerator = 1;
+      t.denominator = fps;
+      Log(entry);
+      return 0;
+    }
     default:
       Log("ioctl ? -> ENOTTY");
       return -ENOTTY;

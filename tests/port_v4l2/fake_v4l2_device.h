@@ -33,7 +33,7 @@ namespace pirfnav::testing {
 
 enum class FakeOp {
   kOpen, kClose, kQueryCap, kSFmt, kReqBufs, kQueryBuf, kQBuf, kDQBuf,
-  kStreamOn, kStreamOff, kMmap, kMunmap, kPoll,
+  kStreamOn, kStreamOff, kMmap, kMunmap, kPoll, kParm,
 };
 
 struct FakeFrame {
@@ -76,6 +76,11 @@ class FakeV4l2Device final : public V4l2Syscalls {
   std::uint32_t line_padding = 0;  // extra bytes per line (raw formats)
   std::uint32_t mjpeg_sizeimage = 0;  // 0: width * height
   std::uint32_t field = V4L2_FIELD_NONE;
+  // Frame-rate control (VIDIOC_G_PARM / S_PARM); without it both are
+  // ENOTTY, as on drivers that have none.
+  bool has_frame_rate = true;
+  std::uint32_t fps = 30;      // current rate
+  std::uint32_t max_fps = 60;  // S_PARM clamps to [1, max_fps]
   std::uint32_t min_buffers = 2;
   std::uint32_t max_buffers = 8;
   bool logging = true;

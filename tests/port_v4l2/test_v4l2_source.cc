@@ -144,7 +144,7 @@ TEST_CASE("capture sequence: exact syscall order from Open to Stop") {
   CHECK(rig.source.streaming());
   CHECK(rig.source.buffer_count() == 4);
   CHECK(rig.dev.LogFrom(0) ==
-        "open, QUERYCAP, S_FMT GREY 640x480, REQBUFS 4, "
+        "open, QUERYCAP, S_FMT GREY 640x480, G_PARM, REQBUFS 4, "
         "QUERYBUF 0, mmap 0, QUERYBUF 1, mmap 1, QUERYBUF 2, mmap 2, "
         "QUERYBUF 3, mmap 3, QBUF 0, QBUF 1, QBUF 2, QBUF 3, STREAMON");
 
@@ -411,7 +411,8 @@ TEST_CASE("refused format: driver substitutes another so the next preference is 
   REQUIRE(rig.OpenAndStart().ok());
   CHECK(rig.source.format() == V4l2PixelFormat::kYuyv);
   CHECK(rig.dev.LogFrom(0).rfind(
-            "open, QUERYCAP, S_FMT GREY 640x480, S_FMT YUYV 640x480, REQBUFS 4",
+            "open, QUERYCAP, S_FMT GREY 640x480, S_FMT YUYV 640x480, G_PARM, "
+            "REQBUFS 4",
             0) == 0);
 }
 
@@ -423,7 +424,8 @@ TEST_CASE("refused format: EINVAL falls back to the next preference") {
   CHECK(rig.source.format() == V4l2PixelFormat::kNv12);
   CHECK(rig.dev.LogFrom(0).rfind(
             "open, QUERYCAP, S_FMT GREY 640x480 -> EINVAL, "
-            "S_FMT YUYV 640x480 -> EINVAL, S_FMT NV12 640x480, REQBUFS 4",
+            "S_FMT YUYV 640x480 -> EINVAL, S_FMT NV12 640x480, G_PARM, "
+            "REQBUFS 4",
             0) == 0);
   rig.PushRaw(7);
   Frame frame;
@@ -520,7 +522,7 @@ TEST_CASE("capabilities: open and QUERYCAP failures name the reason") {
     REQUIRE(rig.OpenAndStart().ok());
     CHECK(rig.dev.LogFrom(0).rfind(
               "open, QUERYCAP -> EINTR, QUERYCAP, S_FMT GREY 640x480, "
-              "REQBUFS -> EINTR, REQBUFS 4",
+              "G_PARM, REQBUFS -> EINTR, REQBUFS 4",
               0) == 0);
   }
 }
@@ -550,6 +552,40 @@ TEST_CASE("size: the driver's adjusted width and height are used") {
   step.PushRaw(4);
   REQUIRE(step.source.Next(&frame).ok());
   CheckPattern(frame, 320, 200, 4);
+}
+
+TEST_CASE("frame rate: asked for with S_PARM and reported when known") {
+  Rig rig;
+  REQUIRE(rig.Open().ok());
+  CHECK(rig.source.fps() == 30.0);  // G_PARM: the driver's own rate
+
+  Rig asked;
+  asked.options.fps = 15;
+  REQUIRE(asked.Open().ok());
+  CHECK(asked.dev.LogFrom(0) == "open, QUERYCAP, S_FMT GREY 640x480, S_PARM 1/15");
+  CHECK(asked.source.fps() == 15.0);
+
+  Rig clamped;  // the driver's answer is what counts
+  clamped.options.fps = 120;
+  REQUIRE(clamped.Open().ok());
+  CHECK(clamped.source.fps() == 60.0);
+
+  Rig none;  // no frame-rate control: not an error
+  none.dev.has_frame_rate = false;
+  none.options.fps = 15;
+  REQUIRE(none.OpenAndStart().ok());
+  CHECK(none.source.fps() == 0.0);
+
+  Rig failing;
+  failing.dev.FailNext(FakeOp::kParm, EIO);
+  const Status s = failing.Open();
+  CHECK(s.code() == StatusCode::kInternal);
+  CHECK(Contains(s.message(), "VIDIOC_G_PARM"));
+  CHECK_FALSE(failing.dev.is_open());
+
+  Rig bad;
+  bad.options.fps = -1;
+  CHECK(bad.Open().code() == StatusCode::kInvalidArgument);
 }
 
 TEST_CASE("buffers: the driver's buffer count is used and too few fail") {

@@ -125,6 +125,10 @@ Status V4l2Source::Open(const char* device, const V4l2SourceOptions& options) {
                          "%s: poll_timeout_ms %d outside [0, 3600000]", device,
                          options.poll_timeout_ms);
   }
+  if (options.fps < 0 || options.fps > 1000) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "%s: fps %d outside [0, 1000]", device, options.fps);
+  }
   if (options.format_count < 1 ||
       options.format_count > kV4l2PixelFormatCount) {
     return Status::Error(StatusCode::kInvalidArgument,
@@ -180,6 +184,7 @@ Status V4l2Source::OpenDevice() {
                          device_);
   }
   PIRFNAV_TRY(NegotiateFormat());
+  PIRFNAV_TRY(NegotiateFrameRate());
   if (format_ == V4l2PixelFormat::kMjpeg) PIRFNAV_TRY(decoder_.Init());
   state_ = State::kOpen;
   return Status::Ok();
@@ -274,6 +279,35 @@ Status V4l2Source::NegotiateFormat() {
   return Status::Error(StatusCode::kInvalidArgument,
                        "%s: driver accepts none of %s (it offered %s)", device_,
                        tried, offered);
+}
+
+Status V4l2Source::NegotiateFrameRate() {
+  // After S_FMT: the rates a driver offers depend on format and size.
+  v4l2_streamparm parm;
+  std::memset(&parm, 0, sizeof(parm));
+  parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  fps_ = 0.0;
+  int r;
+  if (options_.fps > 0) {
+    parm.parm.capture.timeperframe.numerator = 1;
+    parm.parm.capture.timeperframe.denominator =
+        static_cast<std::uint32_t>(options_.fps);
+    r = Ioctl(VIDIOC_S_PARM, &parm);
+  } else {
+    r = Ioctl(VIDIOC_G_PARM, &parm);
+  }
+  // ENOTTY / EINVAL: the driver has no frame-rate control; it runs at its
+  // own pace, which is fine for a camera.
+  if (r == -ENOTTY || r == -EINVAL) return Status::Ok();
+  if (r < 0) {
+    return ErrnoError(options_.fps > 0 ? "VIDIOC_S_PARM" : "VIDIOC_G_PARM",
+                      -r);
+  }
+  const v4l2_fract& t = parm.parm.capture.timeperframe;
+  if (t.numerator != 0 && t.denominator != 0) {
+    fps_ = static_cast<double>(t.denominator) / t.numerator;
+  }
+  return Status::Ok();
 }
 
 Status V4l2Source::Start() {

@@ -88,6 +88,10 @@ struct V4l2SourceOptions {
   int buffer_count = 4;
   // How long Next() waits for a frame, ms. [0, 3600000].
   int poll_timeout_ms = 1000;
+  // Frame rate asked for with VIDIOC_S_PARM after the format, [0, 1000];
+  // 0 leaves the driver's rate alone. A driver that cannot set a rate is
+  // not an error: fps() tells what it runs at.
+  int fps = 0;
   // Formats tried in this order; the first one the driver accepts as
   // asked wins. Restrict it to force a format.
   V4l2PixelFormat formats[kV4l2PixelFormatCount] = {
@@ -143,6 +147,9 @@ class V4l2Source final : public FrameSource {
   int height() const { return height_; }
   // Driver's bytesperline (0 for MJPEG: compressed).
   std::size_t bytes_per_line() const { return bytes_per_line_; }
+  // Frames per second the driver reports (VIDIOC_G_PARM/S_PARM), or 0 when
+  // it does not say. Valid after Open().
+  double fps() const { return fps_; }
   // Buffers the driver actually gave at Start().
   int buffer_count() const { return buffer_count_; }
   const char* device() const { return device_; }
@@ -161,6 +168,7 @@ class V4l2Source final : public FrameSource {
 
   Status OpenDevice();
   Status NegotiateFormat();
+  Status NegotiateFrameRate();
   Status StartStreaming();
   // Unmaps the buffers; with `release` also stream off and REQBUFS 0 (not
   // after the device is gone: those ioctls would only fail).
@@ -194,6 +202,7 @@ class V4l2Source final : public FrameSource {
   std::size_t bytes_per_line_ = 0;
   // Smallest bytesused a complete frame can have (raw formats).
   std::size_t frame_bytes_ = 0;
+  double fps_ = 0.0;
 
   MappedBuffer buffers_[kMaxBuffers];
   int buffer_count_ = 0;  // buffers the driver holds for us (REQBUFS)
