@@ -24,3 +24,4 @@ target_link_libraries(test_port_v4l2_heap PRIVATE
   pirfnav_fake_v4l2 doctest::doctest PkgConfig::TURBOJPEG)
 target_compile_options(test_port_v4l2_heap PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_port_v4l2_heap TEST_PREFIX "port_v4l2.")
+add_subdirectory(vivid)
