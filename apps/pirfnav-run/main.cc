@@ -182,8 +182,10 @@ void WriteSkippedRow(std::FILE* f, int frame, double decode_ms) {
                frame, decode_ms);
 }
 
-void PrintSummary(const std::vector<FrameResult>& results, int skipped,
+void PrintSummary(const std::vector<FrameResult>& results,
+                  const std::vector<int>& skipped_frames,
                   const GroundTruth* gt, int tolerance) {
+  const int skipped = static_cast<int>(skipped_frames.size());
   int loops = 0, bad = 0, new_places = 0, full = 0;
   int reasons[8] = {};
   std::vector<double> stage[7];
@@ -222,6 +224,12 @@ void PrintSummary(const std::vector<FrameResult>& results, int skipped,
 
   std::vector<Outcome> outcomes;
   for (const FrameResult& r : results) outcomes.push_back(ToOutcome(r));
+  // An unreadable query frame is a missed revisit, not a smaller test set.
+  for (int frame : skipped_frames) {
+    Outcome o;
+    o.frame = frame;
+    outcomes.push_back(o);
+  }
   const Metrics m = Evaluate(outcomes, *gt, tolerance);
   std::printf("ground truth (tolerance %d): %d queries, %d true positives, "
               "%d false positives\n",
@@ -337,13 +345,13 @@ int main(int argc, char** argv) {
 
   std::vector<FrameResult> results;
   results.reserve(source->size() > 0 ? static_cast<std::size_t>(source->size()) : 1024);
-  int skipped = 0;
+  std::vector<int> skipped;
   for (;;) {
     Frame frame;
     Status s = source->Next(&frame);
     if (s.code() == StatusCode::kOutOfRange) break;
     if (!s.ok()) {
-      ++skipped;
+      skipped.push_back(frame.index);
       std::fprintf(stderr, "pirfnav-run: skipping frame %d: %s\n", frame.index, s.message());
       if (out) WriteSkippedRow(out, frame.index, frame.decode_ms);
       continue;

@@ -20,9 +20,10 @@ class Pipeline {
   Status Init(const Config& config);
 
   // Extracts features and runs the core. A feature-step failure still
-  // yields a result (decision kBadImage, reason kFeatureError) and breaks
-  // the feature chains, so the next frame starts afresh; the Status says
-  // what went wrong.
+  // yields a result (decision kBadImage, reason kFeatureError): the core
+  // sees a frame without features, which (with skip_featureless_frames)
+  // stays out of the window like any blank view. The Status says what went
+  // wrong.
   Status Process(int frame_index, const GrayImageView& image,
                  FrameResult* result);
 
