@@ -4,8 +4,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "evaluation.h"
-#include "pirfnav/pipeline.h"
+#include "e2e_run.h"
 #include "pirfnav/port/generated_source.h"
 
 namespace {
@@ -38,28 +37,19 @@ int main() {
     if (!n.ok()) return Fail(n.status().message());
     for (int k = 0; k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
   }
-  pirfnav::SetFeatureThreads(1);
-  pirfnav::Pipeline pipeline;
-  s = pipeline.Init(pirfnav::Config{});
-  if (!s.ok()) return Fail(s.message());
-
   std::vector<pirfnav::Outcome> outcomes;
   int loops_in_lap2 = 0;
-  for (;;) {
-    pirfnav::Frame frame;
-    s = source.Next(&frame);
-    if (s.code() == pirfnav::StatusCode::kOutOfRange) break;
-    if (!s.ok()) return Fail(s.message());
-    pirfnav::FrameResult r;
-    s = pipeline.Process(frame.index, frame.image, &r);
-    if (!s.ok()) return Fail(s.message());
-    outcomes.push_back(pirfnav::ToOutcome(r));
-    const auto info = source.Info(frame.index);
-    if (info.ok() && info.value().segment == pirfnav::GeneratedSegment::kRevisit &&
-        r.decision == pirfnav::Decision::kLoopClosure) {
-      ++loops_in_lap2;
-    }
-  }
+  s = pirfnav::RunDefaultPipeline(
+      &source, &outcomes,
+      [&](const pirfnav::Frame& frame, const pirfnav::FrameResult& r) {
+        const auto info = source.Info(frame.index);
+        if (info.ok() &&
+            info.value().segment == pirfnav::GeneratedSegment::kRevisit &&
+            r.decision == pirfnav::Decision::kLoopClosure) {
+          ++loops_in_lap2;
+        }
+      });
+  if (!s.ok()) return Fail(s.message());
   const pirfnav::Metrics m = pirfnav::Evaluate(outcomes, gt, kTolerance);
   std::printf("generated: %zu frames, %d queries, TP %d, FP %d, precision "
               "%.3f, recall %.3f (tolerance %d), %d closures in lap 2\n",

@@ -13,8 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluation.h"
-#include "pirfnav/pipeline.h"
+#include "e2e_run.h"
 #include "pirfnav/port/file_source.h"
 
 namespace {
@@ -50,24 +49,12 @@ int main() {
   pirfnav::FileSource source;
   s = source.Open(frames.c_str(), pirfnav::FileSourceOptions{});
   if (!s.ok()) return Fail(s.message());
-  pirfnav::SetFeatureThreads(1);
-  pirfnav::Pipeline pipeline;
-  s = pipeline.Init(pirfnav::Config{});
-  if (!s.ok()) return Fail(s.message());
-
   std::vector<pirfnav::Outcome> outcomes;
-  int frames_seen = 0;
-  for (;;) {
-    pirfnav::Frame frame;
-    s = source.Next(&frame);
-    if (s.code() == pirfnav::StatusCode::kOutOfRange) break;
-    if (!s.ok()) return Fail(s.message());
-    pirfnav::FrameResult r;
-    s = pipeline.Process(frame.index, frame.image, &r);
-    if (!s.ok()) return Fail(s.message());
-    outcomes.push_back(pirfnav::ToOutcome(r));
-    ++frames_seen;
-  }
+  s = pirfnav::RunDefaultPipeline(
+      &source, &outcomes,
+      [](const pirfnav::Frame&, const pirfnav::FrameResult&) {});
+  if (!s.ok()) return Fail(s.message());
+  const int frames_seen = static_cast<int>(outcomes.size());
   const pirfnav::Metrics m = pirfnav::Evaluate(outcomes, gt, 0);
   std::printf("rtabmap-samples: %d frames, %d queries, TP %d, FP %d, "
               "precision %.3f, recall %.3f (floor %.2f)\n",

@@ -1,0 +1,32 @@
+// The loop both end-to-end tests run: every frame of a source through a
+// default-config Pipeline, one Outcome per frame. Any error fails the run.
+#pragma once
+
+#include <vector>
+
+#include "evaluation.h"
+#include "pirfnav/pipeline.h"
+#include "pirfnav/port/frame_source.h"
+
+namespace pirfnav {
+
+// Calls on_result(frame, result) for every processed frame (may be empty).
+template <typename OnResult>
+Status RunDefaultPipeline(FrameSource* source, std::vector<Outcome>* outcomes,
+                          OnResult&& on_result) {
+  SetFeatureThreads(1);
+  Pipeline pipeline;
+  PIRFNAV_TRY(pipeline.Init(Config{}));
+  for (;;) {
+    Frame frame;
+    Status s = source->Next(&frame);
+    if (s.code() == StatusCode::kOutOfRange) return Status::Ok();
+    PIRFNAV_TRY(s);
+    FrameResult r;
+    PIRFNAV_TRY(pipeline.Process(frame.index, frame.image, &r));
+    outcomes->push_back(ToOutcome(r));
+    on_result(frame, r);
+  }
+}
+
+}  // namespace pirfnav
