@@ -14,6 +14,7 @@ add_library(pirfnav_core STATIC
   pirfnav/map/virtual_location.cc
   pirfnav/decision/frame_result.cc
   pirfnav/decision/loop_detector.cc
+  pirfnav/index/compact.cc
   pirfnav/pirfnav.cc
 )
 target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -23,6 +24,14 @@ target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen)
 # ~200 KiB, so raising the limit keeps ProcessFrame allocation-free.
 target_compile_definitions(pirfnav_core PRIVATE EIGEN_STACK_ALLOCATION_LIMIT=524288)
 target_compile_options(pirfnav_core PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+# Compact-descriptor kernels (pirfnav/index/compact.cc): plain loops GCC
+# vectorises for the baseline ISA (SSE2 on x86-64, NEON on AArch64). With
+# this option an AVX2 clone is added and picked at load time on CPUs that
+# have it (GCC target_clones); no -march flags either way.
+option(PIRFNAV_DISPATCH "x86-64: AVX2 clones of the compact kernels, chosen at run time" ON)
+if(PIRFNAV_DISPATCH)
+  set_property(SOURCE pirfnav/index/compact.cc APPEND PROPERTY COMPILE_DEFINITIONS PIRFNAV_DISPATCH)
+endif()
 if(PIRFNAV_EIGEN_NO_MALLOC)
   # Debug proof: Eigen asserts on any heap allocation while it is disabled.
   target_compile_definitions(pirfnav_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)

@@ -171,9 +171,11 @@ struct Variant {
 };
 
 void ApplyExact(Config*) {}
+void ApplyCompact(Config* c) { c->compact_store = true; }
 
 const Variant kVariants[] = {
     {"exact", ApplyExact},
+    {"compact", ApplyCompact},
 };
 constexpr int kNumVariants = sizeof kVariants / sizeof kVariants[0];
 
@@ -400,7 +402,9 @@ struct Step1Bench {
   std::size_t bytes = 0;
 
   bool Carve(Arena* a) {
-    bool ok = map.Init(a, config.max_locations, config.max_stored_pirfs);
+    MapStoreOptions store;
+    store.compact = config.compact_store;
+    bool ok = map.Init(a, config.max_locations, config.max_stored_pirfs, store);
     ok = virtual_location.Init(a, config.virtual_capacity,
                                config.virtual_samples_per_model,
                                static_cast<std::uint64_t>(config.seed)) && ok;
@@ -434,7 +438,20 @@ struct Step1Bench {
 struct Step1Snapshot {
   Step1Result result;
   std::vector<double> scores;
+  std::vector<std::uint8_t> matched;  // n_candidates x n_pirf
+  std::vector<std::uint8_t> virtual_matched;
 };
+
+Step1Snapshot Snapshot(const LoopDetector& d, const Step1Result& r, int n_pirf) {
+  Step1Snapshot s;
+  s.result = r;
+  s.scores.assign(d.step1_scores(), d.step1_scores() + r.n_candidates);
+  for (int g = 0; g < r.n_candidates; ++g) {
+    for (int q = 0; q < n_pirf; ++q) s.matched.push_back(d.matched(g, q) ? 1 : 0);
+  }
+  for (int q = 0; q < n_pirf; ++q) s.virtual_matched.push_back(d.virtual_matched(q) ? 1 : 0);
+  return s;
+}
 
 struct Step1Row {
   int n_pirfs = 0;
@@ -442,7 +459,9 @@ struct Step1Row {
   // Agreement with the exact float search, over all queries:
   double best_agree[kNumVariants] = {};   // same best location
   double score_error[kNumVariants] = {};  // mean |s_i - s_i exact| / max exact
-  double virtual_agree[kNumVariants] = {};
+  double virtual_agree[kNumVariants] = {};  // same M_0 match, per query PIRF
+  double pair_recall[kNumVariants] = {};    // exact (PIRF, location) matches found
+  double pair_precision[kNumVariants] = {}; // found matches that exact makes
   std::size_t bytes[kNumVariants] = {};
 };
 
@@ -471,7 +490,8 @@ Status Step1Table(const Options& o, const Places& pool, const Places& real,
       row.bytes[v] = bench->bytes;
       const int frame = static_cast<int>(all.size()) + c.exclusion_window + 1;
       std::vector<double> times;
-      int agree = 0, vagree = 0;
+      int agree = 0;
+      long vagree = 0, vtotal = 0, both = 0, exact_pairs = 0, found_pairs = 0;
       double err = 0.0;
       for (std::size_t q = 0; q < queries.size(); ++q) {
         Step1Result r;
@@ -482,16 +502,23 @@ Status Step1Table(const Options& o, const Places& pool, const Places& real,
                                     bench->map, &bench->virtual_location);
           times.push_back(MsBetween(t0, Clock::now()));
         }
-        Step1Snapshot snap{r, std::vector<double>(
-                                  bench->detector.step1_scores(),
-                                  bench->detector.step1_scores() + r.n_candidates)};
+        Step1Snapshot snap =
+            Snapshot(bench->detector, r, static_cast<int>(queries[q].size()));
         if (v == 0) {
           exact.push_back(std::move(snap));
           continue;
         }
         const Step1Snapshot& e = exact[q];
         agree += e.result.best == r.best;
-        vagree += e.result.virtual_matches == r.virtual_matches;
+        for (std::size_t k = 0; k < e.matched.size(); ++k) {
+          exact_pairs += e.matched[k];
+          found_pairs += snap.matched[k];
+          both += e.matched[k] & snap.matched[k];
+        }
+        for (std::size_t k = 0; k < e.virtual_matched.size(); ++k) {
+          vagree += e.virtual_matched[k] == snap.virtual_matched[k];
+          ++vtotal;
+        }
         double max_s = 1e-9, sum = 0.0;
         for (std::size_t i = 0; i < e.scores.size(); ++i) {
           max_s = std::max(max_s, e.scores[i]);
@@ -502,7 +529,9 @@ Status Step1Table(const Options& o, const Places& pool, const Places& real,
       row.ms[v] = Median(times);
       const double nq = static_cast<double>(queries.size());
       row.best_agree[v] = v == 0 ? 1.0 : agree / nq;
-      row.virtual_agree[v] = v == 0 ? 1.0 : vagree / nq;
+      row.virtual_agree[v] = v == 0 || vtotal == 0 ? 1.0 : static_cast<double>(vagree) / static_cast<double>(vtotal);
+      row.pair_recall[v] = v == 0 || exact_pairs == 0 ? 1.0 : static_cast<double>(both) / static_cast<double>(exact_pairs);
+      row.pair_precision[v] = v == 0 || found_pairs == 0 ? 1.0 : static_cast<double>(both) / static_cast<double>(found_pairs);
       row.score_error[v] = v == 0 ? 0.0 : err / nq;
     }
     rows->push_back(row);
@@ -739,15 +768,19 @@ int main(int argc, char** argv) {
               pool.size(), o.noise, mean_angle);
   std::printf("  %9s", "PIRFs");
   for (int v = 0; v < kNumVariants; ++v) std::printf(" %10s", kVariants[v].name);
-  for (int v = 1; v < kNumVariants; ++v) std::printf("  %s:ratio best%% M0%% err", kVariants[v].name);
+  for (int v = 1; v < kNumVariants; ++v) {
+    std::printf("  | %s: ratio best%% pairR%% pairP%% M0%% s-err", kVariants[v].name);
+  }
   std::printf("\n");
   for (const Step1Row& r : rows) {
     std::printf("  %9d", r.n_pirfs);
     for (int v = 0; v < kNumVariants; ++v) std::printf(" %10.3f", r.ms[v]);
     for (int v = 1; v < kNumVariants; ++v) {
-      std::printf("  %7.1fx %5.1f %5.1f %.4f", r.ms[0] / std::max(r.ms[v], 1e-6),
-                  100.0 * r.best_agree[v], 100.0 * r.virtual_agree[v],
-                  r.score_error[v]);
+      std::printf("  | %*s %5.1fx %5.1f %6.1f %6.1f %5.1f %.4f",
+                  static_cast<int>(std::strlen(kVariants[v].name)), "",
+                  r.ms[0] / std::max(r.ms[v], 1e-6), 100.0 * r.best_agree[v],
+                  100.0 * r.pair_recall[v], 100.0 * r.pair_precision[v],
+                  100.0 * r.virtual_agree[v], r.score_error[v]);
     }
     std::printf("\n");
   }

@@ -35,7 +35,9 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   };
   ok = window_.Init(arena, config_.window_max, config_.max_keypoints) && ok;
   part(&budget->window);
-  ok = map_.Init(arena, config_.max_locations, config_.max_stored_pirfs) && ok;
+  MapStoreOptions store;
+  store.compact = config_.compact_store;
+  ok = map_.Init(arena, config_.max_locations, config_.max_stored_pirfs, store) && ok;
   part(&budget->pirf_store);
   ok = virtual_.Init(arena, config_.virtual_capacity,
                      config_.virtual_samples_per_model,
@@ -113,6 +115,7 @@ void PirfNav::Reset() {
   window_.Clear();
   map_.Clear();
   virtual_.Reset(static_cast<std::uint64_t>(config_.seed));
+  detector_.InvalidateVirtualCache();
   last_window_ = config_.window_initial;
   last_frame_ = -1;
   frames_processed_ = 0;

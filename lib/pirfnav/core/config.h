@@ -87,7 +87,10 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   X(int, exclusion_window, 10, 0, 1000000, "decision",                          \
     "E: locations created within the last E frames are not candidates")        \
   X(double, relocalise_pad, 1.0, -1e6, 1e6, "decision",                         \
-    "value of C_k outside the map in re-localisation (eq. 4.8); 1 = neutral")
+    "value of C_k outside the map in re-localisation (eq. 4.8); 1 = neutral")   \
+  /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \
+  X(bool, compact_store, false, 0, 1, "search",                                 \
+    "store PIRFs (map and M_0) as uint8 = 512 v and search with int kernels")
 
 struct Config {
 #define PIRFNAV_DECLARE_FIELD(type, name, def, lo, hi, stage, help) \

@@ -19,8 +19,46 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
                  config.gaussian_normalised, kernel_);
   lone_angle_ =
       static_cast<float>(config.lone_second_angle_deg * 3.14159265358979 / 180.0);
+  bool ok = true;
+  queries_ = nullptr;
+  int_dots_ = nullptr;
+  int_state_ = nullptr;
+  virtual_compact_ = nullptr;
+  virtual_frames_ = nullptr;
+  if (config.compact_store) {
+    const auto v = static_cast<std::size_t>(config.virtual_capacity);
+    queries_ = arena->Take<QueryDescriptor>(kMaxPirfsPerImageCap);
+    int_dots_ = arena->Take<std::int32_t>(kCompactScratchInts);
+    int_state_ = arena->Take<NearestTwoInt>(kCompactMaxQueries);
+    virtual_compact_ = arena->Take<CompactDescriptor>(v);
+    virtual_frames_ = arena->Take<int>(v);
+    ok = queries_ && int_dots_ && int_state_ && virtual_compact_ && virtual_frames_;
+  }
+  InvalidateVirtualCache();
   return scratch_.Init(arena) && matched_ && match_count_ && s_ && beta_ &&
-         c_ && c_prime_;
+         c_ && c_prime_ && ok;
+}
+
+void LoopDetector::InvalidateVirtualCache() {
+  virtual_cached_size_ = 0;
+  virtual_cached_rebuilds_ = ~std::uint64_t{0};
+}
+
+void LoopDetector::SyncVirtual(const VirtualLocation& v) {
+  // Slots change by appending (size grows), by replacement (the slot's
+  // source frame changes: a model never replaces its own samples) and by
+  // rebuild or reset (everything).
+  const bool all = v.rebuilds() != virtual_cached_rebuilds_ ||
+                   v.size() < virtual_cached_size_;
+  const int* frames = v.source_frames();
+  for (int i = 0; i < v.size(); ++i) {
+    if (all || i >= virtual_cached_size_ || frames[i] != virtual_frames_[i]) {
+      Quantise(v.pirfs()[i], virtual_compact_ + i);
+      virtual_frames_[i] = frames[i];
+    }
+  }
+  virtual_cached_size_ = v.size();
+  virtual_cached_rebuilds_ = v.rebuilds();
 }
 
 void LoopDetector::GaussianKernel(int omega, double sigma, bool normalised,
@@ -35,28 +73,26 @@ void LoopDetector::GaussianKernel(int omega, double sigma, bool normalised,
   }
 }
 
-Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
-                                const LocationMap& map,
-                                VirtualLocation* virtual_location) {
-  Step1Result r;
-  r.n_candidates = map.CandidateCount(frame, config_.exclusion_window);
-  const int n = r.n_candidates;
-  if (n == 0) return r;
+void LoopDetector::RecordMatch(int g, int q) {
+  matched_[static_cast<std::size_t>(g) * kWords + q / 64] |= std::uint64_t{1}
+                                                             << (q % 64);
+  ++match_count_[g];
+  ++n_wk_[q];
+}
+
+void LoopDetector::RecordVirtualMatch(int q) {
+  virtual_matched_[q] = true;
+  ++n_wk_[q];
+}
+
+void LoopDetector::MatchFloat(int frame, const Descriptor* m_t, int n_pirf,
+                              int n, const LocationMap& map,
+                              VirtualLocation* virtual_location) {
   const float theta = static_cast<float>(config_.match_theta);
-
-  std::memset(matched_, 0, static_cast<std::size_t>(n) * kWords * sizeof(std::uint64_t));
-  std::fill(match_count_, match_count_ + n, 0);
-  std::fill(n_wk_, n_wk_ + n_pirf, 0);
-  std::fill(virtual_matched_, virtual_matched_ + n_pirf, false);
-
   SearchNearestTwo(m_t, n_pirf, map.pirfs(), map.group_begin(), n, nullptr,
                    scratch_.dots, scratch_.state,
                    [&](int g, int q, const NearestTwo& nt) {
-                     if (!PassesAngleRatio(nt, theta, lone_angle_)) return;
-                     matched_[static_cast<std::size_t>(g) * kWords + q / 64] |=
-                         std::uint64_t{1} << (q % 64);
-                     ++match_count_[g];
-                     ++n_wk_[q];
+                     if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q);
                    });
 
   // M_0 is one model: one group over its samples.
@@ -70,10 +106,54 @@ Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
     SearchNearestTwo(m_t, n_pirf, virtual_location->pirfs(), groups, 1, mask,
                      scratch_.dots, scratch_.state,
                      [&](int, int q, const NearestTwo& nt) {
-                       if (!PassesAngleRatio(nt, theta, lone_angle_)) return;
-                       virtual_matched_[q] = true;
-                       ++n_wk_[q];
+                       if (PassesAngleRatio(nt, theta, lone_angle_)) RecordVirtualMatch(q);
                      });
+  }
+}
+
+void LoopDetector::MatchCompact(int frame, const Descriptor* m_t, int n_pirf,
+                                int n, const LocationMap& map,
+                                VirtualLocation* virtual_location) {
+  const float theta = static_cast<float>(config_.match_theta);
+  for (int q = 0; q < n_pirf; ++q) WidenQuery(m_t[q], queries_ + q);
+  SearchNearestTwoCompact(queries_, n_pirf, map.compact_pirfs(),
+                          map.group_begin(), n, nullptr, int_dots_, int_state_,
+                          [&](int g, int q, const NearestTwo& nt) {
+                            if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q);
+                          });
+  SyncVirtual(*virtual_location);
+  if (virtual_location->size() > 0) {
+    const std::uint8_t* mask =
+        config_.virtual_skip_recent
+            ? virtual_location->EnabledMask(frame, config_.exclusion_window)
+            : nullptr;
+    const std::uint32_t groups[2] = {
+        0u, static_cast<std::uint32_t>(virtual_location->size())};
+    SearchNearestTwoCompact(queries_, n_pirf, virtual_compact_, groups, 1, mask,
+                            int_dots_, int_state_,
+                            [&](int, int q, const NearestTwo& nt) {
+                              if (PassesAngleRatio(nt, theta, lone_angle_)) RecordVirtualMatch(q);
+                            });
+  }
+}
+
+Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
+                                const LocationMap& map,
+                                VirtualLocation* virtual_location) {
+  Step1Result r;
+  r.n_candidates = map.CandidateCount(frame, config_.exclusion_window);
+  const int n = r.n_candidates;
+  if (n == 0) return r;
+
+  std::memset(matched_, 0, static_cast<std::size_t>(n) * kWords * sizeof(std::uint64_t));
+  std::fill(match_count_, match_count_ + n, 0);
+  std::fill(n_wk_, n_wk_ + n_pirf, 0);
+  std::fill(virtual_matched_, virtual_matched_ + n_pirf, false);
+
+  if (map.compact() && queries_ != nullptr) {
+    MatchCompact(frame, m_t, n_pirf, n, map, virtual_location);
+  } else if (!map.compact()) {
+    MatchFloat(frame, m_t, n_pirf, n, map, virtual_location);
   }
 
   // idf weights of eq. 4.3, once per PIRF of M_t.

@@ -32,6 +32,7 @@
 
 #include "pirfnav/core/config.h"
 #include "pirfnav/decision/frame_result.h"
+#include "pirfnav/index/compact_search.h"
 #include "pirfnav/map/location_map.h"
 #include "pirfnav/map/virtual_location.h"
 #include "pirfnav/pirf/sequential_matcher.h"
@@ -55,9 +56,17 @@ struct Normalisation {
   double T = 0.0;     // mu + sigma (eq. 4.6)
 };
 
+// Step 1 searches the map's store as it is kept: floats with the Eigen
+// blocks of descriptor_search.h, or a compact (uint8) store with the integer
+// kernels of index/compact_search.h (Config::compact_store). For the latter
+// the detector keeps M_0 quantised too: a copy of VirtualLocation's samples,
+// refreshed slot by slot when a slot's source frame changes, whole after a
+// rebuild or a reset.
 class LoopDetector {
  public:
   bool Init(Arena* arena, const Config& config);
+  // Forgets the quantised copy of M_0 (call when M_0 is reset).
+  void InvalidateVirtualCache();
 
   Step1Result Step1(int frame, const Descriptor* m_t, int n_pirf,
                     const LocationMap& map, VirtualLocation* virtual_location);
@@ -68,6 +77,12 @@ class LoopDetector {
 
   // Per-candidate scores of the last frame (valid up to n_candidates).
   const double* step1_scores() const { return s_; }
+  // Whether PIRF q of the last M_t matched candidate g (g < n_candidates) /
+  // matched in M_0: for agreement tests between search variants.
+  bool matched(int g, int q) const {
+    return (matched_[static_cast<std::size_t>(g) * kWords + q / 64] >> (q % 64)) & 1u;
+  }
+  bool virtual_matched(int q) const { return virtual_matched_[q]; }
   const double* beta() const { return beta_; }
   const double* normalised() const { return c_; }
 
@@ -87,8 +102,25 @@ class LoopDetector {
  private:
   static constexpr int kWords = (kMaxPirfsPerImageCap + 63) / 64;
 
+  // Marks PIRF q of M_t as matched in candidate g / in M_0.
+  void RecordMatch(int g, int q);
+  void RecordVirtualMatch(int q);
+  void MatchFloat(int frame, const Descriptor* m_t, int n_pirf, int n,
+                  const LocationMap& map, VirtualLocation* virtual_location);
+  void MatchCompact(int frame, const Descriptor* m_t, int n_pirf, int n,
+                    const LocationMap& map, VirtualLocation* virtual_location);
+  void SyncVirtual(const VirtualLocation& virtual_location);
+
   Config config_;
   SearchScratch scratch_;
+  // Compact path (nullptr unless compact_store).
+  QueryDescriptor* queries_ = nullptr;    // M_t widened, kMaxPirfsPerImageCap
+  std::int32_t* int_dots_ = nullptr;      // kCompactScratchInts
+  NearestTwoInt* int_state_ = nullptr;    // kCompactMaxQueries
+  CompactDescriptor* virtual_compact_ = nullptr;  // virtual_capacity
+  int* virtual_frames_ = nullptr;         // source frame of each cached slot
+  int virtual_cached_size_ = 0;
+  std::uint64_t virtual_cached_rebuilds_ = ~std::uint64_t{0};
   std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits
   int* match_count_ = nullptr;        // per location
   double* s_ = nullptr;

@@ -5,14 +5,54 @@
 namespace pirfnav {
 
 bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs) {
+  return Init(arena, max_locations, max_stored_pirfs, MapStoreOptions{});
+}
+
+bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
+                       const MapStoreOptions& options) {
   max_locations_ = max_locations;
   max_pirfs_ = static_cast<std::uint32_t>(max_stored_pirfs);
   const auto n_loc = static_cast<std::size_t>(max_locations);
   locations_ = arena->Take<Location>(n_loc);
   group_begin_ = arena->Take<std::uint32_t>(n_loc + 1);
-  pirfs_ = arena->Take<Descriptor>(static_cast<std::size_t>(max_stored_pirfs));
+  pirfs_ = nullptr;
+  compact_ = nullptr;
+  bool store = false;
+  if (options.compact) {
+    compact_ = arena->Take<CompactDescriptor>(static_cast<std::size_t>(max_stored_pirfs));
+    store = compact_ != nullptr;
+  } else {
+    pirfs_ = arena->Take<Descriptor>(static_cast<std::size_t>(max_stored_pirfs));
+    store = pirfs_ != nullptr;
+  }
   size_ = 0;
-  return locations_ && group_begin_ && pirfs_;
+  return locations_ && group_begin_ && store;
+}
+
+Descriptor LocationMap::pirf(std::uint32_t i) const {
+  if (pirfs_ != nullptr) return pirfs_[i];
+  Descriptor d;
+  Dequantise(compact_[i], &d);
+  return d;
+}
+
+int LocationMap::LocationOfPirf(std::uint32_t i) const {
+  // Last location whose first PIRF is <= i.
+  int lo = 0, hi = size_;  // answer in [lo, hi)
+  while (hi - lo > 1) {
+    const int mid = lo + (hi - lo) / 2;
+    if (group_begin_[mid] <= i) lo = mid; else hi = mid;
+  }
+  return lo;
+}
+
+int LocationMap::FindBySourceFrame(int source_frame) const {
+  int lo = 0, hi = size_;  // source frames increase with the index
+  while (lo < hi) {
+    const int mid = lo + (hi - lo) / 2;
+    if (locations_[mid].source_frame < source_frame) lo = mid + 1; else hi = mid;
+  }
+  return lo < size_ && locations_[lo].source_frame == source_frame ? lo : -1;
 }
 
 void LocationMap::Clear() {
@@ -32,8 +72,12 @@ Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
                          "PIRF store full (%u of %u used, %d more needed)",
                          begin, max_pirfs_, n_pirf);
   }
-  std::memcpy(static_cast<void*>(pirfs_ + begin), pirfs,
-              static_cast<std::size_t>(n_pirf) * sizeof(Descriptor));
+  if (compact_ != nullptr) {
+    for (int k = 0; k < n_pirf; ++k) Quantise(pirfs[k], compact_ + begin + k);
+  } else {
+    std::memcpy(static_cast<void*>(pirfs_ + begin), pirfs,
+                static_cast<std::size_t>(n_pirf) * sizeof(Descriptor));
+  }
   locations_[size_] = Location{source_frame, begin,
                                static_cast<std::uint16_t>(n_pirf)};
   group_begin_[size_ + 1] = begin + static_cast<std::uint32_t>(n_pirf);

@@ -8,6 +8,10 @@
 // Policy when full: Add() returns ResourceExhausted and changes nothing;
 // the caller still reports a decision for the frame (forgetting is a later
 // policy, see issue "Long-term operation").
+//
+// The store holds floats (pirfs()) or, with MapStoreOptions::compact, 128
+// bytes per PIRF (compact_pirfs(), see pirfnav/index/compact.h); pirf(i)
+// reads either as a float descriptor.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +19,7 @@
 #include "pirfnav/core/arena.h"
 #include "pirfnav/core/descriptor.h"
 #include "pirfnav/core/status.h"
+#include "pirfnav/index/compact.h"
 
 namespace pirfnav {
 
@@ -24,9 +29,15 @@ struct Location {
   std::uint16_t n_pirf = 0;
 };
 
+struct MapStoreOptions {
+  bool compact = false;  // uint8 store (Config::compact_store)
+};
+
 class LocationMap {
  public:
   bool Init(Arena* arena, int max_locations, int max_stored_pirfs);
+  bool Init(Arena* arena, int max_locations, int max_stored_pirfs,
+            const MapStoreOptions& options);
 
   Status Add(int source_frame, const Descriptor* pirfs, int n_pirf);
   void Clear();
@@ -36,7 +47,17 @@ class LocationMap {
   std::uint32_t stored_pirfs() const { return group_begin_[size_]; }
   std::uint32_t pirf_capacity() const { return max_pirfs_; }
   const Location& location(int i) const { return locations_[i]; }
+  bool compact() const { return compact_ != nullptr; }
+  // The float store (nullptr when compact) ...
   const Descriptor* pirfs() const { return pirfs_; }
+  // ... or the compact one (nullptr when float).
+  const CompactDescriptor* compact_pirfs() const { return compact_; }
+  // PIRF i of the store as a float descriptor (dequantised when compact).
+  Descriptor pirf(std::uint32_t i) const;
+  // The location owning stored PIRF i (i < stored_pirfs()).
+  int LocationOfPirf(std::uint32_t i) const;
+  // The location created by `source_frame`, or -1.
+  int FindBySourceFrame(int source_frame) const;
   // size() + 1 entries: location i owns PIRFs [group_begin[i], group_begin[i+1]).
   const std::uint32_t* group_begin() const { return group_begin_; }
 
@@ -48,6 +69,7 @@ class LocationMap {
   Location* locations_ = nullptr;
   std::uint32_t* group_begin_ = nullptr;
   Descriptor* pirfs_ = nullptr;
+  CompactDescriptor* compact_ = nullptr;
   int max_locations_ = 0;
   std::uint32_t max_pirfs_ = 0;
   int size_ = 0;

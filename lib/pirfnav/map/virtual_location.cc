@@ -87,9 +87,10 @@ void VirtualLocation::Rebuild(const LocationMap& map) {
     }
     const Location& loc = map.location(i);
     const int k = SampleWithoutReplacement(loc.n_pirf, quota);
-    const Descriptor* model = map.pirfs() + loc.first_pirf;
     for (int s = 0; s < k && size_ < capacity_; ++s) {
-      Put(size_++, loc.source_frame, model[picks_[s]]);
+      // Through the map's accessor: a compact map holds no floats.
+      Put(size_++, loc.source_frame,
+          map.pirf(loc.first_pirf + static_cast<std::uint32_t>(picks_[s])));
     }
   }
 }
