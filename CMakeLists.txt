@@ -12,6 +12,7 @@ option(PIRFNAV_BUILD_TESTS "Build the doctest suite" ON)
 option(PIRFNAV_EIGEN_NO_MALLOC "Debug: build the core with EIGEN_RUNTIME_NO_MALLOC" OFF)
 option(PIRFNAV_NATIVE "Tune for this CPU (-march=native); off for portable and cross builds" OFF)
 option(PIRFNAV_WITH_V4L2 "V4L2 camera backend" ON)
+option(PIRFNAV_WITH_LIBCAMERA "libcamera camera backend (off by itself when pkg-config finds no libcamera)" ON)
 set(PIRFNAV_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder holding rtabmap-samples/ (used by the end-to-end test; skipped when absent)")
 
@@ -25,6 +26,14 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
+if(PIRFNAV_WITH_LIBCAMERA)
+  pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
+  if(NOT LIBCAMERA_FOUND)
+    message(STATUS "libcamera not found by pkg-config (Debian: libcamera-dev): "
+                   "building without the libcamera backend (PIRFNAV_WITH_LIBCAMERA off)")
+    set(PIRFNAV_WITH_LIBCAMERA OFF)  # shadows the cache option for this configure
+  endif()
+endif()
 include(cmake/Dependencies.cmake)
 
 add_subdirectory(lib)

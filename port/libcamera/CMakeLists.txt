@@ -1,0 +1,17 @@
+# libcamera camera backend (Debian 12: libcamera 0.0.3, `pkg-config
+# libcamera`). libcamera's headers need C++17 (we build C++20) and, as the
+# platform notes found, compile with -fno-exceptions -fno-rtti; both are on
+# here so that a dependency on either would not go unnoticed.
+# The latest-frame handoff it uses (pirfnav/port/latest_frame_handoff.h) is
+# plain C++ and available without libcamera as pirfnav_port_handoff (see
+# port/CMakeLists.txt).
+add_library(pirfnav_port_libcamera STATIC
+  pirfnav/port/libcamera_options.cc
+  pirfnav/port/libcamera_source.cc
+)
+target_include_directories(pirfnav_port_libcamera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pirfnav_port_libcamera
+  PUBLIC pirfnav_port pirfnav_port_handoff
+  PRIVATE PkgConfig::LIBCAMERA)
+target_compile_options(pirfnav_port_libcamera PRIVATE
+  ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS} -fno-rtti)
