@@ -15,6 +15,7 @@ add_library(pirfnav_core STATIC
   pirfnav/decision/frame_result.cc
   pirfnav/decision/loop_detector.cc
   pirfnav/index/compact.cc
+  pirfnav/index/pirf_index.cc
   pirfnav/pirfnav.cc
 )
 target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

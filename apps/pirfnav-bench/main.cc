@@ -57,6 +57,9 @@ double MsBetween(Clock::time_point a, Clock::time_point b) {
 
 // ---------------------------------------------------------------- options
 
+// --set NAME=VALUE overrides for the index variant (parameter studies).
+std::vector<std::pair<std::string, std::string>> g_index_overrides;
+
 struct Options {
   std::string data_dir;
   bool have_data_dir_arg = false;
@@ -84,6 +87,8 @@ void PrintHelp() {
       "  --queries N        query frames for the step-1 table (default 44)\n"
       "  --repeats N        timing repeats per query (default 3)\n"
       "  --quick            sizes 1000,10000,100000, 60 generated frames\n"
+      "  --set NAME=VALUE   override a parameter of the index variant\n"
+      "                     (e.g. --set index_probes=16)\n"
       "  --callgrind N      only run N frames through the core against a\n"
       "                     100k map, instrumented; use with\n"
       "                     valgrind --tool=callgrind --instr-atstart=no\n");
@@ -142,6 +147,13 @@ int ParseArgs(int argc, char** argv, Options* o) {
     } else if (!std::strcmp(a, "--repeats")) {
       o->repeats = std::atoi(v);
       ok = o->repeats >= 1;
+    } else if (!std::strcmp(a, "--set")) {
+      const char* eq = std::strchr(v, '=');
+      Config probe;
+      ok = eq != nullptr &&
+           SetField(&probe, std::string(v, eq).c_str(), eq + 1).ok() &&
+           Validate(probe).ok();
+      if (ok) g_index_overrides.emplace_back(std::string(v, eq), std::string(eq + 1));
     } else if (!std::strcmp(a, "--callgrind")) {
       o->callgrind_frames = std::atoi(v);
       ok = o->callgrind_frames >= 1;
@@ -172,10 +184,17 @@ struct Variant {
 
 void ApplyExact(Config*) {}
 void ApplyCompact(Config* c) { c->compact_store = true; }
+void ApplyIndex(Config* c) {
+  c->pirf_index = true;
+  for (const auto& [name, value] : g_index_overrides) {
+    if (!SetField(c, name.c_str(), value.c_str()).ok()) std::abort();
+  }
+}
 
 const Variant kVariants[] = {
     {"exact", ApplyExact},
     {"compact", ApplyCompact},
+    {"index", ApplyIndex},
 };
 constexpr int kNumVariants = sizeof kVariants / sizeof kVariants[0];
 
@@ -403,7 +422,8 @@ struct Step1Bench {
 
   bool Carve(Arena* a) {
     MapStoreOptions store;
-    store.compact = config.compact_store;
+    store.compact = config.compact_store || config.pirf_index;
+    store.index = config.pirf_index;
     bool ok = map.Init(a, config.max_locations, config.max_stored_pirfs, store);
     ok = virtual_location.Init(a, config.virtual_capacity,
                                config.virtual_samples_per_model,
@@ -795,9 +815,14 @@ int main(int argc, char** argv) {
       std::printf("  default capacities (%d PIRFs, %d locations), variant %s:\n  ",
                   c.max_stored_pirfs, c.max_locations, kVariants[kNumVariants - 1].name);
       b.value().Print(stdout);
-      h.bytes_per_pirf = static_cast<double>(b.value().pirf_store) / c.max_stored_pirfs;
-      std::printf("  bytes per stored PIRF (store + index, at capacity): %.1f\n",
-                  h.bytes_per_pirf);
+      h.bytes_per_pirf = static_cast<double>(b.value().pirf_store + b.value().index) /
+                         c.max_stored_pirfs;
+      std::printf("  bytes per stored PIRF (store + index + index scratch, at "
+                  "capacity): %.1f; with the location records: %.1f\n",
+                  h.bytes_per_pirf,
+                  static_cast<double>(b.value().pirf_store + b.value().index +
+                                      b.value().locations) /
+                      c.max_stored_pirfs);
     }
     if (!rows.empty()) {
       std::printf("  step-1 table, %d PIRFs: fixed memory per variant:",

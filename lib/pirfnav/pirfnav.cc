@@ -17,11 +17,13 @@ double MsSince(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 void MemoryBudget::Print(std::FILE* out) const {
+  char index_part[48] = "";
+  if (index > 0) std::snprintf(index_part, sizeof index_part, "index %zu B, ", index);
   std::fprintf(out,
-               "memory: window %zu B, locations %zu B, PIRF store %zu B, "
+               "memory: window %zu B, locations %zu B, PIRF store %zu B, %s"
                "virtual location %zu B, scratch %zu B, total %zu B (%.1f MiB)\n",
-               window, locations, pirf_store, virtual_location, scratch, total,
-               static_cast<double>(total) / (1024.0 * 1024.0));
+               window, locations, pirf_store, index_part, virtual_location,
+               scratch, total, static_cast<double>(total) / (1024.0 * 1024.0));
 }
 
 // One carving routine serves both sizing and filling, so the budget can
@@ -36,7 +38,8 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   ok = window_.Init(arena, config_.window_max, config_.max_keypoints) && ok;
   part(&budget->window);
   MapStoreOptions store;
-  store.compact = config_.compact_store;
+  store.compact = config_.compact_store || config_.pirf_index;
+  store.index = config_.pirf_index;
   ok = map_.Init(arena, config_.max_locations, config_.max_stored_pirfs, store) && ok;
   part(&budget->pirf_store);
   ok = virtual_.Init(arena, config_.virtual_capacity,
@@ -56,6 +59,10 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
       (sizeof(Location) + sizeof(std::uint32_t)) + sizeof(std::uint32_t);
   budget->locations = records;
   budget->pirf_store -= records < budget->pirf_store ? records : 0;
+  // The index (in the map) and its search scratch (in the detector).
+  budget->index = map_.index_bytes() + detector_.index_scratch_bytes();
+  budget->pirf_store -= map_.index_bytes();
+  budget->scratch -= detector_.index_scratch_bytes();
   budget->total = arena->used();
   if (!ok) {
     return Status::Error(StatusCode::kInternal,

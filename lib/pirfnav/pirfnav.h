@@ -30,6 +30,7 @@ struct MemoryBudget {
   std::size_t window = 0;      // ring buffer of w_max frames
   std::size_t locations = 0;   // location records
   std::size_t pirf_store = 0;  // all models' PIRFs
+  std::size_t index = 0;       // PIRF index and its search scratch (pirf_index)
   std::size_t virtual_location = 0;
   std::size_t scratch = 0;     // M_t, step-1 scores, search blocks
   std::size_t total = 0;

@@ -90,7 +90,17 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "value of C_k outside the map in re-localisation (eq. 4.8); 1 = neutral")   \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \
   X(bool, compact_store, false, 0, 1, "search",                                 \
-    "store PIRFs (map and M_0) as uint8 = 512 v and search with int kernels")
+    "store PIRFs (map and M_0) as uint8 = 512 v and search with int kernels")  \
+  X(bool, pirf_index, false, 0, 1, "search",                                    \
+    "step 1 via the PIRF tree index, exact ratio test in the locations it finds (implies compact_store)") \
+  X(int, index_probes, 12, 1, 128, "search",                                    \
+    "index: leaves scanned per PIRF of M_t")                                    \
+  X(int, index_beam, 8, 1, 32, "search",                                        \
+    "index: tree nodes kept per level per PIRF of M_t")                         \
+  X(int, index_hits, 16, 1, 64, "search",                                       \
+    "index: nearest stored PIRFs kept per PIRF of M_t; their locations are tested") \
+  X(double, index_match_angle_deg, 30.0, 1.0, 90.0, "search",                   \
+    "index: a stored PIRF farther than this from a PIRF of M_t is not a hit")
 
 struct Config {
 #define PIRFNAV_DECLARE_FIELD(type, name, def, lo, hi, stage, help) \

@@ -25,7 +25,8 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   int_state_ = nullptr;
   virtual_compact_ = nullptr;
   virtual_frames_ = nullptr;
-  if (config.compact_store) {
+  const bool indexed = config.pirf_index;
+  if (config.compact_store || indexed) {
     const auto v = static_cast<std::size_t>(config.virtual_capacity);
     queries_ = arena->Take<QueryDescriptor>(kMaxPirfsPerImageCap);
     int_dots_ = arena->Take<std::int32_t>(kCompactScratchInts);
@@ -33,6 +34,41 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
     virtual_compact_ = arena->Take<CompactDescriptor>(v);
     virtual_frames_ = arena->Take<int>(v);
     ok = queries_ && int_dots_ && int_state_ && virtual_compact_ && virtual_frames_;
+  }
+  hits_ = nullptr;
+  slot_id_ = nullptr;
+  m0_member_ = nullptr;
+  index_scratch_bytes_ = 0;
+  if (indexed) {
+    const std::size_t before = arena->used();
+    const std::size_t q = kMaxPirfsPerImageCap;
+    const auto h = static_cast<std::size_t>(config.index_hits);
+    const auto v = static_cast<std::size_t>(config.virtual_capacity);
+    // The index's leaf count for this capacity (same formula as its Init).
+    Arena sizing;
+    sizing.BeginSizing();
+    PirfIndex probe;
+    probe.Init(&sizing, config.max_stored_pirfs, nullptr);
+    ok = index_scratch_.Init(arena, kMaxPirfsPerImageCap, probe.max_leaves(),
+                             config.index_beam, config.index_probes) && ok;
+    hits_ = arena->Take<IndexHit>(q * h);
+    hit_count_ = arena->Take<int>(q);
+    loc_head_ = arena->Take<int>(n);
+    pair_next_ = arena->Take<int>(q * h);
+    pair_query_ = arena->Take<int>(q * h);
+    touched_ = arena->Take<int>(q * h);
+    loc_queries_ = arena->Take<std::int32_t>(q);
+    loc_dots_ = arena->Take<std::int32_t>(q);
+    m0_queries_ = arena->Take<QueryDescriptor>(q);
+    m0_query_index_ = arena->Take<int>(q);
+    slot_id_ = arena->Take<std::uint32_t>(v);
+    m0_member_ = arena->Take<std::uint64_t>(
+        static_cast<std::size_t>(config.max_stored_pirfs) / 64 + 1);
+    ok = hits_ && hit_count_ && loc_head_ && pair_next_ && pair_query_ &&
+         touched_ && loc_queries_ && loc_dots_ && m0_queries_ &&
+         m0_query_index_ && slot_id_ && m0_member_ && ok;
+    if (loc_head_ != nullptr) std::fill(loc_head_, loc_head_ + n, -1);
+    index_scratch_bytes_ = arena->used() - before;
   }
   InvalidateVirtualCache();
   return scratch_.Init(arena) && matched_ && match_count_ && s_ && beta_ &&
@@ -44,21 +80,51 @@ void LoopDetector::InvalidateVirtualCache() {
   virtual_cached_rebuilds_ = ~std::uint64_t{0};
 }
 
-void LoopDetector::SyncVirtual(const VirtualLocation& v) {
+void LoopDetector::SyncVirtual(const VirtualLocation& v, const LocationMap& map) {
   // Slots change by appending (size grows), by replacement (the slot's
   // source frame changes: a model never replaces its own samples) and by
   // rebuild or reset (everything).
   const bool all = v.rebuilds() != virtual_cached_rebuilds_ ||
                    v.size() < virtual_cached_size_;
+  const bool indexed = slot_id_ != nullptr;
+  if (all && indexed) {
+    std::memset(m0_member_, 0,
+                (static_cast<std::size_t>(config_.max_stored_pirfs) / 64 + 1) *
+                    sizeof(std::uint64_t));
+    for (int i = 0; i < config_.virtual_capacity; ++i) slot_id_[i] = kNoId;
+  }
   const int* frames = v.source_frames();
   for (int i = 0; i < v.size(); ++i) {
     if (all || i >= virtual_cached_size_ || frames[i] != virtual_frames_[i]) {
       Quantise(v.pirfs()[i], virtual_compact_ + i);
       virtual_frames_[i] = frames[i];
+      if (indexed) MapSlot(i, map);
     }
   }
   virtual_cached_size_ = v.size();
   virtual_cached_rebuilds_ = v.rebuilds();
+  if (indexed) {
+    unmapped_slots_ = 0;
+    for (int i = 0; i < v.size(); ++i) unmapped_slots_ += slot_id_[i] == kNoId;
+  }
+}
+
+void LoopDetector::MapSlot(int slot, const LocationMap& map) {
+  // The sample is a copy of one PIRF of the location its frame created:
+  // the same bytes once quantised.
+  const std::uint32_t old = slot_id_[slot];
+  if (old != kNoId) m0_member_[old / 64] &= ~(std::uint64_t{1} << (old % 64));
+  slot_id_[slot] = kNoId;
+  const int loc = map.FindBySourceFrame(virtual_frames_[slot]);
+  if (loc < 0) return;
+  const CompactDescriptor& sample = virtual_compact_[slot];
+  for (std::uint32_t i = map.group_begin()[loc]; i < map.group_begin()[loc + 1]; ++i) {
+    if (std::memcmp(map.compact_pirfs()[i].v, sample.v, sizeof sample.v) == 0) {
+      slot_id_[slot] = i;
+      m0_member_[i / 64] |= std::uint64_t{1} << (i % 64);
+      return;
+    }
+  }
 }
 
 void LoopDetector::GaussianKernel(int omega, double sigma, bool normalised,
@@ -121,7 +187,7 @@ void LoopDetector::MatchCompact(int frame, const Descriptor* m_t, int n_pirf,
                           [&](int g, int q, const NearestTwo& nt) {
                             if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q);
                           });
-  SyncVirtual(*virtual_location);
+  SyncVirtual(*virtual_location, map);
   if (virtual_location->size() > 0) {
     const std::uint8_t* mask =
         config_.virtual_skip_recent
@@ -137,6 +203,92 @@ void LoopDetector::MatchCompact(int frame, const Descriptor* m_t, int n_pirf,
   }
 }
 
+void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
+                                int n, const LocationMap& map,
+                                VirtualLocation* virtual_location) {
+  const float theta = static_cast<float>(config_.match_theta);
+  const int max_hits = config_.index_hits;
+  for (int q = 0; q < n_pirf; ++q) WidenQuery(m_t[q], queries_ + q);
+  IndexSearchParams p;
+  p.beam = config_.index_beam;
+  p.probes = config_.index_probes;
+  p.max_hits = max_hits;
+  p.min_dot = static_cast<std::int32_t>(
+      std::floor(std::cos(config_.index_match_angle_deg * 3.14159265358979 / 180.0) *
+                 kQueryStoredScale));
+  p.id_end = map.group_begin()[n];  // candidates only
+  map.index()->Search(queries_, n_pirf, p, &index_scratch_, hits_, hit_count_);
+
+  // (location, PIRF) pairs to test, listed per location.
+  int n_pairs = 0;
+  for (int q = 0; q < n_pirf; ++q) {
+    const IndexHit* h = hits_ + static_cast<std::size_t>(q) * max_hits;
+    const int first_pair = n_pairs;
+    for (int k = 0; k < hit_count_[q]; ++k) {
+      const int g = map.LocationOfPirf(h[k].id);
+      bool seen = false;
+      for (int e = first_pair; e < n_pairs && !seen; ++e) {
+        seen = touched_[e] == g;  // touched_ doubles as the pair's location
+      }
+      if (seen) continue;
+      touched_[n_pairs] = g;
+      pair_query_[n_pairs] = q;
+      pair_next_[n_pairs] = loc_head_[g];
+      loc_head_[g] = n_pairs++;
+    }
+  }
+  // Each location once, for all its PIRFs of M_t: the exact nearest two.
+  for (int e0 = 0; e0 < n_pairs; ++e0) {
+    const int g = touched_[e0];
+    if (loc_head_[g] < 0) continue;  // done
+    int n_lq = 0;
+    for (int e = loc_head_[g]; e >= 0; e = pair_next_[e]) {
+      loc_queries_[n_lq] = pair_query_[e];
+      int_state_[n_lq++] = NearestTwoInt{};
+    }
+    loc_head_[g] = -1;
+    for (std::uint32_t r = map.group_begin()[g]; r < map.group_begin()[g + 1]; ++r) {
+      DotsQueriesRefIndexed(queries_, loc_queries_, n_lq, map.compact_pirfs()[r],
+                            loc_dots_);
+      for (int k = 0; k < n_lq; ++k) int_state_[k].Add(loc_dots_[k], static_cast<int>(r));
+    }
+    for (int k = 0; k < n_lq; ++k) {
+      if (PassesAngleRatio(int_state_[k].ToCosine(), theta, lone_angle_)) {
+        RecordMatch(g, loc_queries_[k]);
+      }
+    }
+  }
+
+  // M_0, exactly, for the PIRFs with a hit on one of its samples.
+  SyncVirtual(*virtual_location, map);
+  if (virtual_location->size() == 0) return;
+  int n_m0 = 0;
+  for (int q = 0; q < n_pirf; ++q) {
+    const IndexHit* h = hits_ + static_cast<std::size_t>(q) * max_hits;
+    bool trigger = unmapped_slots_ > 0 && hit_count_[q] > 0;
+    for (int k = 0; k < hit_count_[q] && !trigger; ++k) {
+      trigger = (m0_member_[h[k].id / 64] >> (h[k].id % 64)) & 1u;
+    }
+    if (!trigger) continue;
+    m0_queries_[n_m0] = queries_[q];
+    m0_query_index_[n_m0++] = q;
+  }
+  if (n_m0 == 0) return;
+  const std::uint8_t* mask =
+      config_.virtual_skip_recent
+          ? virtual_location->EnabledMask(frame, config_.exclusion_window)
+          : nullptr;
+  const std::uint32_t groups[2] = {
+      0u, static_cast<std::uint32_t>(virtual_location->size())};
+  SearchNearestTwoCompact(m0_queries_, n_m0, virtual_compact_, groups, 1, mask,
+                          int_dots_, int_state_,
+                          [&](int, int k, const NearestTwo& nt) {
+                            if (PassesAngleRatio(nt, theta, lone_angle_)) {
+                              RecordVirtualMatch(m0_query_index_[k]);
+                            }
+                          });
+}
+
 Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
                                 const LocationMap& map,
                                 VirtualLocation* virtual_location) {
@@ -150,7 +302,9 @@ Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
   std::fill(n_wk_, n_wk_ + n_pirf, 0);
   std::fill(virtual_matched_, virtual_matched_ + n_pirf, false);
 
-  if (map.compact() && queries_ != nullptr) {
+  if (map.index() != nullptr && hits_ != nullptr) {
+    MatchIndexed(frame, m_t, n_pirf, n, map, virtual_location);
+  } else if (map.compact() && queries_ != nullptr) {
     MatchCompact(frame, m_t, n_pirf, n, map, virtual_location);
   } else if (!map.compact()) {
     MatchFloat(frame, m_t, n_pirf, n, map, virtual_location);

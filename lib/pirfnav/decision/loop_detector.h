@@ -62,6 +62,19 @@ struct Normalisation {
 // the detector keeps M_0 quantised too: a copy of VirtualLocation's samples,
 // refreshed slot by slot when a slot's source frame changes, whole after a
 // rebuild or a reset.
+//
+// With the map's PirfIndex (Config::pirf_index), step 1 is:
+//  1. the index gives each PIRF k of M_t its index_hits nearest stored PIRFs
+//     within index_match_angle_deg (candidate locations only);
+//  2. each location holding a hit is tested for k exactly as the exact
+//     search tests it: nearest and second nearest over all of M_i's PIRFs,
+//     angle ratio test; a location without a hit counts as no match;
+//  3. M_0 is searched exactly (all its samples) for the PIRFs k that have a
+//     hit on a stored PIRF that is also an M_0 sample (M_0 samples are
+//     copies of stored PIRFs; the detector maps each slot to its store id),
+//     and counts as no match for the others.
+// So the result differs from the exact search only where the index misses
+// a near neighbour or a match lies beyond the hit angle (see the bench).
 class LoopDetector {
  public:
   bool Init(Arena* arena, const Config& config);
@@ -109,7 +122,12 @@ class LoopDetector {
                   const LocationMap& map, VirtualLocation* virtual_location);
   void MatchCompact(int frame, const Descriptor* m_t, int n_pirf, int n,
                     const LocationMap& map, VirtualLocation* virtual_location);
-  void SyncVirtual(const VirtualLocation& virtual_location);
+  void MatchIndexed(int frame, const Descriptor* m_t, int n_pirf, int n,
+                    const LocationMap& map, VirtualLocation* virtual_location);
+  // Refreshes the quantised M_0 copy (and with the index, the slot -> store
+  // id map and the membership bits).
+  void SyncVirtual(const VirtualLocation& virtual_location, const LocationMap& map);
+  void MapSlot(int slot, const LocationMap& map);
 
   Config config_;
   SearchScratch scratch_;
@@ -121,6 +139,29 @@ class LoopDetector {
   int* virtual_frames_ = nullptr;         // source frame of each cached slot
   int virtual_cached_size_ = 0;
   std::uint64_t virtual_cached_rebuilds_ = ~std::uint64_t{0};
+  // Index path (nullptr unless pirf_index).
+  IndexScratch index_scratch_;
+  IndexHit* hits_ = nullptr;            // kMaxPirfsPerImageCap x index_hits
+  int* hit_count_ = nullptr;            // kMaxPirfsPerImageCap
+  int* loc_head_ = nullptr;             // max_locations, -1 when untouched
+  int* pair_next_ = nullptr;            // kMaxPirfsPerImageCap x index_hits
+  int* pair_query_ = nullptr;
+  int* touched_ = nullptr;
+  std::int32_t* loc_queries_ = nullptr; // kMaxPirfsPerImageCap
+  std::int32_t* loc_dots_ = nullptr;    // kMaxPirfsPerImageCap
+  QueryDescriptor* m0_queries_ = nullptr;  // kMaxPirfsPerImageCap
+  int* m0_query_index_ = nullptr;       // kMaxPirfsPerImageCap
+  std::uint32_t* slot_id_ = nullptr;    // virtual_capacity, kNoId if unmapped
+  std::uint64_t* m0_member_ = nullptr;  // max_stored_pirfs bits
+  int unmapped_slots_ = 0;
+  std::size_t index_scratch_bytes_ = 0;
+  static constexpr std::uint32_t kNoId = 0xffffffffu;
+
+ public:
+  // Bytes of Init that belong to the index path (for the memory budget).
+  std::size_t index_scratch_bytes() const { return index_scratch_bytes_; }
+  // M_0 slots not mapped to a stored PIRF at the last step 1 (0 normally).
+  int unmapped_virtual_slots() const { return unmapped_slots_; }
   std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits
   int* match_count_ = nullptr;        // per location
   double* s_ = nullptr;

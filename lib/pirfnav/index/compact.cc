@@ -45,7 +45,6 @@ void Dequantise(const CompactDescriptor& c, Descriptor* out) {
   for (int k = 0; k < kDescriptorLength; ++k) {
     out->v[k] = static_cast<float>(c.v[k]) / kCompactScale;
   }
-  out->Normalize();
 }
 
 void WidenQuery(const Descriptor& d, QueryDescriptor* out) {
@@ -80,12 +79,21 @@ void DotsQueriesRefs(const QueryDescriptor* queries, int nq,
 
 PIRFNAV_KERNEL
 void DotsQueryGather(const QueryDescriptor& query, const CompactDescriptor* base,
-                     const std::uint32_t* ids, int n, std::int32_t* out) {
+                     const std::int32_t* ids, int n, std::int32_t* out) {
   alignas(64) std::int16_t wide[kDescriptorLength];
   for (int k = 0; k < n; ++k) {
     Widen(base[ids[k]].v, wide);
     out[k] = Dot128(query.v, wide);
   }
+}
+
+PIRFNAV_KERNEL
+void DotsQueriesRefIndexed(const QueryDescriptor* queries,
+                           const std::int32_t* qidx, int n,
+                           const CompactDescriptor& ref, std::int32_t* out) {
+  alignas(64) std::int16_t wide[kDescriptorLength];
+  Widen(ref.v, wide);
+  for (int k = 0; k < n; ++k) out[k] = Dot128(queries[qidx[k]].v, wide);
 }
 
 }  // namespace pirfnav

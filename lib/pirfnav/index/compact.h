@@ -50,8 +50,10 @@ struct alignas(64) QueryDescriptor {
 };
 
 void Quantise(const Descriptor& d, CompactDescriptor* out);
-// The float the stored byte stands for (v / 512), renormalised to unit
-// length so that it can stand in for a Descriptor anywhere.
+// The float the stored byte stands for, v / 512: unit length to within the
+// quantisation (not renormalised, so that Quantise(Dequantise(c)) == c and a
+// dequantised PIRF stored again - M_0 rebuilt from a compact map - is the
+// same bytes).
 void Dequantise(const CompactDescriptor& c, Descriptor* out);
 void WidenQuery(const Descriptor& d, QueryDescriptor* out);
 // A stored descriptor as a query (same int16 layout, scale 512).
@@ -65,6 +67,10 @@ void DotsQueriesRefs(const QueryDescriptor* queries, int nq,
                      const CompactDescriptor* refs, int nr, std::int32_t* out);
 // out[k] = query . base[ids[k]], k < n (gathered references).
 void DotsQueryGather(const QueryDescriptor& query, const CompactDescriptor* base,
-                     const std::uint32_t* ids, int n, std::int32_t* out);
+                     const std::int32_t* ids, int n, std::int32_t* out);
+// out[k] = queries[qidx[k]] . ref, k < n (a subset of the queries).
+void DotsQueriesRefIndexed(const QueryDescriptor* queries,
+                           const std::int32_t* qidx, int n,
+                           const CompactDescriptor& ref, std::int32_t* out);
 
 }  // namespace pirfnav

@@ -18,9 +18,16 @@ bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
   pirfs_ = nullptr;
   compact_ = nullptr;
   bool store = false;
-  if (options.compact) {
+  has_index_ = options.index;
+  index_bytes_ = 0;
+  if (options.compact || options.index) {
     compact_ = arena->Take<CompactDescriptor>(static_cast<std::size_t>(max_stored_pirfs));
     store = compact_ != nullptr;
+    if (has_index_) {
+      const std::size_t before = arena->used();
+      store = index_.Init(arena, max_stored_pirfs, compact_) && store;
+      index_bytes_ = arena->used() - before;
+    }
   } else {
     pirfs_ = arena->Take<Descriptor>(static_cast<std::size_t>(max_stored_pirfs));
     store = pirfs_ != nullptr;
@@ -58,6 +65,7 @@ int LocationMap::FindBySourceFrame(int source_frame) const {
 void LocationMap::Clear() {
   size_ = 0;
   group_begin_[0] = 0;
+  if (has_index_) index_.Clear();
 }
 
 Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
@@ -74,6 +82,11 @@ Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
   }
   if (compact_ != nullptr) {
     for (int k = 0; k < n_pirf; ++k) Quantise(pirfs[k], compact_ + begin + k);
+    if (has_index_) {
+      for (int k = 0; k < n_pirf; ++k) {
+        index_.Insert(begin + static_cast<std::uint32_t>(k));  // room: checked above
+      }
+    }
   } else {
     std::memcpy(static_cast<void*>(pirfs_ + begin), pirfs,
                 static_cast<std::size_t>(n_pirf) * sizeof(Descriptor));

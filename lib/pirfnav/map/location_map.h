@@ -20,6 +20,7 @@
 #include "pirfnav/core/descriptor.h"
 #include "pirfnav/core/status.h"
 #include "pirfnav/index/compact.h"
+#include "pirfnav/index/pirf_index.h"
 
 namespace pirfnav {
 
@@ -31,6 +32,7 @@ struct Location {
 
 struct MapStoreOptions {
   bool compact = false;  // uint8 store (Config::compact_store)
+  bool index = false;    // PirfIndex over it (Config::pirf_index; implies compact)
 };
 
 class LocationMap {
@@ -54,6 +56,10 @@ class LocationMap {
   const CompactDescriptor* compact_pirfs() const { return compact_; }
   // PIRF i of the store as a float descriptor (dequantised when compact).
   Descriptor pirf(std::uint32_t i) const;
+  // The index over the store (nullptr unless MapStoreOptions::index), and
+  // the bytes it took at Init.
+  const PirfIndex* index() const { return has_index_ ? &index_ : nullptr; }
+  std::size_t index_bytes() const { return index_bytes_; }
   // The location owning stored PIRF i (i < stored_pirfs()).
   int LocationOfPirf(std::uint32_t i) const;
   // The location created by `source_frame`, or -1.
@@ -70,6 +76,9 @@ class LocationMap {
   std::uint32_t* group_begin_ = nullptr;
   Descriptor* pirfs_ = nullptr;
   CompactDescriptor* compact_ = nullptr;
+  PirfIndex index_;
+  bool has_index_ = false;
+  std::size_t index_bytes_ = 0;
   int max_locations_ = 0;
   std::uint32_t max_pirfs_ = 0;
   int size_ = 0;
