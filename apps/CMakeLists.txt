@@ -13,3 +13,7 @@ target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCE
 add_executable(pirfnav-bench pirfnav-bench/main.cc)
 target_link_libraries(pirfnav-bench PRIVATE pirfnav pirfnav_eval pirfnav_port_file pirfnav_port_generated)
 target_compile_options(pirfnav-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+
+# Firmware-style onboard app: live sources, JSON event lines, fixed memory
+# (apps/pirfnav-onboard/README.md).
+add_subdirectory(pirfnav-onboard)

@@ -1,0 +1,330 @@
+// pirfnav-onboard: the firmware-style PIRF-Nav program for a robot board.
+//
+// Validates everything, takes all its memory, prints the memory budget as
+// the first JSON line, then runs the onboard loop (onboard_loop.h) on the
+// chosen source until a signal, --max-frames or the end of the source.
+// See PrintOnboardHelp() and README.md for options, events, exit codes.
+#include <signal.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+
+#include "json_line.h"
+#include "onboard_loop.h"
+#include "onboard_options.h"
+#include "paced_source.h"
+#include "pirfnav/core/config.h"
+#include "pirfnav/pipeline.h"
+#include "pirfnav/port/file_source.h"
+#include "pirfnav/port/generated_source.h"
+#ifdef PIRFNAV_HAVE_V4L2
+#include "pirfnav/port/v4l2_source.h"
+#endif
+#ifdef PIRFNAV_HAVE_LIBCAMERA
+#include "pirfnav/port/libcamera_source.h"
+#endif
+
+namespace {
+
+using namespace pirfnav;
+
+volatile std::sig_atomic_t g_stop = 0;
+
+extern "C" void OnStopSignal(int) { g_stop = 1; }
+
+void InstallSignals() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  // No SA_RESTART: a blocking wait returns EINTR and the loop sees the flag.
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  // A closed stdout is an output error (exit 1), not a silent death.
+  std::signal(SIGPIPE, SIG_IGN);
+}
+
+int Fail(int code, const char* what, const Status& s) {
+  std::fprintf(stderr, "pirfnav-onboard: %s%s%s\n", what, *what ? ": " : "", s.message());
+  return code;
+}
+
+// Fixed memory taken at start, per part (bytes).
+struct MemoryParts {
+  MemoryBudget core;
+  std::size_t descriptors = 0;
+  std::size_t source = 0;         // the source's own buffers
+  bool source_exact = true;       // false: computed from the source's documented buffers
+  std::size_t camera_mapped = 0;  // driver buffers mapped into the process
+  bool camera_mapped_exact = true;
+  std::size_t handoff = 0;        // --fps frame ring
+  int width = 0;
+  int height = 0;
+  std::size_t total() const { return core.total + descriptors + source + camera_mapped + handoff; }
+};
+
+bool EmitMemory(const MemoryParts& m, const OnboardOptions& o) {
+  JsonLine j("memory");
+  j.Num("t", 0.0, 3).Str("source", SourceKindName(o.source.kind)).Str("source_arg", o.source.arg);
+  j.Int("width", m.width).Int("height", m.height).Num("fps", o.fps, 3);
+  j.BeginObject("core")
+      .UInt("window", m.core.window)
+      .UInt("locations", m.core.locations)
+      .UInt("pirf_store", m.core.pirf_store)
+      .UInt("virtual_location", m.core.virtual_location)
+      .UInt("scratch", m.core.scratch)
+      .UInt("total", m.core.total)
+      .EndObject();
+  j.UInt("descriptors", m.descriptors);
+  j.UInt("source_buffers", m.source).Bool("source_buffers_exact", m.source_exact);
+  j.UInt("camera_mapped", m.camera_mapped).Bool("camera_mapped_exact", m.camera_mapped_exact);
+  j.UInt("handoff", m.handoff).Int("handoff_slots", o.fps > 0 ? PacedSource::kSlots : 0);
+  j.UInt("total", m.total());
+  return Emit(stdout, j);
+}
+
+class PacedControl final : public SourceControl {
+ public:
+  explicit PacedControl(const PacedSource* p) : p_(p) {}
+  std::uint64_t dropped() const override { return p_->dropped(); }
+
+ private:
+  const PacedSource* p_;
+};
+
+#ifdef PIRFNAV_HAVE_V4L2
+class V4l2Control final : public SourceControl {
+ public:
+  explicit V4l2Control(V4l2Source* s) : s_(s) {}
+  std::uint64_t dropped() const override { return s_->driver_dropped(); }
+  bool lost() const override { return s_->device_lost(); }
+  Status Reopen() override { return s_->Reopen(); }
+
+ private:
+  V4l2Source* s_;
+};
+#endif
+
+#ifdef PIRFNAV_HAVE_LIBCAMERA
+class LibcameraControl final : public SourceControl {
+ public:
+  explicit LibcameraControl(LibcameraSource* s) : s_(s) {}
+  std::uint64_t dropped() const override { return s_->dropped(); }
+  bool lost() const override { return s_->device_lost(); }
+  Status Reopen() override { return s_->Reopen(); }
+
+ private:
+  LibcameraSource* s_;
+};
+#endif
+
+// What FileSource::Open() allocates (file_source.h): a read buffer as large
+// as the largest file and a decode buffer of max_width x max_height. It
+// does not report the figure itself, so it is computed here.
+std::size_t FileSourceBytes(const FileSource& files, const FileSourceOptions& fo) {
+  std::size_t largest = 0;
+  for (int i = 0; i < files.size(); ++i) {
+    struct stat st;
+    if (::stat(files.path(i), &st) == 0 && S_ISREG(st.st_mode)) {
+      largest = std::max(largest, static_cast<std::size_t>(st.st_size));
+    }
+  }
+  largest = std::min(largest, fo.max_file_bytes);
+  return largest + static_cast<std::size_t>(fo.max_width) * static_cast<std::size_t>(fo.max_height);
+}
+
+// The size of a file stream, as a camera would have one: the first frame
+// that decodes (within the first 16). Rewinds the source.
+bool ProbeFileSize(FileSource* files, int* width, int* height) {
+  bool found = false;
+  for (int i = 0; i < 16 && !found; ++i) {
+    Frame f;
+    const Status s = files->Next(&f);
+    if (s.code() == StatusCode::kOutOfRange) break;
+    if (s.ok()) {
+      *width = f.image.width;
+      *height = f.image.height;
+      found = true;
+    }
+  }
+  files->Rewind();
+  return found;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  OnboardOptions o;
+  Config config;
+  const int parsed = ParseOnboardArgs(argc, argv, &o, &config, stderr);
+  if (parsed >= 0) return parsed;
+  if (o.print_config) {
+    PrintConfig(stdout, config);
+    return kExitOk;
+  }
+  // stdout: our own fixed buffer (no stdio allocation on first use); every
+  // event line is flushed as it is written.
+  static char stdout_buffer[1 << 14];
+  std::setvbuf(stdout, stdout_buffer, _IOFBF, sizeof stdout_buffer);
+  InstallSignals();
+  SetFeatureThreads(o.threads);
+
+  // ---- the source ----
+  FileSource files;
+  GeneratedSource generated;
+  PacedSource paced;
+#ifdef PIRFNAV_HAVE_V4L2
+  V4l2Source v4l2;
+#endif
+#ifdef PIRFNAV_HAVE_LIBCAMERA
+  LibcameraSource libcamera;
+#endif
+  FrameSource* source = nullptr;
+  SourceControl* control = nullptr;
+  MemoryParts mem;
+  const char* source_name = o.source.arg;
+  char name_buf[64];
+
+  switch (o.source.kind) {
+    case SourceKind::kFile: {
+      FileSourceOptions fo;
+      fo.max_width = o.max_width;
+      fo.max_height = o.max_height;
+      const Status s = files.Open(o.source.arg, fo);
+      if (!s.ok()) return Fail(kExitUnavailable, "", s);
+      mem.source = FileSourceBytes(files, fo);
+      mem.source_exact = false;
+      mem.width = o.max_width;
+      mem.height = o.max_height;
+      source = &files;
+      break;
+    }
+    case SourceKind::kGenerated: {
+      GeneratedSequenceOptions go;
+      go.width = o.width;
+      go.height = o.height;
+      go.laps = o.source.laps;
+      // Keep the default geometry (a place in view for ~10 frames) at any
+      // width: 64 px per frame at 640.
+      go.step_px = std::max(1, static_cast<int>(std::lround(64.0 * o.width / 640.0)));
+      const Status s = generated.Open(go);
+      if (!s.ok()) return Fail(kExitRuntime, "generated source", s);
+      mem.source = generated.memory_bytes();
+      mem.width = go.width;
+      mem.height = go.height;
+      std::snprintf(name_buf, sizeof name_buf, "generated:%d", go.laps);
+      source_name = name_buf;
+      source = &generated;
+      break;
+    }
+    case SourceKind::kV4l2: {
+#ifdef PIRFNAV_HAVE_V4L2
+      V4l2SourceOptions vo;
+      vo.width = o.width;
+      vo.height = o.height;
+      vo.buffer_count = o.buffers;
+      vo.poll_timeout_ms = o.timeout_ms;
+      vo.fps = static_cast<int>(o.fps);
+      Status s = v4l2.Open(o.source.arg, vo);
+      if (s.ok()) s = v4l2.Start();
+      if (!s.ok()) {
+        return Fail(s.code() == StatusCode::kInvalidArgument ? kExitUsage : kExitUnavailable, "",
+                    s);
+      }
+      mem.width = v4l2.width();
+      mem.height = v4l2.height();
+      const bool converted =
+          v4l2.format() == V4l2PixelFormat::kYuyv || v4l2.format() == V4l2PixelFormat::kMjpeg;
+      mem.source = converted ? static_cast<std::size_t>(mem.width) * mem.height : 0;
+      // Mapped driver buffers: bytes per line x height x planes' share
+      // (V4l2Source does not report the mapped length; MJPEG is unknown).
+      double share = 1.0;
+      if (v4l2.format() == V4l2PixelFormat::kNv12 || v4l2.format() == V4l2PixelFormat::kYuv420) {
+        share = 1.5;
+      }
+      mem.camera_mapped = static_cast<std::size_t>(
+          static_cast<double>(v4l2.bytes_per_line()) * mem.height * share * v4l2.buffer_count());
+      mem.camera_mapped_exact = false;
+      source = &v4l2;
+      static V4l2Control v4l2_control(&v4l2);
+      control = &v4l2_control;
+#else
+      std::fprintf(stderr, "pirfnav-onboard: built without the V4L2 backend\n");
+      return kExitUnavailable;
+#endif
+      break;
+    }
+    case SourceKind::kLibcamera: {
+#ifdef PIRFNAV_HAVE_LIBCAMERA
+      LibcameraCameraSelector camera;
+      Status s = ParseLibcameraCamera(o.source.arg, &camera);
+      if (!s.ok()) return Fail(kExitUsage, "", s);
+      LibcameraSourceOptions lo;
+      lo.width = o.width;
+      lo.height = o.height;
+      lo.buffer_count = o.buffers;
+      lo.timeout_ms = o.timeout_ms;
+      s = libcamera.Open(camera, lo);
+      if (s.ok()) s = libcamera.Start();
+      if (!s.ok()) {
+        return Fail(s.code() == StatusCode::kInvalidArgument ? kExitUsage : kExitUnavailable, "",
+                    s);
+      }
+      mem.width = libcamera.width();
+      mem.height = libcamera.height();
+      mem.camera_mapped = libcamera.buffer_bytes();
+      source_name = libcamera.camera_id();
+      source = &libcamera;
+      static LibcameraControl libcamera_control(&libcamera);
+      control = &libcamera_control;
+#else
+      std::fprintf(stderr, "pirfnav-onboard: built without the libcamera backend "
+                           "(PIRFNAV_WITH_LIBCAMERA)\n");
+      return kExitUnavailable;
+#endif
+      break;
+    }
+  }
+
+  // ---- the pipeline ----
+  Pipeline pipeline;
+  const Status init = pipeline.Init(config);
+  if (!init.ok()) return Fail(kExitRuntime, "init", init);
+  mem.core = pipeline.core().budget();
+  mem.descriptors = pipeline.fixed_bytes() - mem.core.total;
+
+  // ---- pacing: file or generated played like a camera ----
+  static PacedControl paced_control(&paced);
+  if (o.fps > 0 && (o.source.kind == SourceKind::kFile ||
+                    o.source.kind == SourceKind::kGenerated)) {
+    int w = mem.width, h = mem.height;
+    if (o.source.kind == SourceKind::kFile && ProbeFileSize(&files, &w, &h)) {
+      mem.width = w;
+      mem.height = h;
+    }
+    const Status s = paced.Start(source, o.fps, w, h, 200);
+    if (!s.ok()) return Fail(kExitRuntime, "", s);
+    mem.handoff = paced.buffer_bytes();
+    source = &paced;
+    control = &paced_control;
+  }
+
+  if (!EmitMemory(mem, o)) {
+    std::fprintf(stderr, "pirfnav-onboard: cannot write to stdout\n");
+    return kExitRuntime;
+  }
+
+  LoopSettings settings;
+  settings.max_frames = o.max_frames;
+  settings.health_seconds = o.health_seconds;
+  settings.source_name = source_name;
+  PipelineProcessor processor(&pipeline);
+  OnboardLoop loop(&processor, source, control, stdout, settings);
+  const int rc = loop.Run(&g_stop);
+  paced.Stop();
+  return rc;
+}

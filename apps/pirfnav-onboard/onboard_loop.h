@@ -1,0 +1,178 @@
+// The processing loop of pirfnav-onboard: frames in, one JSON line per
+// event out, a health line every few seconds, camera loss handled with a
+// backoff, and a summary line at the end.
+//
+// Events (one JSON object a line, each with "event" and "t", seconds since
+// the loop started):
+//   new_place     frame, location (-1 if not stored), store, n_pirf, ms
+//   loop_closure  frame, matched_frame, matched_location, score, ms
+//   bad_frame     frame, reason (a FrameResult reason, or decode_error for
+//                 a frame the source could not deliver), message
+//   camera_lost   source, message            (then Reopen() with backoff,
+//   camera_back   source, attempts, down_s    initial doubling up to max)
+//   health        frames, processed, fps (since the last health line),
+//                 ms_p50, ms_p99, ms_window (frames they cover), dropped,
+//                 locations, locations_capacity, pirfs, pirfs_capacity,
+//                 rss_kb (resident memory, /proc/self/statm; -1 without /proc)
+//   error         message (fatal: the loop ends with exit code 1)
+//   summary       reason (signal | max_frames | end_of_source | error),
+//                 exit_code, frames, processed, new_places, loop_closures,
+//                 bad_frames, dropped, camera_lost, seconds, fps, ms_p50,
+//                 ms_p99, ms_window, store fill and rss_kb as in health
+//
+// "frames" counts what the source delivered (processed + bad source
+// frames); --max-frames counts the same. ms/frame is decode + features +
+// core for one frame, measured on the processing thread.
+//
+// Allocation: Run() allocates nothing (fixed-size lines and windows); the
+// processor (SIFT) and the source are accounted for by their own tests.
+#pragma once
+
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+
+#include "json_line.h"
+#include "latency_window.h"
+#include "pirfnav/core/status.h"
+#include "pirfnav/decision/frame_result.h"
+#include "pirfnav/pipeline.h"
+#include "pirfnav/port/frame_source.h"
+
+namespace pirfnav {
+
+// Exit codes of pirfnav-onboard (also in --help and its README).
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRuntime = 1;      // init failed, fatal source or output error
+inline constexpr int kExitUsage = 2;        // bad command line, parameter or config file
+inline constexpr int kExitUnavailable = 3;  // the source cannot be opened at start
+
+struct StoreFill {
+  int locations = 0;
+  int locations_capacity = 0;
+  std::uint64_t pirfs = 0;
+  std::uint64_t pirfs_capacity = 0;
+};
+
+// What the loop runs frames through: the Pipeline in the app, a script in
+// tests (so the loop's own allocations can be counted without SIFT's).
+class FrameProcessor {
+ public:
+  virtual ~FrameProcessor() = default;
+  virtual Status Process(int frame_index, const GrayImageView& image, FrameResult* result) = 0;
+  virtual StoreFill fill() const = 0;
+};
+
+class PipelineProcessor final : public FrameProcessor {
+ public:
+  explicit PipelineProcessor(Pipeline* pipeline) : pipeline_(pipeline) {}
+  Status Process(int frame_index, const GrayImageView& image, FrameResult* result) override {
+    return pipeline_->Process(frame_index, image, result);
+  }
+  StoreFill fill() const override {
+    const LocationMap& map = pipeline_->core().map();
+    return {map.size(), map.capacity(), map.stored_pirfs(), map.pirf_capacity()};
+  }
+
+ private:
+  Pipeline* pipeline_;
+};
+
+// What a live source adds to FrameSource: frames it dropped, and loss of
+// the device. Not needed for sources that cannot disappear.
+class SourceControl {
+ public:
+  virtual ~SourceControl() = default;
+  virtual std::uint64_t dropped() const { return 0; }
+  // After Next() returned kUnavailable: is the device gone?
+  virtual bool lost() const { return false; }
+  virtual Status Reopen() {
+    return Status::Error(StatusCode::kFailedPrecondition, "this source cannot be reopened");
+  }
+};
+
+struct LoopSettings {
+  long long max_frames = 0;     // 0: no limit
+  double health_seconds = 5.0;  // 0: no health lines
+  const char* source_name = "";
+  double backoff_initial_s = 0.5;
+  double backoff_max_s = 5.0;
+};
+
+// 0.5 s, 1 s, 2 s, 4 s, 5 s, 5 s, ... (initial doubling up to max).
+class Backoff {
+ public:
+  Backoff(double initial_s, double max_s) : initial_(initial_s), max_(max_s), next_(initial_s) {}
+  double Next() {
+    const double d = next_;
+    next_ = next_ * 2.0 > max_ ? max_ : next_ * 2.0;
+    return d;
+  }
+  void Reset() { next_ = initial_; }
+
+ private:
+  double initial_;
+  double max_;
+  double next_;
+};
+
+struct LoopTotals {
+  long long frames = 0;     // delivered by the source
+  long long processed = 0;  // went through the processor
+  long long new_places = 0;
+  long long loop_closures = 0;
+  long long bad_frames = 0;  // bad images, feature errors, bad source frames
+  long long camera_lost = 0;
+  long long camera_back = 0;
+};
+
+enum class StopReason : unsigned char { kSignal, kMaxFrames, kEndOfSource, kError };
+const char* StopReasonName(StopReason reason);
+
+class OnboardLoop {
+ public:
+  // `control` may be null (a source that cannot drop or disappear).
+  OnboardLoop(FrameProcessor* processor, FrameSource* source, SourceControl* control,
+              std::FILE* out, const LoopSettings& settings)
+      : processor_(processor), source_(source), control_(control), out_(out),
+        settings_(settings) {}
+
+  // Runs until *stop is nonzero (set by a signal handler), --max-frames,
+  // the end of the source or a fatal error, then writes the summary line.
+  // Returns the exit code (kExitOk, or kExitRuntime after a fatal error or
+  // when the output cannot be written).
+  int Run(const volatile std::sig_atomic_t* stop);
+
+  const LoopTotals& totals() const { return totals_; }
+  StopReason stop_reason() const { return reason_; }
+
+ private:
+  double Now() const;  // seconds since Run() started
+  void OnFrame(const Frame& frame);
+  void OnSourceError(const Frame& frame, const Status& status);
+  // Camera gone: reports it, reopens with backoff until it is back or
+  // *stop. False if stopped.
+  bool Reconnect(const Status& why, const volatile std::sig_atomic_t* stop);
+  void MaybeHealth(double now);
+  void Health(double now);
+  void Summary(double now, int exit_code);
+  std::uint64_t Dropped() const { return control_ != nullptr ? control_->dropped() : 0; }
+  void Write(JsonLine& line);
+
+  FrameProcessor* processor_;
+  FrameSource* source_;
+  SourceControl* control_;
+  std::FILE* out_;
+  LoopSettings settings_;
+
+  LoopTotals totals_;
+  LatencyWindow latency_;
+  StopReason reason_ = StopReason::kEndOfSource;
+  bool output_failed_ = false;
+  std::int64_t start_ns_ = 0;
+  double next_health_ = 0.0;
+  double last_health_ = 0.0;
+  long long last_health_processed_ = 0;
+};
+
+}  // namespace pirfnav

@@ -1,0 +1,293 @@
+#include "onboard_options.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+#include "onboard_loop.h"
+
+namespace pirfnav {
+namespace {
+
+bool ParseLong(const char* s, long long lo, long long hi, long long* out) {
+  if (s == nullptr || *s == '\0') return false;
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(s, &end, 10);
+  if (errno != 0 || *end != '\0' || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+bool ParseInt(const char* s, int lo, int hi, int* out) {
+  long long v = 0;
+  if (!ParseLong(s, lo, hi, &v)) return false;
+  *out = static_cast<int>(v);
+  return true;
+}
+
+bool ParseDouble(const char* s, double lo, double hi, double* out) {
+  if (s == nullptr || *s == '\0') return false;
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s, &end);
+  if (errno != 0 || *end != '\0' || !std::isfinite(v) || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+bool StartsWith(const char* s, const char* prefix, const char** rest) {
+  const std::size_t n = std::strlen(prefix);
+  if (std::strncmp(s, prefix, n) != 0) return false;
+  *rest = s + n;
+  return true;
+}
+
+Status CopyArg(const char* kind, const char* value, SourceSpec* out) {
+  const std::size_t n = std::strlen(value);
+  if (n >= SourceSpec::kMaxArg) {
+    return Status::Error(StatusCode::kInvalidArgument, "--source %s: argument too long", kind);
+  }
+  std::memcpy(out->arg, value, n + 1);
+  return Status::Ok();
+}
+
+}  // namespace
+
+const char* SourceKindName(SourceKind kind) {
+  switch (kind) {
+    case SourceKind::kFile: return "file";
+    case SourceKind::kGenerated: return "generated";
+    case SourceKind::kV4l2: return "v4l2";
+    case SourceKind::kLibcamera: return "libcamera";
+  }
+  return "?";
+}
+
+Status ParseSourceSpec(const char* text, SourceSpec* out) {
+  *out = SourceSpec{};
+  const char* rest = nullptr;
+  if (text == nullptr || *text == '\0') {
+    return Status::Error(StatusCode::kInvalidArgument, "--source is empty");
+  }
+  if (StartsWith(text, "file:", &rest)) {
+    out->kind = SourceKind::kFile;
+    if (*rest == '\0') {
+      return Status::Error(StatusCode::kInvalidArgument, "--source file: needs a folder (file:DIR)");
+    }
+    return CopyArg("file", rest, out);
+  }
+  if (std::strcmp(text, "generated") == 0) {
+    out->kind = SourceKind::kGenerated;
+    return Status::Ok();
+  }
+  if (StartsWith(text, "generated:", &rest)) {
+    out->kind = SourceKind::kGenerated;
+    if (!ParseInt(rest, 1, 1000000, &out->laps)) {
+      return Status::Error(StatusCode::kInvalidArgument,
+                           "--source generated:LAPS: LAPS must be an integer in [1, 1000000], "
+                           "got '%.40s'",
+                           rest);
+    }
+    return Status::Ok();
+  }
+  if (StartsWith(text, "v4l2:", &rest)) {
+    out->kind = SourceKind::kV4l2;
+    if (*rest == '\0') {
+      return Status::Error(StatusCode::kInvalidArgument,
+                           "--source v4l2: needs a device (v4l2:/dev/videoN)");
+    }
+    return CopyArg("v4l2", rest, out);
+  }
+  if (std::strcmp(text, "libcamera") == 0) {
+    out->kind = SourceKind::kLibcamera;
+    return Status::Ok();
+  }
+  if (StartsWith(text, "libcamera:", &rest)) {
+    out->kind = SourceKind::kLibcamera;
+    return CopyArg("libcamera", rest, out);
+  }
+  return Status::Error(StatusCode::kInvalidArgument,
+                       "--source '%.60s': expected file:DIR, generated[:LAPS], "
+                       "v4l2:/dev/videoN or libcamera[:ID]",
+                       text);
+}
+
+void PrintOnboardHelp(std::FILE* out) {
+  std::fprintf(out,
+      "usage: pirfnav-onboard --source SPEC [options] [--PARAM VALUE ...]\n"
+      "\n"
+      "Runs PIRF-Nav loop-closure detection on a live (or paced) source with\n"
+      "all memory taken at start, and writes one JSON object per line on\n"
+      "stdout: the memory budget first, then new_place, loop_closure,\n"
+      "bad_frame, camera_lost, camera_back, health and a final summary.\n"
+      "\n"
+      "--source SPEC\n"
+      "  file:DIR            images in DIR (.pgm .ppm .jpg .png, natural order)\n"
+      "  generated[:LAPS]    synthetic route with known revisits (default 2 laps)\n"
+      "  v4l2:/dev/videoN    a V4L2 camera (reopened with backoff when unplugged)\n"
+      "  libcamera[:ID]      a libcamera camera by index (default 0) or id\n"
+      "options:\n"
+      "  --config FILE          'name = value' lines for any parameter below\n"
+      "  --max-frames N         stop after N frames (default 0: no limit)\n"
+      "  --fps F                file/generated: emit frames at F fps from a\n"
+      "                         producer thread; when processing lags the newest\n"
+      "                         frame wins and the others are dropped and counted.\n"
+      "                         v4l2: frame rate asked of the driver\n"
+      "  --health-seconds S     health line every S seconds (default 5; 0: none)\n"
+      "  --width W --height H   generated frame size, or the size asked of a\n"
+      "                         camera (default 640x480)\n"
+      "  --max-width W --max-height H  file: largest image accepted (default 2048)\n"
+      "  --buffers N            camera buffers (v4l2 [2,32], libcamera [3,16]; 4)\n"
+      "  --timeout-ms MS        camera wait per frame (default 1000)\n"
+      "  --threads N            OpenCV threads (default 1)\n"
+      "  --print-config         print the effective parameters and exit\n"
+      "  --help                 this text\n"
+      "\n"
+      "Stops cleanly on SIGINT/SIGTERM (after the frame in progress) with the\n"
+      "summary line.\n"
+      "\n"
+      "exit codes: 0 ok (end of source, --max-frames, or a signal);\n"
+      "1 runtime failure (init, a fatal source error, output not writable);\n"
+      "2 bad command line, parameter value or config file;\n"
+      "3 the source cannot be opened at start (missing folder or device, no\n"
+      "camera, busy, built without that backend).\n"
+      "\n"
+      "parameters (--NAME VALUE):\n");
+  PrintConfigFields(out, false);
+}
+
+int ParseOnboardArgs(int argc, char** argv, OnboardOptions* o, Config* config,
+                     std::FILE* err) {
+  *o = OnboardOptions{};
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      PrintOnboardHelp(stdout);
+      return kExitOk;
+    }
+  }
+  // --config first, so that --PARAM on the command line overrides the file.
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--config") != 0) continue;
+    if (i + 1 >= argc) {
+      std::fprintf(err, "pirfnav-onboard: --config needs a value\n");
+      return kExitUsage;
+    }
+    const Status s = LoadConfigFile(config, argv[++i]);
+    if (!s.ok()) {
+      std::fprintf(err, "pirfnav-onboard: %s\n", s.message());
+      return kExitUsage;
+    }
+  }
+  bool max_size_given = false;
+  for (int i = 1; i < argc; ++i) {
+    const char* a = argv[i];
+    if (!std::strcmp(a, "--print-config")) {
+      o->print_config = true;
+      continue;
+    }
+    if (a[0] != '-' || a[1] != '-' || a[2] == '\0') {
+      std::fprintf(err, "pirfnav-onboard: unexpected argument '%s' (see --help)\n", a);
+      return kExitUsage;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(err, "pirfnav-onboard: %s needs a value (see --help)\n", a);
+      return kExitUsage;
+    }
+    const char* v = argv[++i];
+    bool ok = true;
+    if (!std::strcmp(a, "--config")) {
+      continue;  // read above
+    } else if (!std::strcmp(a, "--source")) {
+      const Status s = ParseSourceSpec(v, &o->source);
+      if (!s.ok()) {
+        std::fprintf(err, "pirfnav-onboard: %s\n", s.message());
+        return kExitUsage;
+      }
+      o->have_source = true;
+    } else if (!std::strcmp(a, "--max-frames")) {
+      ok = ParseLong(v, 0, 1000000000000LL, &o->max_frames);
+    } else if (!std::strcmp(a, "--fps")) {
+      ok = ParseDouble(v, 0.0, 1000.0, &o->fps) && o->fps > 0.0;
+    } else if (!std::strcmp(a, "--health-seconds")) {
+      ok = ParseDouble(v, 0.0, 86400.0, &o->health_seconds);
+    } else if (!std::strcmp(a, "--width")) {
+      ok = ParseInt(v, 16, 16384, &o->width);
+      o->size_given = true;
+    } else if (!std::strcmp(a, "--height")) {
+      ok = ParseInt(v, 16, 16384, &o->height);
+      o->size_given = true;
+    } else if (!std::strcmp(a, "--max-width")) {
+      ok = ParseInt(v, 16, 16384, &o->max_width);
+      max_size_given = true;
+    } else if (!std::strcmp(a, "--max-height")) {
+      ok = ParseInt(v, 16, 16384, &o->max_height);
+      max_size_given = true;
+    } else if (!std::strcmp(a, "--buffers")) {
+      ok = ParseInt(v, 2, 32, &o->buffers);
+    } else if (!std::strcmp(a, "--timeout-ms")) {
+      ok = ParseInt(v, 1, 3600000, &o->timeout_ms);
+    } else if (!std::strcmp(a, "--threads")) {
+      ok = ParseInt(v, 1, 64, &o->threads);
+    } else {
+      const Status s = SetField(config, a + 2, v);
+      if (!s.ok()) {
+        std::fprintf(err, "pirfnav-onboard: %s\n", s.message());
+        return kExitUsage;
+      }
+      continue;
+    }
+    if (!ok) {
+      std::fprintf(err, "pirfnav-onboard: bad value '%s' for %s (see --help)\n", v, a);
+      return kExitUsage;
+    }
+  }
+  const Status valid = Validate(*config);
+  if (!valid.ok()) {
+    std::fprintf(err, "pirfnav-onboard: %s\n", valid.message());
+    return kExitUsage;
+  }
+  if (o->print_config) return -1;
+  if (!o->have_source) {
+    std::fprintf(err, "pirfnav-onboard: --source is required (see --help)\n");
+    return kExitUsage;
+  }
+  // Options that do not apply to the chosen source are mistakes, not no-ops.
+  const SourceKind k = o->source.kind;
+  if (k == SourceKind::kFile && o->size_given) {
+    std::fprintf(err, "pirfnav-onboard: --width/--height do not apply to file sources "
+                      "(frames keep their size; --max-width/--max-height bound it)\n");
+    return kExitUsage;
+  }
+  if (k != SourceKind::kFile && max_size_given) {
+    std::fprintf(err, "pirfnav-onboard: --max-width/--max-height apply to file sources only\n");
+    return kExitUsage;
+  }
+  if (k == SourceKind::kGenerated && (o->width < 32 || o->height < 32 || o->width > 4096 ||
+                                      o->height > 4096)) {
+    std::fprintf(err, "pirfnav-onboard: generated frames must be 32..4096 px a side, got %dx%d\n",
+                 o->width, o->height);
+    return kExitUsage;
+  }
+  if (k == SourceKind::kLibcamera && o->fps > 0) {
+    std::fprintf(err, "pirfnav-onboard: --fps is not supported for libcamera sources "
+                      "(the camera runs at its own rate)\n");
+    return kExitUsage;
+  }
+  if (k == SourceKind::kLibcamera && o->buffers < 3) {
+    std::fprintf(err, "pirfnav-onboard: libcamera needs --buffers >= 3\n");
+    return kExitUsage;
+  }
+  if (k == SourceKind::kV4l2 && o->fps > 0 && o->fps != std::floor(o->fps)) {
+    std::fprintf(err, "pirfnav-onboard: --fps for a V4L2 camera must be a whole number\n");
+    return kExitUsage;
+  }
+  if (k == SourceKind::kLibcamera && o->buffers > 16) {
+    std::fprintf(err, "pirfnav-onboard: libcamera allows --buffers up to 16\n");
+    return kExitUsage;
+  }
+  return -1;
+}
+
+}  // namespace pirfnav

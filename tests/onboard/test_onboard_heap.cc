@@ -1,0 +1,79 @@
+// The onboard loop allocates nothing per frame: events, health lines and
+// the summary are built in fixed buffers, percentiles in a fixed window.
+// Counted over the whole Run() (thousands of frames, a health line after
+// every one), unpaced and paced (producer thread included). The processor
+// is scripted: SIFT's own allocations are measured in tests/core.
+// Own executable: it replaces the allocation functions.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <cstdio>
+
+#include "alloc_count.h"
+#include "onboard_loop.h"
+#include "paced_source.h"
+#include "pirfnav/port/generated_source.h"
+#include "test_util.h"
+
+using namespace pirfnav;
+using namespace onboard_test;
+
+namespace {
+
+GeneratedSequenceOptions Small(int laps) {
+  GeneratedSequenceOptions o;
+  o.width = 64;
+  o.height = 48;
+  o.step_px = 8;
+  o.laps = laps;
+  return o;
+}
+
+// /dev/null with a buffer of our own: stdio allocates nothing on write.
+std::FILE* NullOut() {
+  static char buffer[1 << 14];
+  std::FILE* f = std::fopen("/dev/null", "w");
+  REQUIRE(f != nullptr);
+  std::setvbuf(f, buffer, _IOFBF, sizeof buffer);
+  return f;
+}
+
+}  // namespace
+
+TEST_CASE("Run() over 5,000 frames with a health line per frame: zero allocations") {
+  GeneratedSource gen;
+  REQUIRE(gen.Open(Small(40)).ok());  // 4,810 frames
+  ScriptedProcessor proc;
+  std::FILE* out = NullOut();
+  LoopSettings settings;
+  settings.health_seconds = 1e-9;
+  settings.source_name = "generated";
+  OnboardLoop loop(&proc, &gen, nullptr, out, settings);
+  const long before = pirfnav_test::Allocations();
+  CHECK(loop.Run(nullptr) == kExitOk);
+  const long after = pirfnav_test::Allocations();
+  std::fclose(out);
+  CHECK(loop.totals().frames == gen.size());
+  CHECK(after - before == 0);
+}
+
+TEST_CASE("paced: producer thread, handoff and Run(): zero allocations after Start()") {
+  GeneratedSource gen;
+  REQUIRE(gen.Open(Small(10)).ok());  // 1,210 frames
+  PacedSource paced;
+  ScriptedProcessor proc;
+  std::FILE* out = NullOut();
+  LoopSettings settings;
+  settings.health_seconds = 0.01;
+  // Count from before Start(): what it allocates is known (the frame
+  // buffers, the thread), everything after must be nothing.
+  REQUIRE(paced.Start(&gen, 1000.0, 64, 48, 50).ok());
+  const long before = pirfnav_test::Allocations();
+  OnboardLoop loop(&proc, &paced, nullptr, out, settings);
+  CHECK(loop.Run(nullptr) == kExitOk);
+  paced.Stop();
+  const long after = pirfnav_test::Allocations();
+  std::fclose(out);
+  CHECK(paced.published() == 1210);
+  CHECK(after - before == 0);
+}
