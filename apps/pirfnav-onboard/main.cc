@@ -177,11 +177,14 @@ int main(int argc, char** argv) {
   FileSource files;
   GeneratedSource generated;
   PacedSource paced;
+  PacedControl paced_control(&paced);
 #ifdef PIRFNAV_HAVE_V4L2
   V4l2Source v4l2;
+  V4l2Control v4l2_control(&v4l2);
 #endif
 #ifdef PIRFNAV_HAVE_LIBCAMERA
   LibcameraSource libcamera;
+  LibcameraControl libcamera_control(&libcamera);
 #endif
   FrameSource* source = nullptr;
   SourceControl* control = nullptr;
@@ -250,7 +253,6 @@ int main(int argc, char** argv) {
           static_cast<double>(v4l2.bytes_per_line()) * mem.height * share * v4l2.buffer_count());
       mem.camera_mapped_exact = false;
       source = &v4l2;
-      static V4l2Control v4l2_control(&v4l2);
       control = &v4l2_control;
 #else
       std::fprintf(stderr, "pirfnav-onboard: built without the V4L2 backend\n");
@@ -279,7 +281,6 @@ int main(int argc, char** argv) {
       mem.camera_mapped = libcamera.buffer_bytes();
       source_name = libcamera.camera_id();
       source = &libcamera;
-      static LibcameraControl libcamera_control(&libcamera);
       control = &libcamera_control;
 #else
       std::fprintf(stderr, "pirfnav-onboard: built without the libcamera backend "
@@ -298,7 +299,6 @@ int main(int argc, char** argv) {
   mem.descriptors = pipeline.fixed_bytes() - mem.core.total;
 
   // ---- pacing: file or generated played like a camera ----
-  static PacedControl paced_control(&paced);
   if (o.fps > 0 && (o.source.kind == SourceKind::kFile ||
                     o.source.kind == SourceKind::kGenerated)) {
     int w = mem.width, h = mem.height;

@@ -27,17 +27,22 @@ target_link_libraries(test_onboard_heap PRIVATE
 target_compile_options(test_onboard_heap PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_onboard_heap TEST_PREFIX "onboard.heap.")
 
-add_executable(test_onboard_app test_onboard_app.cc)
-target_compile_definitions(test_onboard_app PRIVATE
-  PIRFNAV_ONBOARD_EXE="$<TARGET_FILE:pirfnav-onboard>")
-target_link_libraries(test_onboard_app PRIVATE doctest::doctest)
-target_compile_options(test_onboard_app PRIVATE ${PIRFNAV_WARNINGS})
-add_dependencies(test_onboard_app pirfnav-onboard)
-doctest_discover_tests(test_onboard_app TEST_PREFIX "onboard.app." PROPERTIES TIMEOUT 300)
+# The app runs real SIFT: ~50x slower under qemu-user, and a cross-built
+# binary cannot be exec'd without binfmt. Native builds only (the cross CI
+# runs the unit and heap tests above).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_executable(test_onboard_app test_onboard_app.cc)
+  target_compile_definitions(test_onboard_app PRIVATE
+    PIRFNAV_ONBOARD_EXE="$<TARGET_FILE:pirfnav-onboard>")
+  target_link_libraries(test_onboard_app PRIVATE doctest::doctest)
+  target_compile_options(test_onboard_app PRIVATE ${PIRFNAV_WARNINGS})
+  add_dependencies(test_onboard_app pirfnav-onboard)
+  doctest_discover_tests(test_onboard_app TEST_PREFIX "onboard.app." PROPERTIES TIMEOUT 300)
 
-# Resident memory flat over a generated run: 2,000 frames here (~25 s); the
-# 20,000-frame figure in apps/pirfnav-onboard/README.md is the same script
-# with its defaults.
-add_test(NAME onboard.rss_flat
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rss_flat.sh $<TARGET_FILE:pirfnav-onboard> 2000)
-set_tests_properties(onboard.rss_flat PROPERTIES TIMEOUT 300 ENVIRONMENT "STEP=500")
+  # Resident memory flat over a generated run: 2,000 frames here (~25 s); the
+  # 20,000-frame figure in apps/pirfnav-onboard/README.md is the same script
+  # with its defaults.
+  add_test(NAME onboard.rss_flat
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rss_flat.sh $<TARGET_FILE:pirfnav-onboard> 2000)
+  set_tests_properties(onboard.rss_flat PROPERTIES TIMEOUT 300 ENVIRONMENT "STEP=500")
+endif()
