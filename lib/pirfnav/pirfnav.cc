@@ -45,8 +45,12 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   ok = virtual_.Init(arena, config_.virtual_capacity,
                      config_.virtual_samples_per_model,
                      static_cast<std::uint64_t>(config_.seed)) && ok;
+  virtual_.set_sample_fraction(config_.virtual_sample_fraction);
   part(&budget->virtual_location);
   ok = search_.Init(arena) && ok;
+  if (config_.compact_sequential) {
+    ok = compact_matcher_.Init(arena, config_.max_keypoints) && ok;
+  }
   ok = extractor_.Init(arena, config_) && ok;
   ok = detector_.Init(arena, config_) && ok;
   model_ = arena->Take<Descriptor>(
@@ -123,6 +127,7 @@ void PirfNav::Reset() {
   map_.Clear();
   virtual_.Reset(static_cast<std::uint64_t>(config_.seed));
   detector_.InvalidateVirtualCache();
+  compact_matcher_.Reset();
   last_window_ = config_.window_initial;
   last_frame_ = -1;
   frames_processed_ = 0;
@@ -200,11 +205,15 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
               static_cast<std::size_t>(current.count) * sizeof(Descriptor));
   const WindowFrame* previous = window_.size() > 1 ? &window_.Back(1) : nullptr;
   result->n_keypoints = current.count;
-  result->n_sequential_matches = MatchSequential(
-      previous, &current, config_.window_max,
-      static_cast<float>(config_.theta),
-      static_cast<float>(config_.lone_second_angle_deg * 3.14159265358979 / 180.0),
-      &search_);
+  const float lone_angle =
+      static_cast<float>(config_.lone_second_angle_deg * 3.14159265358979 / 180.0);
+  result->n_sequential_matches =
+      config_.compact_sequential
+          ? compact_matcher_.Match(previous, &current, config_.window_max,
+                                   static_cast<float>(config_.theta), lone_angle)
+          : MatchSequential(previous, &current, config_.window_max,
+                            static_cast<float>(config_.theta), lone_angle,
+                            &search_);
   result->time.sequential_ms = MsSince(start);
 
   // PIRFs of I_t with the adaptive window.

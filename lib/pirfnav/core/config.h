@@ -59,6 +59,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "PIRFs in the virtual location M_0")                                        \
   X(int, virtual_samples_per_model, 5, 1, 150, "map",                           \
     "PIRFs sampled into M_0 from each new location")                            \
+  X(double, virtual_sample_fraction, 0.1, 0.0, 1.0, "map",                      \
+    "cap samples per model at this fraction of its PIRFs, at least 1 (0 = off)")\
   X(int, virtual_rebuild_period, 300, 0, 1000000, "map",                        \
     "rebuild M_0 from all locations every this many input frames (0 = never)") \
   X(int, seed, 1, 0, 2147483647, "map",                                         \
@@ -100,7 +102,9 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   X(int, index_hits, 16, 1, 64, "search",                                       \
     "index: nearest stored PIRFs kept per PIRF of M_t; their locations are tested") \
   X(double, index_match_angle_deg, 30.0, 1.0, 90.0, "search",                   \
-    "index: a stored PIRF farther than this from a PIRF of M_t is not a hit")
+    "index: a stored PIRF farther than this from a PIRF of M_t is not a hit")  \
+  X(bool, compact_sequential, false, 0, 1, "search",                            \
+    "sequential matching on uint8 descriptors with the int kernels (as compact_store)")
 
 struct Config {
 #define PIRFNAV_DECLARE_FIELD(type, name, def, lo, hi, stage, help) \

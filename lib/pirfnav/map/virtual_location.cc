@@ -1,6 +1,7 @@
 #include "pirfnav/map/virtual_location.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace pirfnav {
 
@@ -40,9 +41,16 @@ void VirtualLocation::Put(int slot, int source_frame, const Descriptor& pirf) {
   source_frame_[slot] = source_frame;
 }
 
+int VirtualLocation::SamplesFor(int n_pirf) const {
+  if (sample_fraction_ <= 0.0) return samples_per_model_;
+  const int share = std::max(
+      1, static_cast<int>(std::lround(sample_fraction_ * n_pirf)));
+  return std::min(samples_per_model_, share);
+}
+
 void VirtualLocation::AddModelSamples(int source_frame, const Descriptor* pirfs,
                                       int n_pirf) {
-  const int k = SampleWithoutReplacement(n_pirf, samples_per_model_);
+  const int k = SampleWithoutReplacement(n_pirf, SamplesFor(n_pirf));
   int replaced[256];
   int n_replaced = 0;
   for (int i = 0; i < k; ++i) {

@@ -2,7 +2,12 @@
 // 4.3.2.1), scored like any model in step 1.
 //
 //  - Each location added to the map contributes samples_per_model (5) of its
-//    PIRFs, drawn without replacement (all of them if it has fewer).
+//    PIRFs, drawn without replacement (all of them if it has fewer), and no
+//    more than sample_fraction of them (at least 1). The thesis's 5 came
+//    from models of 50-150 PIRFs (3-10 %); with fewer PIRFs per image (a
+//    low-texture camera) 5 would make M_0 a copy of every place, so that it
+//    beats true revisits. A fraction of 0.1 leaves the thesis's 5 wherever a
+//    model has >= 45 PIRFs.
 //  - Until M_0 holds capacity (3000) PIRFs they are appended; after that each
 //    new sample replaces a distinct, uniformly chosen old one.
 //  - Rebuild() empties M_0 and refills it evenly from all current models:
@@ -31,6 +36,10 @@ class VirtualLocation {
             std::uint64_t seed);
 
   void AddModelSamples(int source_frame, const Descriptor* pirfs, int n_pirf);
+  // 0 disables the cap (always samples_per_model).
+  void set_sample_fraction(double fraction) { sample_fraction_ = fraction; }
+  // Samples a model of n_pirf PIRFs contributes.
+  int SamplesFor(int n_pirf) const;
   void Rebuild(const LocationMap& map);
   // Empties M_0 and restarts the PRNG from `seed`.
   void Reset(std::uint64_t seed);
@@ -58,6 +67,7 @@ class VirtualLocation {
   int picks_[256] = {};
   int capacity_ = 0;
   int samples_per_model_ = 0;
+  double sample_fraction_ = 0.0;
   int size_ = 0;
   std::uint64_t replacements_ = 0;
   std::uint64_t rebuilds_ = 0;
