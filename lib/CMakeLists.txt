@@ -16,6 +16,7 @@ add_library(pirfnav_core STATIC
   pirfnav/decision/loop_detector.cc
   pirfnav/index/compact.cc
   pirfnav/index/pirf_index.cc
+  pirfnav/index/compact_sequential.cc
   pirfnav/pirfnav.cc
 )
 target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

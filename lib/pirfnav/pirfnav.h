@@ -17,6 +17,7 @@
 #include "pirfnav/core/config.h"
 #include "pirfnav/decision/frame_result.h"
 #include "pirfnav/decision/loop_detector.h"
+#include "pirfnav/index/compact_sequential.h"
 #include "pirfnav/map/location_map.h"
 #include "pirfnav/map/virtual_location.h"
 #include "pirfnav/pirf/frame_window.h"
@@ -92,6 +93,7 @@ class PirfNav {
   MemoryBudget budget_;
   FrameWindow window_;
   SearchScratch search_;
+  CompactSequentialMatcher compact_matcher_;  // compact_sequential only
   PirfExtractor extractor_;
   LocationMap map_;
   VirtualLocation virtual_;
