@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <thread>
 
 #include "json_line.h"
@@ -16,6 +17,14 @@ std::int64_t SteadyNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+// CPU time of the calling thread: with one OpenCV thread, the frame's own
+// compute, whatever else the machine is doing.
+std::int64_t ThreadCpuNs() {
+  timespec ts;
+  if (::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0;
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
 
 bool Stopped(const volatile std::sig_atomic_t* stop) { return stop != nullptr && *stop != 0; }
@@ -58,6 +67,7 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
   start_ns_ = SteadyNs();
   totals_ = LoopTotals{};
   latency_.Clear();
+  cpu_latency_.Clear();
   output_failed_ = false;
   last_health_ = 0.0;
   last_health_processed_ = 0;
@@ -113,8 +123,10 @@ void OnboardLoop::OnFrame(const Frame& frame) {
   ++totals_.frames;
   FrameResult r;
   const std::int64_t t0 = SteadyNs();
+  const std::int64_t c0 = ThreadCpuNs();
   const Status p = processor_->Process(frame.index, frame.image, &r);
   const double ms = static_cast<double>(SteadyNs() - t0) * 1e-6 + frame.decode_ms;
+  cpu_latency_.Add(static_cast<double>(ThreadCpuNs() - c0) * 1e-6);
   r.time.decode_ms = frame.decode_ms;
   ++totals_.processed;
   latency_.Add(ms);
@@ -201,7 +213,9 @@ void OnboardLoop::Health(double now) {
   j.Num("t", now, 3).Int("frames", totals_.frames).Int("processed", totals_.processed);
   j.Num("fps", dt > 0 ? static_cast<double>(n) / dt : 0.0, 2);
   j.Num("ms_p50", latency_.Percentile(50), 2).Num("ms_p99", latency_.Percentile(99), 2);
-  j.Int("ms_window", latency_.count()).UInt("dropped", Dropped());
+  j.Int("ms_window", latency_.count());
+  j.Num("cpu_ms_p50", cpu_latency_.Percentile(50), 2).Num("cpu_ms_p99", cpu_latency_.Percentile(99), 2);
+  j.UInt("dropped", Dropped());
   j.Int("locations", fill.locations).Int("locations_capacity", fill.locations_capacity);
   j.UInt("pirfs", fill.pirfs).UInt("pirfs_capacity", fill.pirfs_capacity);
   j.Int("rss_kb", ResidentKb());
@@ -221,6 +235,7 @@ void OnboardLoop::Summary(double now, int exit_code) {
   j.Num("fps", now > 0 ? static_cast<double>(totals_.processed) / now : 0.0, 2);
   j.Num("ms_p50", latency_.Percentile(50), 2).Num("ms_p99", latency_.Percentile(99), 2);
   j.Int("ms_window", latency_.count());
+  j.Num("cpu_ms_p50", cpu_latency_.Percentile(50), 2).Num("cpu_ms_p99", cpu_latency_.Percentile(99), 2);
   j.Int("locations", fill.locations).Int("locations_capacity", fill.locations_capacity);
   j.UInt("pirfs", fill.pirfs).UInt("pirfs_capacity", fill.pirfs_capacity);
   j.Int("rss_kb", ResidentKb());

@@ -11,14 +11,17 @@
 //   camera_lost   source, message            (then Reopen() with backoff,
 //   camera_back   source, attempts, down_s    initial doubling up to max)
 //   health        frames, processed, fps (since the last health line),
-//                 ms_p50, ms_p99, ms_window (frames they cover), dropped,
+//                 ms_p50, ms_p99, ms_window (frames they cover),
+//                 cpu_ms_p50, cpu_ms_p99 (the processing thread's CPU time
+//                 for SIFT + core: wall time minus waiting for the CPU), dropped,
 //                 locations, locations_capacity, pirfs, pirfs_capacity,
 //                 rss_kb (resident memory, /proc/self/statm; -1 without /proc)
 //   error         message (fatal: the loop ends with exit code 1)
 //   summary       reason (signal | max_frames | end_of_source | error),
 //                 exit_code, frames, processed, new_places, loop_closures,
 //                 bad_frames, dropped, camera_lost, seconds, fps, ms_p50,
-//                 ms_p99, ms_window, store fill and rss_kb as in health
+//                 ms_p99, ms_window, cpu_ms_p50/p99, store fill and rss_kb
+//                 as in health
 //
 // "frames" counts what the source delivered (processed + bad source
 // frames); --max-frames counts the same. ms/frame is decode + features +
@@ -166,7 +169,8 @@ class OnboardLoop {
   LoopSettings settings_;
 
   LoopTotals totals_;
-  LatencyWindow latency_;
+  LatencyWindow latency_;      // wall ms per frame
+  LatencyWindow cpu_latency_;  // processing thread CPU ms (no decode)
   StopReason reason_ = StopReason::kEndOfSource;
   bool output_failed_ = false;
   std::int64_t start_ns_ = 0;

@@ -341,7 +341,7 @@ TEST_CASE("loop: one event per frame with its keys, health lines, summary last")
     CHECK(v.has("t"));
     if (e == "health") {
       ++health;
-      for (const char* k : {"frames", "processed", "fps", "ms_p50", "ms_p99", "ms_window",
+      for (const char* k : {"frames", "processed", "fps", "ms_p50", "ms_p99", "ms_window", "cpu_ms_p50", "cpu_ms_p99",
                             "dropped", "locations", "locations_capacity", "pirfs",
                             "pirfs_capacity", "rss_kb"}) {
         CHECK_MESSAGE(v.has(k), k);
