@@ -18,10 +18,11 @@
 
 namespace {
 
-// Measured with the defaults on x86-64: precision 1.000, recall 0.795
-// (35/44). The floor leaves room for floating-point differences between
-// builds (other CPUs, -march) that may flip one marginal frame, not more.
-constexpr double kRecallFloor = 0.75;
+// Measured with the defaults on x86-64: precision 1.000, recall 0.864
+// (38/44; 5 of the 6 misses are bad images). The floor leaves room for
+// floating-point differences between builds (other CPUs, -march) that may
+// flip a marginal frame or two, not more.
+constexpr double kRecallFloor = 0.82;
 
 int Fail(const char* what) {
   std::fprintf(stderr, "FAIL: %s\n", what);
