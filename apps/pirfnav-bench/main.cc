@@ -72,6 +72,7 @@ struct Options {
   int query_frames = 44;
   int repeats = 3;            // step-1 timing: repeats per query, median
   std::uint64_t seed = 7;
+  std::string variant = "index";  // for --callgrind
 };
 
 void PrintHelp() {
@@ -91,7 +92,8 @@ void PrintHelp() {
       "                     (e.g. --set index_probes=16)\n"
       "  --callgrind N      only run N frames through the core against a\n"
       "                     100k map, instrumented; use with\n"
-      "                     valgrind --tool=callgrind --instr-atstart=no\n");
+      "                     valgrind --tool=callgrind --instr-atstart=no\n"
+      "  --variant V        exact, compact or index (default) for --callgrind\n");
 }
 
 bool ParseSizes(const char* s, std::vector<int>* out) {
@@ -154,6 +156,10 @@ int ParseArgs(int argc, char** argv, Options* o) {
            SetField(&probe, std::string(v, eq).c_str(), eq + 1).ok() &&
            Validate(probe).ok();
       if (ok) g_index_overrides.emplace_back(std::string(v, eq), std::string(eq + 1));
+    } else if (!std::strcmp(a, "--variant")) {
+      o->variant = v;
+      ok = o->variant == "exact" || o->variant == "compact" ||
+           o->variant == "index" || o->variant == "index+cseq";
     } else if (!std::strcmp(a, "--callgrind")) {
       o->callgrind_frames = std::atoi(v);
       ok = o->callgrind_frames >= 1;
@@ -191,12 +197,28 @@ void ApplyIndex(Config* c) {
   }
 }
 
+void ApplyIndexSequential(Config* c) {
+  ApplyIndex(c);
+  c->compact_sequential = true;
+}
+
+// Step-1 search variants (table b); the headline figures are the index's.
 const Variant kVariants[] = {
     {"exact", ApplyExact},
     {"compact", ApplyCompact},
     {"index", ApplyIndex},
 };
 constexpr int kNumVariants = sizeof kVariants / sizeof kVariants[0];
+constexpr int kIndexVariant = 2;
+// Whole-core variants (table a'): the above, and the index with the
+// compact sequential matching as well.
+const Variant kCoreVariants[] = {
+    {"exact", ApplyExact},
+    {"compact", ApplyCompact},
+    {"index", ApplyIndex},
+    {"index+cseq", ApplyIndexSequential},
+};
+constexpr int kNumCoreVariants = sizeof kCoreVariants / sizeof kCoreVariants[0];
 
 // --------------------------------------------------------- sequence runs
 
@@ -560,12 +582,112 @@ Status Step1Table(const Options& o, const Places& pool, const Places& real,
   return Status::Ok();
 }
 
+// ------------------------------------------------ real-time settings
+
+// Frames of another source averaged 2 x 2 (640x480 -> 320x480 ... 320x240),
+// as FileSource's box scaling does for files; the time goes to decode_ms.
+class HalfScaleSource final : public FrameSource {
+ public:
+  explicit HalfScaleSource(FrameSource* inner) : inner_(inner) {}
+
+ private:
+  Status DoNext(Frame* frame) override {
+    Status s = inner_->Next(frame);
+    if (!s.ok()) return s;
+    const Clock::time_point t0 = Clock::now();
+    const GrayImageView in = frame->image;
+    const int w = in.width / 2, h = in.height / 2;
+    buffer_.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* a = in.row(2 * y);
+      const std::uint8_t* b = in.row(2 * y + 1);
+      for (int x = 0; x < w; ++x) {
+        buffer_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
+            static_cast<std::uint8_t>((a[2 * x] + a[2 * x + 1] + b[2 * x] + b[2 * x + 1] + 2) / 4);
+      }
+    }
+    frame->image = GrayImageView{buffer_.data(), w, h, w};
+    frame->decode_ms += MsBetween(t0, Clock::now());
+    return Status::Ok();
+  }
+  int DoSize() const override { return inner_->size(); }
+
+  FrameSource* inner_;
+  std::vector<std::uint8_t> buffer_;
+};
+
+struct Setting {
+  const char* name;
+  double scale;
+  void (*apply)(Config*);
+};
+
+void SetNone(Config*) {}
+void SetCap500(Config* c) { c->max_keypoints = 500; }
+void SetLayers2Cap600(Config* c) {
+  c->sift_octave_layers = 2;
+  c->max_keypoints = 600;
+}
+
+const Setting kSettings[] = {
+    {"defaults", 1.0, SetNone},
+    {"max_keypoints 500", 1.0, SetCap500},
+    {"octave_layers 2, max_kp 600", 1.0, SetLayers2Cap600},
+    {"scale 0.5", 0.5, SetNone},
+};
+
+// Decode + SIFT + core (index + compact sequential) on the generated
+// 640x480 sequence and on the sample, per SIFT setting.
+Status SettingsTable(const Options& o, bool have_sample, const GroundTruth& sample_gt) {
+  std::printf("  %-28s %9s %9s %7s %7s %7s | %9s %7s %7s %7s\n", "setting",
+              "gen e2e", "features", "core", "prec", "recall", "sample kp",
+              "prec", "recall", "R@P1");
+  for (const Setting& st : kSettings) {
+    Config c;
+    ApplyIndexSequential(&c);
+    st.apply(&c);
+    GeneratedSequenceOptions go;
+    GeneratedSource generated;
+    PIRFNAV_TRY(generated.Open(go));
+    GroundTruth gt;
+    int refs[64];
+    for (int q = 0; q < generated.size(); ++q) {
+      Result<int> n = generated.References(q, generated.half_view_tolerance_px(), refs, 64);
+      for (int k = 0; n.ok() && k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
+    }
+    HalfScaleSource half(&generated);
+    SequenceRun run;
+    PIRFNAV_TRY(RunSequence(st.scale < 1.0 ? static_cast<FrameSource*>(&half) : &generated,
+                            c, false, 0, o.generated_frames, &run));
+    const StageMedians m = Medians(run.results);
+    const Accuracy a = Score(run.results, gt, 0);
+    std::printf("  %-28s %9.2f %9.2f %7.2f %7.3f %7.3f |", st.name, m.total,
+                m.features, m.core, a.metrics.precision(), a.metrics.recall());
+    if (have_sample) {
+      FileSource files;
+      FileSourceOptions fo;
+      fo.scale = st.scale;
+      PIRFNAV_TRY(files.Open((o.data_dir + "/rtabmap-samples/frames").c_str(), fo));
+      SequenceRun srun;
+      PIRFNAV_TRY(RunSequence(&files, c, false, 0, -1, &srun));
+      std::vector<double> kp;
+      for (const FrameResult& r : srun.results) kp.push_back(r.n_keypoints);
+      const Accuracy sa = Score(srun.results, sample_gt, 0);
+      std::printf(" %9.0f %7.3f %7.3f %7.3f", Median(kp), sa.metrics.precision(),
+                  sa.metrics.recall(), sa.best_recall_p1);
+    }
+    std::printf("\n");
+  }
+  return Status::Ok();
+}
+
 // ---------------------------------------------------------------- main
 
 struct Headline {
   double core_ms_10k = -1, core_ms_100k = -1, exact_ms_100k = -1;
   double bytes_per_pirf = -1, e2e_ms_640x480 = -1;
   double recall_index = -1, recall_exact = -1;
+  double cseq_ms_10k = -1, cseq_ms_100k = -1, recall_cseq = -1;
 };
 
 void PrintJsonNumber(const char* key, double v, bool last) {
@@ -638,7 +760,14 @@ int main(int argc, char** argv) {
   if (code >= 0) return code;
   SetFeatureThreads(1);
   const Config defaults;
-  if (o.callgrind_frames > 0) return RunCallgrind(o, defaults);
+  if (o.callgrind_frames > 0) {
+    Config c;
+    for (const Variant& v : kCoreVariants) {
+      if (o.variant == v.name) v.apply(&c);
+    }
+    std::printf("callgrind: variant %s\n", o.variant.c_str());
+    return RunCallgrind(o, c);
+  }
 
   Headline h;
   std::printf("pirfnav-bench: single thread, medians; times in ms\n");
@@ -735,9 +864,9 @@ int main(int argc, char** argv) {
     std::printf("  %-10s %-6s %9s %9s %7s %7s %7s %9s %9s\n", "variant", "map",
                 "core ms", "step1 ms", "prec", "recall", "R@P1", "TP/FP", "seq ms");
     const int loads[3] = {0, 10000, 100000};
-    for (int v = 0; v < kNumVariants; ++v) {
+    for (int v = 0; v < kNumCoreVariants; ++v) {
       Config c;
-      kVariants[v].apply(&c);
+      kCoreVariants[v].apply(&c);
       for (int load : loads) {
         const Places distractors = MakeDistractors(pool, load, o.pirfs_per_location,
                                                    o.noise, o.seed + 1, &mean_angle);
@@ -753,15 +882,18 @@ int main(int argc, char** argv) {
         char map_label[16];
         std::snprintf(map_label, sizeof map_label, "+%dk", load / 1000);
         std::printf("  %-10s %-6s %9.3f %9.3f %7.3f %7.3f %7.3f %5d/%-3d %9.3f\n",
-                    kVariants[v].name, map_label, m.core_step1, m.step1,
+                    kCoreVariants[v].name, map_label, m.core_step1, m.step1,
                     a.metrics.precision(), a.metrics.recall(), a.best_recall_p1,
                     a.metrics.true_positives, a.metrics.false_positives,
                     m.sequential);
         if (v == 0 && load == 0) h.recall_exact = a.best_recall_p1;
         if (v == 0 && load == 100000) h.exact_ms_100k = m.core_step1;
-        if (v == kNumVariants - 1 && load == 10000) h.core_ms_10k = m.core_step1;
-        if (v == kNumVariants - 1 && load == 100000) h.core_ms_100k = m.core_step1;
-        if (v == kNumVariants - 1 && v > 0 && load == 0) h.recall_index = a.best_recall_p1;
+        if (v == kIndexVariant && load == 10000) h.core_ms_10k = m.core_step1;
+        if (v == kIndexVariant && load == 100000) h.core_ms_100k = m.core_step1;
+        if (v == kIndexVariant && load == 0) h.recall_index = a.best_recall_p1;
+        if (v == kNumCoreVariants - 1 && load == 10000) h.cseq_ms_10k = m.core_step1;
+        if (v == kNumCoreVariants - 1 && load == 100000) h.cseq_ms_100k = m.core_step1;
+        if (v == kNumCoreVariants - 1 && load == 0) h.recall_cseq = a.best_recall_p1;
       }
     }
     std::printf("  core ms = sequential + pirf + step1 + steps2-4, median over "
@@ -809,11 +941,11 @@ int main(int argc, char** argv) {
   std::printf("\n(c) memory\n");
   {
     Config c;
-    kVariants[kNumVariants - 1].apply(&c);
+    kVariants[kIndexVariant].apply(&c);
     Result<MemoryBudget> b = PirfNav::Budget(c);
     if (b.ok()) {
       std::printf("  default capacities (%d PIRFs, %d locations), variant %s:\n  ",
-                  c.max_stored_pirfs, c.max_locations, kVariants[kNumVariants - 1].name);
+                  c.max_stored_pirfs, c.max_locations, kVariants[kIndexVariant].name);
       b.value().Print(stdout);
       h.bytes_per_pirf = static_cast<double>(b.value().pirf_store + b.value().index) /
                          c.max_stored_pirfs;
@@ -835,6 +967,18 @@ int main(int argc, char** argv) {
     }
   }
 
+  // ---- (f) SIFT settings for a real-time default ----
+  if (!o.quick) {
+    std::printf("\n(f) SIFT settings (core: index + compact sequential): generated "
+                "640x480 median ms per frame and accuracy (half-view ground "
+                "truth), rtabmap-samples accuracy at the same settings\n");
+    Status s = SettingsTable(o, have_sample, sample_gt);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-bench: %s\n", s.message());
+      return 1;
+    }
+  }
+
   // ---- (e) the headline figures, machine-readable ----
   std::printf("{");
   PrintJsonNumber("core_ms_10k", h.core_ms_10k, false);
@@ -843,7 +987,10 @@ int main(int argc, char** argv) {
   PrintJsonNumber("bytes_per_pirf", h.bytes_per_pirf, false);
   PrintJsonNumber("e2e_ms_640x480", h.e2e_ms_640x480, false);
   PrintJsonNumber("recall_index", h.recall_index, false);
-  PrintJsonNumber("recall_exact", h.recall_exact, true);
+  PrintJsonNumber("recall_exact", h.recall_exact, false);
+  PrintJsonNumber("core_ms_10k_cseq", h.cseq_ms_10k, false);
+  PrintJsonNumber("core_ms_100k_cseq", h.cseq_ms_100k, false);
+  PrintJsonNumber("recall_cseq", h.recall_cseq, true);
   std::printf("}\n");
   return 0;
 }

@@ -562,3 +562,37 @@ TEST_CASE("PirfNav with the index: same loop closures as exact, no allocation, b
 }
 
 }  // namespace
+
+namespace {
+
+TEST_CASE("compact sequential matching: the float matcher's links, decisions and no allocation") {
+  const GeneratedData& g = Generated();
+  Config float_config;
+  Config compact_config;
+  compact_config.compact_sequential = true;
+  const CoreRun exact = RunCore(float_config, g.frames);
+  auto nav = std::make_unique<PirfNav>();
+  REQUIRE(nav->Init(compact_config).ok());
+  std::vector<FrameResult> results(g.frames.size());
+  const long before = g_allocs.load();
+  for (std::size_t f = 0; f < g.frames.size(); ++f) {
+    if (!nav->ProcessFrame(static_cast<int>(f), g.frames[f].data(),
+                           static_cast<int>(g.frames[f].size()), &results[f]).ok()) {
+      break;
+    }
+  }
+  CHECK(g_allocs.load() - before == 0);
+  long matches_float = 0, matches_compact = 0;
+  int same = 0;
+  for (std::size_t f = 0; f < results.size(); ++f) {
+    matches_float += exact.results[f].n_sequential_matches;
+    matches_compact += results[f].n_sequential_matches;
+    same += exact.results[f].decision == results[f].decision;
+  }
+  MESSAGE("sequential matches float " << matches_float << ", compact " << matches_compact
+          << "; decisions equal on " << same << " of " << results.size() << " frames");
+  CHECK(std::labs(matches_compact - matches_float) <= matches_float / 50);
+  CHECK(same >= static_cast<int>(results.size()) * 95 / 100);
+}
+
+}  // namespace

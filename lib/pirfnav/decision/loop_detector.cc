@@ -56,7 +56,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
     loc_head_ = arena->Take<int>(n);
     pair_next_ = arena->Take<int>(q * h);
     pair_query_ = arena->Take<int>(q * h);
-    touched_ = arena->Take<int>(q * h);
+    pair_location_ = arena->Take<int>(q * h);
     loc_queries_ = arena->Take<std::int32_t>(q);
     loc_dots_ = arena->Take<std::int32_t>(q);
     m0_queries_ = arena->Take<QueryDescriptor>(q);
@@ -65,7 +65,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
     m0_member_ = arena->Take<std::uint64_t>(
         static_cast<std::size_t>(config.max_stored_pirfs) / 64 + 1);
     ok = hits_ && hit_count_ && loc_head_ && pair_next_ && pair_query_ &&
-         touched_ && loc_queries_ && loc_dots_ && m0_queries_ &&
+         pair_location_ && loc_queries_ && loc_dots_ && m0_queries_ &&
          m0_query_index_ && slot_id_ && m0_member_ && ok;
     if (loc_head_ != nullptr) std::fill(loc_head_, loc_head_ + n, -1);
     index_scratch_bytes_ = arena->used() - before;
@@ -228,10 +228,10 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
       const int g = map.LocationOfPirf(h[k].id);
       bool seen = false;
       for (int e = first_pair; e < n_pairs && !seen; ++e) {
-        seen = touched_[e] == g;  // touched_ doubles as the pair's location
+        seen = pair_location_[e] == g;
       }
       if (seen) continue;
-      touched_[n_pairs] = g;
+      pair_location_[n_pairs] = g;
       pair_query_[n_pairs] = q;
       pair_next_[n_pairs] = loc_head_[g];
       loc_head_[g] = n_pairs++;
@@ -239,7 +239,7 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
   }
   // Each location once, for all its PIRFs of M_t: the exact nearest two.
   for (int e0 = 0; e0 < n_pairs; ++e0) {
-    const int g = touched_[e0];
+    const int g = pair_location_[e0];
     if (loc_head_[g] < 0) continue;  // done
     int n_lq = 0;
     for (int e = loc_head_[g]; e >= 0; e = pair_next_[e]) {

@@ -96,6 +96,10 @@ class LoopDetector {
     return (matched_[static_cast<std::size_t>(g) * kWords + q / 64] >> (q % 64)) & 1u;
   }
   bool virtual_matched(int q) const { return virtual_matched_[q]; }
+  // Bytes of Init that belong to the index path (for the memory budget).
+  std::size_t index_scratch_bytes() const { return index_scratch_bytes_; }
+  // M_0 slots not mapped to a stored PIRF at the last step 1 (0 normally).
+  int unmapped_virtual_slots() const { return unmapped_slots_; }
   const double* beta() const { return beta_; }
   const double* normalised() const { return c_; }
 
@@ -146,7 +150,7 @@ class LoopDetector {
   int* loc_head_ = nullptr;             // max_locations, -1 when untouched
   int* pair_next_ = nullptr;            // kMaxPirfsPerImageCap x index_hits
   int* pair_query_ = nullptr;
-  int* touched_ = nullptr;
+  int* pair_location_ = nullptr;
   std::int32_t* loc_queries_ = nullptr; // kMaxPirfsPerImageCap
   std::int32_t* loc_dots_ = nullptr;    // kMaxPirfsPerImageCap
   QueryDescriptor* m0_queries_ = nullptr;  // kMaxPirfsPerImageCap
@@ -156,12 +160,6 @@ class LoopDetector {
   int unmapped_slots_ = 0;
   std::size_t index_scratch_bytes_ = 0;
   static constexpr std::uint32_t kNoId = 0xffffffffu;
-
- public:
-  // Bytes of Init that belong to the index path (for the memory budget).
-  std::size_t index_scratch_bytes() const { return index_scratch_bytes_; }
-  // M_0 slots not mapped to a stored PIRF at the last step 1 (0 normally).
-  int unmapped_virtual_slots() const { return unmapped_slots_; }
   std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits
   int* match_count_ = nullptr;        // per location
   double* s_ = nullptr;
