@@ -75,6 +75,7 @@ class PirfNav {
   const LocationMap& map() const { return map_; }
   const VirtualLocation& virtual_location() const { return virtual_; }
   const FrameWindow& window() const { return window_; }
+  const LoopDetector& detector() const { return detector_; }
   const MemoryBudget& budget() const { return budget_; }
   // M_t of the last processed frame.
   const Descriptor* last_model() const { return model_; }

@@ -101,7 +101,7 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "index: tree nodes kept per level per PIRF of M_t")                         \
   X(int, index_hits, 16, 1, 64, "search",                                       \
     "index: nearest stored PIRFs kept per PIRF of M_t; their locations are tested") \
-  X(double, index_match_angle_deg, 30.0, 1.0, 90.0, "search",                   \
+  X(double, index_match_angle_deg, 27.0, 1.0, 90.0, "search",                   \
     "index: a stored PIRF farther than this from a PIRF of M_t is not a hit")  \
   X(bool, compact_sequential, false, 0, 1, "search",                            \
     "sequential matching on uint8 descriptors with the int kernels (as compact_store)")

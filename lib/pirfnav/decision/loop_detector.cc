@@ -58,14 +58,13 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
     pair_query_ = arena->Take<int>(q * h);
     pair_location_ = arena->Take<int>(q * h);
     loc_queries_ = arena->Take<std::int32_t>(q);
-    loc_dots_ = arena->Take<std::int32_t>(q);
     m0_queries_ = arena->Take<QueryDescriptor>(q);
     m0_query_index_ = arena->Take<int>(q);
     slot_id_ = arena->Take<std::uint32_t>(v);
     m0_member_ = arena->Take<std::uint64_t>(
         static_cast<std::size_t>(config.max_stored_pirfs) / 64 + 1);
     ok = hits_ && hit_count_ && loc_head_ && pair_next_ && pair_query_ &&
-         pair_location_ && loc_queries_ && loc_dots_ && m0_queries_ &&
+         pair_location_ && loc_queries_ && m0_queries_ &&
          m0_query_index_ && slot_id_ && m0_member_ && ok;
     if (loc_head_ != nullptr) std::fill(loc_head_, loc_head_ + n, -1);
     index_scratch_bytes_ = arena->used() - before;
@@ -218,6 +217,8 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
                  kQueryStoredScale));
   p.id_end = map.group_begin()[n];  // candidates only
   map.index()->Search(queries_, n_pirf, p, &index_scratch_, hits_, hit_count_);
+  index_stats_ = Step1IndexStats{};
+  for (int q = 0; q < n_pirf; ++q) index_stats_.hits += hit_count_[q];
 
   // (location, PIRF) pairs to test, listed per location.
   int n_pairs = 0;
@@ -237,6 +238,7 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
       loc_head_[g] = n_pairs++;
     }
   }
+  index_stats_.pairs = n_pairs;
   // Each location once, for all its PIRFs of M_t: the exact nearest two.
   for (int e0 = 0; e0 < n_pairs; ++e0) {
     const int g = pair_location_[e0];
@@ -247,10 +249,17 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
       int_state_[n_lq++] = NearestTwoInt{};
     }
     loc_head_[g] = -1;
-    for (std::uint32_t r = map.group_begin()[g]; r < map.group_begin()[g + 1]; ++r) {
-      DotsQueriesRefIndexed(queries_, loc_queries_, n_lq, map.compact_pirfs()[r],
-                            loc_dots_);
-      for (int k = 0; k < n_lq; ++k) int_state_[k].Add(loc_dots_[k], static_cast<int>(r));
+    ++index_stats_.locations;
+    const std::uint32_t end = map.group_begin()[g + 1];
+    for (std::uint32_t r0 = map.group_begin()[g]; r0 < end; r0 += kCompactRefBlock) {
+      const int nr = static_cast<int>(end - r0 < kCompactRefBlock ? end - r0 : kCompactRefBlock);
+      DotsSubsetRefs(queries_, loc_queries_, n_lq, map.compact_pirfs() + r0, nr, int_dots_);
+      for (int j = 0; j < nr; ++j) {
+        const std::int32_t* row = int_dots_ + static_cast<std::size_t>(j) * n_lq;
+        for (int k = 0; k < n_lq; ++k) {
+          int_state_[k].Add(row[k], static_cast<int>(r0) + j);
+        }
+      }
     }
     for (int k = 0; k < n_lq; ++k) {
       if (PassesAngleRatio(int_state_[k].ToCosine(), theta, lone_angle_)) {
@@ -273,6 +282,7 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
     m0_queries_[n_m0] = queries_[q];
     m0_query_index_[n_m0++] = q;
   }
+  index_stats_.virtual_queries = n_m0;
   if (n_m0 == 0) return;
   const std::uint8_t* mask =
       config_.virtual_skip_recent

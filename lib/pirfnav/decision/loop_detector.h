@@ -39,6 +39,14 @@
 
 namespace pirfnav {
 
+// What the index path of the last Step1() did (zeros for the exact paths).
+struct Step1IndexStats {
+  int hits = 0;             // index hits over all PIRFs of M_t
+  int pairs = 0;            // (location, PIRF) pairs tested exactly
+  int locations = 0;        // distinct locations read for them
+  int virtual_queries = 0;  // PIRFs of M_t searched against M_0
+};
+
 struct Step1Result {
   int n_candidates = 0;
   int best = -1;            // argmax s_i over candidates (-1: none)
@@ -96,6 +104,7 @@ class LoopDetector {
     return (matched_[static_cast<std::size_t>(g) * kWords + q / 64] >> (q % 64)) & 1u;
   }
   bool virtual_matched(int q) const { return virtual_matched_[q]; }
+  const Step1IndexStats& index_stats() const { return index_stats_; }
   // Bytes of Init that belong to the index path (for the memory budget).
   std::size_t index_scratch_bytes() const { return index_scratch_bytes_; }
   // M_0 slots not mapped to a stored PIRF at the last step 1 (0 normally).
@@ -152,12 +161,12 @@ class LoopDetector {
   int* pair_query_ = nullptr;
   int* pair_location_ = nullptr;
   std::int32_t* loc_queries_ = nullptr; // kMaxPirfsPerImageCap
-  std::int32_t* loc_dots_ = nullptr;    // kMaxPirfsPerImageCap
   QueryDescriptor* m0_queries_ = nullptr;  // kMaxPirfsPerImageCap
   int* m0_query_index_ = nullptr;       // kMaxPirfsPerImageCap
   std::uint32_t* slot_id_ = nullptr;    // virtual_capacity, kNoId if unmapped
   std::uint64_t* m0_member_ = nullptr;  // max_stored_pirfs bits
   int unmapped_slots_ = 0;
+  Step1IndexStats index_stats_;
   std::size_t index_scratch_bytes_ = 0;
   static constexpr std::uint32_t kNoId = 0xffffffffu;
   std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits

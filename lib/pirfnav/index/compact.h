@@ -72,5 +72,15 @@ void DotsQueryGather(const QueryDescriptor& query, const CompactDescriptor* base
 void DotsQueriesRefIndexed(const QueryDescriptor* queries,
                            const std::int32_t* qidx, int n,
                            const CompactDescriptor& ref, std::int32_t* out);
+// out[j * nq + k] = queries[qidx[k]] . refs[j], j < nr: a subset of the
+// queries against contiguous references, in one call.
+void DotsSubsetRefs(const QueryDescriptor* queries, const std::int32_t* qidx,
+                    int nq, const CompactDescriptor* refs, int nr,
+                    std::int32_t* out);
+// out[j * nq + k] = queries[qidx[k]] . base[ids[j]], j < n: a subset of the
+// queries against gathered references, in one call.
+void DotsSubsetGather(const QueryDescriptor* queries, const std::int32_t* qidx,
+                      int nq, const CompactDescriptor* base,
+                      const std::uint32_t* ids, int n, std::int32_t* out);
 
 }  // namespace pirfnav

@@ -68,7 +68,7 @@ bool IndexScratch::Init(Arena* arena, int queries, int max_leaves, int beam_,
   pair_query = arena->Take<std::int32_t>(q * static_cast<std::size_t>(probes_));
   touched = arena->Take<std::int32_t>(q * static_cast<std::size_t>(probes_));
   leaf_queries = arena->Take<std::int32_t>(q);
-  dots = arena->Take<std::int32_t>(q);
+  dots = arena->Take<std::int32_t>(q * kC);
   if (leaf_head != nullptr) std::fill(leaf_head, leaf_head + max_leaves, -1);
   return frontier && best && best_dot && children && child_dots && leaf_head &&
          pair_next && pair_query && touched && leaf_queries && dots;
@@ -461,12 +461,14 @@ void PirfIndex::Search(const QueryDescriptor* queries, int nq,
     }
     s->leaf_head[leaf] = -1;
     const std::uint32_t* items = leaf_items_ + static_cast<std::size_t>(leaf) * kC;
+    DotsSubsetGather(queries, s->leaf_queries, n_lq, store_, items,
+                     leaf_count_[leaf], s->dots);
     for (int i = 0; i < leaf_count_[leaf]; ++i) {
       const std::uint32_t id = items[i];
       if (id >= p.id_end) continue;
-      DotsQueriesRefIndexed(queries, s->leaf_queries, n_lq, store_[id], s->dots);
+      const std::int32_t* row = s->dots + static_cast<std::size_t>(i) * n_lq;
       for (int k = 0; k < n_lq; ++k) {
-        const std::int32_t dot = s->dots[k];
+        const std::int32_t dot = row[k];
         if (dot < p.min_dot) continue;
         const int q = s->leaf_queries[k];
         IndexHit* h = hits + static_cast<std::size_t>(q) * p.max_hits;

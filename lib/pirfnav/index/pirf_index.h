@@ -96,7 +96,7 @@ struct IndexScratch {
   std::int32_t* pair_query = nullptr;
   std::int32_t* touched = nullptr;     // leaves with a list
   std::int32_t* leaf_queries = nullptr;  // max_queries
-  std::int32_t* dots = nullptr;          // max_queries
+  std::int32_t* dots = nullptr;          // kIndexLeafCapacity x max_queries
 };
 
 class PirfIndex {
