@@ -638,7 +638,8 @@ const Setting kSettings[] = {
 
 // Decode + SIFT + core (index + compact sequential) on the generated
 // 640x480 sequence and on the sample, per SIFT setting.
-Status SettingsTable(const Options& o, bool have_sample, const GroundTruth& sample_gt) {
+Status SettingsTable(const Options& o, bool have_sample, const GroundTruth& sample_gt,
+                     double* e2e_half) {
   std::printf("  %-28s %9s %9s %7s %7s %7s | %9s %7s %7s %7s\n", "setting",
               "gen e2e", "features", "core", "prec", "recall", "sample kp",
               "prec", "recall", "R@P1");
@@ -663,6 +664,7 @@ Status SettingsTable(const Options& o, bool have_sample, const GroundTruth& samp
     const Accuracy a = Score(run.results, gt, 0);
     std::printf("  %-28s %9.2f %9.2f %7.2f %7.3f %7.3f |", st.name, m.total,
                 m.features, m.core, a.metrics.precision(), a.metrics.recall());
+    if (st.scale < 1.0 && st.apply == SetNone) *e2e_half = m.total;
     if (have_sample) {
       FileSource files;
       FileSourceOptions fo;
@@ -688,6 +690,7 @@ struct Headline {
   double bytes_per_pirf = -1, e2e_ms_640x480 = -1;
   double recall_index = -1, recall_exact = -1;
   double cseq_ms_10k = -1, cseq_ms_100k = -1, recall_cseq = -1;
+  double e2e_ms_half = -1;  // 640x480 averaged to 320x240, index + cseq
 };
 
 void PrintJsonNumber(const char* key, double v, bool last) {
@@ -972,7 +975,7 @@ int main(int argc, char** argv) {
     std::printf("\n(f) SIFT settings (core: index + compact sequential): generated "
                 "640x480 median ms per frame and accuracy (half-view ground "
                 "truth), rtabmap-samples accuracy at the same settings\n");
-    Status s = SettingsTable(o, have_sample, sample_gt);
+    Status s = SettingsTable(o, have_sample, sample_gt, &h.e2e_ms_half);
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-bench: %s\n", s.message());
       return 1;
@@ -990,7 +993,8 @@ int main(int argc, char** argv) {
   PrintJsonNumber("recall_exact", h.recall_exact, false);
   PrintJsonNumber("core_ms_10k_cseq", h.cseq_ms_10k, false);
   PrintJsonNumber("core_ms_100k_cseq", h.cseq_ms_100k, false);
-  PrintJsonNumber("recall_cseq", h.recall_cseq, true);
+  PrintJsonNumber("recall_cseq", h.recall_cseq, false);
+  PrintJsonNumber("e2e_ms_640x480_half_scale", h.e2e_ms_half, true);
   std::printf("}\n");
   return 0;
 }

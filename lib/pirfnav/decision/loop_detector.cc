@@ -112,8 +112,13 @@ void LoopDetector::MapSlot(int slot, const LocationMap& map) {
   // The sample is a copy of one PIRF of the location its frame created:
   // the same bytes once quantised.
   const std::uint32_t old = slot_id_[slot];
-  if (old != kNoId) m0_member_[old / 64] &= ~(std::uint64_t{1} << (old % 64));
   slot_id_[slot] = kNoId;
+  if (old != kNoId) {
+    // Another slot may hold the same PIRF (equal bytes): keep its bit.
+    bool shared = false;
+    for (int i = 0; i < config_.virtual_capacity && !shared; ++i) shared = slot_id_[i] == old;
+    if (!shared) m0_member_[old / 64] &= ~(std::uint64_t{1} << (old % 64));
+  }
   const int loc = map.FindBySourceFrame(virtual_frames_[slot]);
   if (loc < 0) return;
   const CompactDescriptor& sample = virtual_compact_[slot];
@@ -215,7 +220,10 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
   p.min_dot = static_cast<std::int32_t>(
       std::floor(std::cos(config_.index_match_angle_deg * 3.14159265358979 / 180.0) *
                  kQueryStoredScale));
-  p.id_end = map.group_begin()[n];  // candidates only
+  // Hits among the candidates only, unless M_0 keeps the samples of recent
+  // locations (virtual_skip_recent off): then those may trigger M_0 too.
+  const std::uint32_t candidate_end = map.group_begin()[n];
+  p.id_end = config_.virtual_skip_recent ? candidate_end : map.stored_pirfs();
   map.index()->Search(queries_, n_pirf, p, &index_scratch_, hits_, hit_count_);
   index_stats_ = Step1IndexStats{};
   for (int q = 0; q < n_pirf; ++q) index_stats_.hits += hit_count_[q];
@@ -226,6 +234,7 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
     const IndexHit* h = hits_ + static_cast<std::size_t>(q) * max_hits;
     const int first_pair = n_pairs;
     for (int k = 0; k < hit_count_[q]; ++k) {
+      if (h[k].id >= candidate_end) continue;
       const int g = map.LocationOfPirf(h[k].id);
       bool seen = false;
       for (int e = first_pair; e < n_pairs && !seen; ++e) {
