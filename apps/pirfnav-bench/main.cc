@@ -23,6 +23,7 @@
 #include <memory>
 #include <string>
 #include <sys/stat.h>
+#include <time.h>
 #include <vector>
 
 #if __has_include(<valgrind/callgrind.h>)
@@ -53,6 +54,14 @@ using Clock = std::chrono::steady_clock;
 
 double MsBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// CPU time of this thread: what a stage costs even when the machine is
+// shared (wall time then also counts the waits for a core).
+double ThreadCpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
 // ---------------------------------------------------------------- options
@@ -349,7 +358,7 @@ Accuracy Score(const std::vector<FrameResult>& results, const GroundTruth& gt,
 Status RunCore(const Config& config,
                const std::vector<std::vector<Descriptor>>& distractors,
                const std::vector<std::vector<Descriptor>>& frames, int offset,
-               std::vector<FrameResult>* results) {
+               std::vector<FrameResult>* results, std::vector<double>* cpu_ms) {
   auto core = std::make_unique<PirfNav>();
   PIRFNAV_TRY(core->Init(config));
   for (std::size_t i = 0; i < distractors.size(); ++i) {
@@ -357,11 +366,15 @@ Status RunCore(const Config& config,
                                   static_cast<int>(distractors[i].size())));
   }
   results->clear();
+  cpu_ms->clear();
   for (std::size_t f = 0; f < frames.size(); ++f) {
     FrameResult r;
+    const double c0 = ThreadCpuMs();
     PIRFNAV_TRY(core->ProcessFrame(offset + static_cast<int>(f), frames[f].data(),
                                    static_cast<int>(frames[f].size()), &r));
+    const double c1 = ThreadCpuMs();
     results->push_back(r);
+    if (r.n_candidates > 0) cpu_ms->push_back(c1 - c0);  // as core_step1
   }
   return Status::Ok();
 }
@@ -538,11 +551,11 @@ Status Step1Table(const Options& o, const Places& pool, const Places& real,
       for (std::size_t q = 0; q < queries.size(); ++q) {
         Step1Result r;
         for (int rep = 0; rep < o.repeats; ++rep) {
-          const Clock::time_point t0 = Clock::now();
+          const double c0 = ThreadCpuMs();
           r = bench->detector.Step1(frame, queries[q].data(),
                                     static_cast<int>(queries[q].size()),
                                     bench->map, &bench->virtual_location);
-          times.push_back(MsBetween(t0, Clock::now()));
+          times.push_back(ThreadCpuMs() - c0);
         }
         Step1Snapshot snap =
             Snapshot(bench->detector, r, static_cast<int>(queries[q].size()));
@@ -691,6 +704,7 @@ struct Headline {
   double recall_index = -1, recall_exact = -1;
   double cseq_ms_10k = -1, cseq_ms_100k = -1, recall_cseq = -1;
   double e2e_ms_half = -1;  // 640x480 averaged to 320x240, index + cseq
+  double core_cpu_10k = -1, core_cpu_100k = -1, exact_cpu_100k = -1;
 };
 
 void PrintJsonNumber(const char* key, double v, bool last) {
@@ -864,8 +878,9 @@ int main(int argc, char** argv) {
   if (have_sample) {
     std::printf("\n(a') rtabmap-samples, core only (cached SIFT), per variant; "
                 "'+Nk' = behind N k distractor PIRFs\n");
-    std::printf("  %-10s %-6s %9s %9s %7s %7s %7s %9s %9s\n", "variant", "map",
-                "core ms", "step1 ms", "prec", "recall", "R@P1", "TP/FP", "seq ms");
+    std::printf("  %-10s %-6s %9s %9s %9s %7s %7s %7s %9s %9s\n", "variant", "map",
+                "core ms", "core cpu", "step1 ms", "prec", "recall", "R@P1", "TP/FP",
+                "seq ms");
     const int loads[3] = {0, 10000, 100000};
     for (int v = 0; v < kNumCoreVariants; ++v) {
       Config c;
@@ -875,7 +890,8 @@ int main(int argc, char** argv) {
                                                    o.noise, o.seed + 1, &mean_angle);
         const int offset = load > 0 ? static_cast<int>(distractors.size()) + 100 : 0;
         std::vector<FrameResult> results;
-        Status s = RunCore(c, distractors, sample.sift, offset, &results);
+        std::vector<double> cpu;
+        Status s = RunCore(c, distractors, sample.sift, offset, &results, &cpu);
         if (!s.ok()) {
           std::fprintf(stderr, "pirfnav-bench: %s\n", s.message());
           return 1;
@@ -884,13 +900,17 @@ int main(int argc, char** argv) {
         const Accuracy a = Score(results, sample_gt, offset);
         char map_label[16];
         std::snprintf(map_label, sizeof map_label, "+%dk", load / 1000);
-        std::printf("  %-10s %-6s %9.3f %9.3f %7.3f %7.3f %7.3f %5d/%-3d %9.3f\n",
-                    kCoreVariants[v].name, map_label, m.core_step1, m.step1,
+        const double core_cpu = Median(cpu);
+        std::printf("  %-10s %-6s %9.3f %9.3f %9.3f %7.3f %7.3f %7.3f %5d/%-3d %9.3f\n",
+                    kCoreVariants[v].name, map_label, m.core_step1, core_cpu, m.step1,
                     a.metrics.precision(), a.metrics.recall(), a.best_recall_p1,
                     a.metrics.true_positives, a.metrics.false_positives,
                     m.sequential);
         if (v == 0 && load == 0) h.recall_exact = a.best_recall_p1;
         if (v == 0 && load == 100000) h.exact_ms_100k = m.core_step1;
+        if (v == kIndexVariant && load == 10000) h.core_cpu_10k = core_cpu;
+        if (v == kIndexVariant && load == 100000) h.core_cpu_100k = core_cpu;
+        if (v == 0 && load == 100000) h.exact_cpu_100k = core_cpu;
         if (v == kIndexVariant && load == 10000) h.core_ms_10k = m.core_step1;
         if (v == kIndexVariant && load == 100000) h.core_ms_100k = m.core_step1;
         if (v == kIndexVariant && load == 0) h.recall_index = a.best_recall_p1;
@@ -899,13 +919,14 @@ int main(int argc, char** argv) {
         if (v == kNumCoreVariants - 1 && load == 0) h.recall_cseq = a.best_recall_p1;
       }
     }
-    std::printf("  core ms = sequential + pirf + step1 + steps2-4, median over "
+    std::printf("  core ms = sequential + pirf + step1 + steps2-4 (wall), core cpu = "
+                "thread CPU time of ProcessFrame; medians over "
                 "frames that reached step 1; R@P1 = best recall at precision 1 "
                 "(score sweep)\n");
   }
 
   // ---- (b) step-1 query time against stored maps ----
-  std::printf("\n(b) step 1 (M_t vs every location and M_0): median ms per query "
+  std::printf("\n(b) step 1 (M_t vs every location and M_0): median thread-CPU ms per query "
               "frame, %zu real query frames (%s), %zu real locations + "
               "distractors of ~%d PIRFs\n",
               queries.size(), have_sample ? "rtabmap-samples revisits" : "generated lap 2",
@@ -994,7 +1015,10 @@ int main(int argc, char** argv) {
   PrintJsonNumber("core_ms_10k_cseq", h.cseq_ms_10k, false);
   PrintJsonNumber("core_ms_100k_cseq", h.cseq_ms_100k, false);
   PrintJsonNumber("recall_cseq", h.recall_cseq, false);
-  PrintJsonNumber("e2e_ms_640x480_half_scale", h.e2e_ms_half, true);
+  PrintJsonNumber("e2e_ms_640x480_half_scale", h.e2e_ms_half, false);
+  PrintJsonNumber("core_cpu_ms_10k", h.core_cpu_10k, false);
+  PrintJsonNumber("core_cpu_ms_100k", h.core_cpu_100k, false);
+  PrintJsonNumber("exact_cpu_ms_100k", h.exact_cpu_100k, true);
   std::printf("}\n");
   return 0;
 }
