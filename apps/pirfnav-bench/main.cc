@@ -817,7 +817,12 @@ int main(int argc, char** argv) {
   {
     GeneratedSequenceOptions go;  // 640x480
     Status s = generated.Open(go);
-    if (s.ok()) s = RunSequence(&generated, defaults, false, 150, o.generated_frames, &gen);
+    // Without the sample the generated sequence stands in for it everywhere:
+    // all of it, all descriptors kept.
+    if (s.ok()) {
+      s = RunSequence(&generated, defaults, !have_sample, 150,
+                      have_sample ? o.generated_frames : -1, &gen);
+    }
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-bench: generated: %s\n", s.message());
       return 1;
@@ -873,11 +878,23 @@ int main(int argc, char** argv) {
     }
   }
 
-  // ---- accuracy and core time behind preloaded maps (sample) ----
+  // ---- accuracy and core time behind preloaded maps (sample, else the
+  // generated sequence with its own ground truth) ----
   double mean_angle = 0.0;
-  if (have_sample) {
-    std::printf("\n(a') rtabmap-samples, core only (cached SIFT), per variant; "
-                "'+Nk' = behind N k distractor PIRFs\n");
+  GroundTruth gen_gt;
+  if (!have_sample) {
+    int refs[64];
+    for (int q = 0; q < generated.size(); ++q) {
+      Result<int> n = generated.References(q, generated.half_view_tolerance_px(), refs, 64);
+      for (int k = 0; n.ok() && k < n.value() && k < 64; ++k) gen_gt.Add(q, refs[k]);
+    }
+  }
+  const SequenceRun& acc_run = have_sample ? sample : gen;
+  const GroundTruth& acc_gt = have_sample ? sample_gt : gen_gt;
+  {
+    std::printf("\n(a') %s, core only (cached SIFT), per variant; "
+                "'+Nk' = behind N k distractor PIRFs\n",
+                have_sample ? "rtabmap-samples" : "GENERATED 640x480 (no sample)");
     std::printf("  %-10s %-6s %9s %9s %9s %7s %7s %7s %9s %9s\n", "variant", "map",
                 "core ms", "core cpu", "step1 ms", "prec", "recall", "R@P1", "TP/FP",
                 "seq ms");
@@ -891,13 +908,13 @@ int main(int argc, char** argv) {
         const int offset = load > 0 ? static_cast<int>(distractors.size()) + 100 : 0;
         std::vector<FrameResult> results;
         std::vector<double> cpu;
-        Status s = RunCore(c, distractors, sample.sift, offset, &results, &cpu);
+        Status s = RunCore(c, distractors, acc_run.sift, offset, &results, &cpu);
         if (!s.ok()) {
           std::fprintf(stderr, "pirfnav-bench: %s\n", s.message());
           return 1;
         }
         const StageMedians m = Medians(results);
-        const Accuracy a = Score(results, sample_gt, offset);
+        const Accuracy a = Score(results, acc_gt, offset);
         char map_label[16];
         std::snprintf(map_label, sizeof map_label, "+%dk", load / 1000);
         const double core_cpu = Median(cpu);
