@@ -5,6 +5,7 @@ add_library(pirfnav_core STATIC
   pirfnav/core/status.cc
   pirfnav/core/descriptor.cc
   pirfnav/core/arena.cc
+  pirfnav/core/box_resample.cc
   pirfnav/core/config.cc
   pirfnav/core/descriptor_search.cc
   pirfnav/pirf/frame_window.cc

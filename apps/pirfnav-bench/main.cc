@@ -236,6 +236,7 @@ struct SequenceRun {
   std::vector<FrameResult> results;
   std::vector<std::vector<Descriptor>> sift;    // per frame (keep_sift)
   std::vector<std::vector<Descriptor>> models;  // per frame M_t (may be empty)
+  std::vector<double> e2e_cpu_ms;  // thread CPU of decode + SIFT + core per frame
   int skipped = 0;
 };
 
@@ -251,6 +252,7 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
   Rng rng(12345);
   for (int count = 0; max_frames < 0 || count < max_frames; ++count) {
     Frame frame;
+    const double cpu0 = ThreadCpuMs();
     Status s = source->Next(&frame);
     if (s.code() == StatusCode::kOutOfRange) break;
     if (!s.ok()) {
@@ -263,6 +265,7 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
     const int n_desc = n.ok() ? n.value() : 0;
     FrameResult r;
     PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), n_desc, &r));
+    run->e2e_cpu_ms.push_back(ThreadCpuMs() - cpu0);
     r.time.decode_ms = frame.decode_ms;
     r.time.features_ms = features_ms;
     run->results.push_back(r);
@@ -597,41 +600,8 @@ Status Step1Table(const Options& o, const Places& pool, const Places& real,
 
 // ------------------------------------------------ real-time settings
 
-// Frames of another source averaged 2 x 2 (640x480 -> 320x480 ... 320x240),
-// as FileSource's box scaling does for files; the time goes to decode_ms.
-class HalfScaleSource final : public FrameSource {
- public:
-  explicit HalfScaleSource(FrameSource* inner) : inner_(inner) {}
-
- private:
-  Status DoNext(Frame* frame) override {
-    Status s = inner_->Next(frame);
-    if (!s.ok()) return s;
-    const Clock::time_point t0 = Clock::now();
-    const GrayImageView in = frame->image;
-    const int w = in.width / 2, h = in.height / 2;
-    buffer_.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-    for (int y = 0; y < h; ++y) {
-      const std::uint8_t* a = in.row(2 * y);
-      const std::uint8_t* b = in.row(2 * y + 1);
-      for (int x = 0; x < w; ++x) {
-        buffer_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
-            static_cast<std::uint8_t>((a[2 * x] + a[2 * x + 1] + b[2 * x] + b[2 * x + 1] + 2) / 4);
-      }
-    }
-    frame->image = GrayImageView{buffer_.data(), w, h, w};
-    frame->decode_ms += MsBetween(t0, Clock::now());
-    return Status::Ok();
-  }
-  int DoSize() const override { return inner_->size(); }
-
-  FrameSource* inner_;
-  std::vector<std::uint8_t> buffer_;
-};
-
 struct Setting {
   const char* name;
-  double scale;
   void (*apply)(Config*);
 };
 
@@ -642,19 +612,24 @@ void SetLayers2Cap600(Config* c) {
   c->max_keypoints = 600;
 }
 
+// The realtime profile is the index + compact sequential core every row
+// uses plus feature_max_width 320 (config.h, ApplyProfile).
+void SetWidth320(Config* c) { c->feature_max_width = 320; }
+
 const Setting kSettings[] = {
-    {"defaults", 1.0, SetNone},
-    {"max_keypoints 500", 1.0, SetCap500},
-    {"octave_layers 2, max_kp 600", 1.0, SetLayers2Cap600},
-    {"scale 0.5", 0.5, SetNone},
+    {"full size", SetNone},
+    {"max_keypoints 500", SetCap500},
+    {"octave_layers 2, max_kp 600", SetLayers2Cap600},
+    {"max_width 320 = realtime", SetWidth320},
 };
+constexpr int kRealtimeSetting = 3;
 
 // Decode + SIFT + core (index + compact sequential) on the generated
 // 640x480 sequence and on the sample, per SIFT setting.
 Status SettingsTable(const Options& o, bool have_sample, const GroundTruth& sample_gt,
-                     double* e2e_half) {
-  std::printf("  %-28s %9s %9s %7s %7s %7s | %9s %7s %7s %7s\n", "setting",
-              "gen e2e", "features", "core", "prec", "recall", "sample kp",
+                     double* e2e_realtime, double* e2e_realtime_cpu) {
+  std::printf("  %-28s %9s %9s %9s %7s %7s %7s | %9s %7s %7s %7s\n", "setting",
+              "gen e2e", "e2e cpu", "features", "core", "prec", "recall", "sample kp",
               "prec", "recall", "R@P1");
   for (const Setting& st : kSettings) {
     Config c;
@@ -669,19 +644,20 @@ Status SettingsTable(const Options& o, bool have_sample, const GroundTruth& samp
       Result<int> n = generated.References(q, generated.half_view_tolerance_px(), refs, 64);
       for (int k = 0; n.ok() && k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
     }
-    HalfScaleSource half(&generated);
     SequenceRun run;
-    PIRFNAV_TRY(RunSequence(st.scale < 1.0 ? static_cast<FrameSource*>(&half) : &generated,
-                            c, false, 0, o.generated_frames, &run));
+    PIRFNAV_TRY(RunSequence(&generated, c, false, 0, o.generated_frames, &run));
     const StageMedians m = Medians(run.results);
+    const double e2e_cpu = Median(run.e2e_cpu_ms);
     const Accuracy a = Score(run.results, gt, 0);
-    std::printf("  %-28s %9.2f %9.2f %7.2f %7.3f %7.3f |", st.name, m.total,
-                m.features, m.core, a.metrics.precision(), a.metrics.recall());
-    if (st.scale < 1.0 && st.apply == SetNone) *e2e_half = m.total;
+    std::printf("  %-28s %9.2f %9.2f %9.2f %7.2f %7.3f %7.3f |", st.name, m.total,
+                e2e_cpu, m.features, m.core, a.metrics.precision(), a.metrics.recall());
+    if (&st - kSettings == kRealtimeSetting) {
+      *e2e_realtime = m.total;
+      *e2e_realtime_cpu = e2e_cpu;
+    }
     if (have_sample) {
       FileSource files;
       FileSourceOptions fo;
-      fo.scale = st.scale;
       PIRFNAV_TRY(files.Open((o.data_dir + "/rtabmap-samples/frames").c_str(), fo));
       SequenceRun srun;
       PIRFNAV_TRY(RunSequence(&files, c, false, 0, -1, &srun));
@@ -703,7 +679,8 @@ struct Headline {
   double bytes_per_pirf = -1, e2e_ms_640x480 = -1;
   double recall_index = -1, recall_exact = -1;
   double cseq_ms_10k = -1, cseq_ms_100k = -1, recall_cseq = -1;
-  double e2e_ms_half = -1;  // 640x480 averaged to 320x240, index + cseq
+  double e2e_ms_realtime = -1;  // realtime profile, 640x480 (wall)
+  double e2e_cpu_realtime = -1;  // the same, thread CPU
   double core_cpu_10k = -1, core_cpu_100k = -1, exact_cpu_100k = -1;
 };
 
@@ -1013,7 +990,8 @@ int main(int argc, char** argv) {
     std::printf("\n(f) SIFT settings (core: index + compact sequential): generated "
                 "640x480 median ms per frame and accuracy (half-view ground "
                 "truth), rtabmap-samples accuracy at the same settings\n");
-    Status s = SettingsTable(o, have_sample, sample_gt, &h.e2e_ms_half);
+    Status s = SettingsTable(o, have_sample, sample_gt, &h.e2e_ms_realtime,
+                             &h.e2e_cpu_realtime);
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-bench: %s\n", s.message());
       return 1;
@@ -1032,7 +1010,8 @@ int main(int argc, char** argv) {
   PrintJsonNumber("core_ms_10k_cseq", h.cseq_ms_10k, false);
   PrintJsonNumber("core_ms_100k_cseq", h.cseq_ms_100k, false);
   PrintJsonNumber("recall_cseq", h.recall_cseq, false);
-  PrintJsonNumber("e2e_ms_640x480_half_scale", h.e2e_ms_half, false);
+  PrintJsonNumber("e2e_ms_640x480_realtime", h.e2e_ms_realtime, false);
+  PrintJsonNumber("e2e_cpu_ms_640x480_realtime", h.e2e_cpu_realtime, false);
   PrintJsonNumber("core_cpu_ms_10k", h.core_cpu_10k, false);
   PrintJsonNumber("core_cpu_ms_100k", h.core_cpu_100k, false);
   PrintJsonNumber("exact_cpu_ms_100k", h.exact_cpu_100k, true);

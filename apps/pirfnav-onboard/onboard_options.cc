@@ -129,6 +129,8 @@ void PrintOnboardHelp(std::FILE* out) {
       "  v4l2:/dev/videoN    a V4L2 camera (reopened with backoff when unplugged)\n"
       "  libcamera[:ID]      a libcamera camera by index (default 0) or id\n"
       "options:\n"
+      "  --profile NAME         starting parameters: realtime (default: SIFT at\n"
+      "                         half size, PIRF index) or thesis (README)\n"
       "  --config FILE          'name = value' lines for any parameter below\n"
       "  --max-frames N         stop after N frames (default 0: no limit)\n"
       "  --fps F                file/generated: emit frames at F fps from a\n"
@@ -167,14 +169,10 @@ int ParseOnboardArgs(int argc, char** argv, OnboardOptions* o, Config* config,
       return kExitOk;
     }
   }
-  // --config first, so that --PARAM on the command line overrides the file.
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--config") != 0) continue;
-    if (i + 1 >= argc) {
-      std::fprintf(err, "pirfnav-onboard: --config needs a value\n");
-      return kExitUsage;
-    }
-    const Status s = LoadConfigFile(config, argv[++i]);
+  // --profile (realtime unless told: this app serves live cameras), then
+  // --config, so that --PARAM on the command line overrides both.
+  {
+    const Status s = ReadConfigArgs(config, argc, argv, "realtime");
     if (!s.ok()) {
       std::fprintf(err, "pirfnav-onboard: %s\n", s.message());
       return kExitUsage;
@@ -197,7 +195,7 @@ int ParseOnboardArgs(int argc, char** argv, OnboardOptions* o, Config* config,
     }
     const char* v = argv[++i];
     bool ok = true;
-    if (!std::strcmp(a, "--config")) {
+    if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) {
       continue;  // read above
     } else if (!std::strcmp(a, "--source")) {
       const Status s = ParseSourceSpec(v, &o->source);

@@ -39,6 +39,8 @@ void PrintHelp() {
       "  --ground-truth FILE   CSV 'query,reference' (0-based, # comments)\n"
       "  --tolerance K         a reported frame within K of a reference is\n"
       "                        correct (default 0)\n"
+      "  --profile NAME        starting parameters: thesis (default) or\n"
+      "                        realtime (SIFT at half size, PIRF index; README)\n"
       "  --config FILE         'name = value' lines for any parameter below\n"
       "  --scale S             resize frames by S in (0,1] (default 1)\n"
       "  --right FRAMES        right images, paired side by side with FRAMES\n"
@@ -82,14 +84,13 @@ bool ParseInt(const char* s, int* out) {
 
 // Returns -1 to continue, or an exit code.
 int ParseArgs(int argc, char** argv, Options* o, Config* config) {
-  // --config first, so that --PARAM on the command line overrides the file.
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (!std::strcmp(argv[i], "--config")) {
-      Status s = LoadConfigFile(config, argv[i + 1]);
-      if (!s.ok()) {
-        std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
-        return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
-      }
+  // --profile, then --config, so that --PARAM on the command line
+  // overrides both.
+  {
+    Status s = ReadConfigArgs(config, argc, argv, "thesis");
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+      return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
     }
   }
   for (int i = 1; i < argc; ++i) {
@@ -126,7 +127,7 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
     else if (!std::strcmp(a, "--right")) o->right = v;
     else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
-    else if (!std::strcmp(a, "--config")) continue;  // already read
+    else if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) continue;  // already read
     else if (!std::strcmp(a, "--tolerance")) ok = ParseInt(v, &o->tolerance);
     else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
     else if (!std::strcmp(a, "--generated-laps")) ok = ParseInt(v, &o->generated_laps) && o->generated_laps >= 1;

@@ -1,7 +1,6 @@
 # File-backed frame source: PGM/PPM (hand-written), JPEG (TurboJPEG) and
 # PNG (libpng) decoded into buffers set up once in Open().
 add_library(pirfnav_port_file STATIC
-  pirfnav/port/box_resample.cc
   pirfnav/port/file_source.cc
   pirfnav/port/image_decoder.cc
   pirfnav/port/pnm_decoder.cc

@@ -24,3 +24,9 @@ add_executable(test_alloc test_alloc.cc)
 target_link_libraries(test_alloc PRIVATE pirfnav_core pirfnav_features doctest::doctest)
 target_compile_options(test_alloc PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_alloc TEST_PREFIX "alloc.")
+
+# The SIFT edge's own options (links OpenCV through pirfnav_features).
+add_executable(test_features test_features.cc)
+target_link_libraries(test_features PRIVATE pirfnav_core pirfnav_features doctest::doctest)
+target_compile_options(test_features PRIVATE ${PIRFNAV_WARNINGS})
+doctest_discover_tests(test_features TEST_PREFIX "features.")

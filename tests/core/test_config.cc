@@ -295,5 +295,53 @@ TEST_CASE("PrintConfig output loads back to the same config") {
   CHECK(back.n_pirf_max == 100);
 }
 
+TEST_CASE("ApplyProfile: thesis is the defaults, realtime changes only its fields") {
+  Config c;
+  c.theta = 0.3;
+  REQUIRE(ApplyProfile(&c, "thesis").ok());
+  CHECK(c.theta == Config{}.theta);
+  REQUIRE(ApplyProfile(&c, "realtime").ok());
+  CHECK(c.feature_max_width == 320);
+  CHECK(c.pirf_index);
+  CHECK(c.compact_store);
+  CHECK(c.compact_sequential);
+  CHECK(c.max_keypoints == Config{}.max_keypoints);
+  CHECK(Validate(c).ok());
+  Config before = c;
+  const Status s = ApplyProfile(&c, "fast");
+  CHECK(s.code() == StatusCode::kInvalidArgument);
+  CHECK(Contains(s.message(), "'fast'"));
+  CHECK(Contains(s.message(), "realtime"));
+  CHECK(c.feature_max_width == before.feature_max_width);
+}
+
+TEST_CASE("ReadConfigArgs: profile, then config files, last --profile wins") {
+  TempFile file("index_probes = 20\ntheta = 0.6\n");
+  std::string path = file.path;
+  char* argv1[] = {const_cast<char*>("app"), const_cast<char*>("--profile"),
+                   const_cast<char*>("thesis"), const_cast<char*>("--config"),
+                   path.data(), const_cast<char*>("--profile"),
+                   const_cast<char*>("realtime"), const_cast<char*>("--theta"),
+                   const_cast<char*>("0.9")};
+  Config c;
+  REQUIRE(ReadConfigArgs(&c, 9, argv1, "thesis").ok());
+  CHECK(c.pirf_index);               // the last --profile
+  CHECK(c.index_probes == 20);       // the file over the profile
+  CHECK(c.theta == 0.6);             // --theta is the app's to apply
+  char* argv2[] = {const_cast<char*>("app")};
+  Config d;
+  REQUIRE(ReadConfigArgs(&d, 1, argv2, "realtime").ok());
+  CHECK(d.feature_max_width == 320);  // the app's default profile
+  char* argv3[] = {const_cast<char*>("app"), const_cast<char*>("--config"),
+                   const_cast<char*>("/nonexistent/pirfnav.conf")};
+  Config e;
+  e.theta = 0.4;
+  CHECK(ReadConfigArgs(&e, 3, argv3, "realtime").code() == StatusCode::kNotFound);
+  CHECK(e.theta == 0.4);  // unchanged on error
+  CHECK(!e.pirf_index);
+  char* argv4[] = {const_cast<char*>("app"), const_cast<char*>("--profile")};
+  CHECK(ReadConfigArgs(&e, 2, argv4, "thesis").code() == StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace pirfnav

@@ -74,6 +74,47 @@ Status Relation(bool holds, const char* what) {
 
 }  // namespace
 
+Status ApplyProfile(Config* config, const char* name) {
+  if (!std::strcmp(name, "thesis")) {
+    *config = Config{};
+  } else if (!std::strcmp(name, "realtime")) {
+    *config = Config{};
+    config->feature_max_width = 320;
+    config->pirf_index = true;
+    config->compact_store = true;
+    config->compact_sequential = true;
+  } else {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "profile '%s' is unknown (known: %s)", name,
+                         kProfileNames);
+  }
+  return Status::Ok();
+}
+
+Status ReadConfigArgs(Config* config, int argc, char** argv,
+                      const char* default_profile) {
+  const char* profile = default_profile;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--profile") != 0) continue;
+    if (i + 1 >= argc) {
+      return Status::Error(StatusCode::kInvalidArgument, "--profile needs a value (%s)",
+                           kProfileNames);
+    }
+    profile = argv[++i];
+  }
+  Config staged = *config;
+  PIRFNAV_TRY(ApplyProfile(&staged, profile));
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--config") != 0) continue;
+    if (i + 1 >= argc) {
+      return Status::Error(StatusCode::kInvalidArgument, "--config needs a value");
+    }
+    PIRFNAV_TRY(LoadConfigFile(&staged, argv[++i]));
+  }
+  *config = staged;
+  return Status::Ok();
+}
+
 Status Validate(const Config& c) {
 #define PIRFNAV_CHECK_FIELD(type, name, def, lo, hi, stage, help) \
   PIRFNAV_TRY(CheckRange(#name, static_cast<double>(c.name), lo, hi));

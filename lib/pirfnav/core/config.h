@@ -33,6 +33,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "SIFT layers per octave (Lowe default 3)")                                  \
   X(bool, root_sift, true, 0, 1, "features",                                   \
     "RootSIFT: compare sqrt of L1-normalised SIFT (Hellinger kernel)")          \
+  X(int, feature_max_width, 0, 0, 16384, "features",                           \
+    "wider frames are area-resized to this width before SIFT (0 = never)")     \
   /* ---- sequential matching and PIRF extraction (thesis 4.2) ---- */         \
   X(double, theta, 0.7, 0.01, 1.0, "pirf",                                      \
     "angle ratio test acos(d.d1)/acos(d.d2) < theta for sequential matching")   \
@@ -124,6 +126,29 @@ Status SetField(Config* config, const char* name, const char* value);
 
 // Reads "name = value" lines ('#' comments, blank lines allowed).
 Status LoadConfigFile(Config* config, const char* path);
+
+// Named starting points for a config; --PARAM and --config files refine them.
+//   "thesis"   : the defaults above (accuracy on recorded frames).
+//   "realtime" : a 640x480 camera at 30 fps on one core: SIFT on frames
+//                area-resized to at most 320 wide (half size at 640x480;
+//                OpenCV's SIFT doubles its input first, so this costs what
+//                SIFT at native size would; smaller frames are left alone),
+//                step 1 through the PIRF index over compact descriptors,
+//                compact sequential matching. Accuracy cost: pirfnav-bench
+//                table (f) and README.
+// Replaces *config with the profile (apps read --profile first, then
+// --config, then --PARAM). InvalidArgument naming the profile and listing
+// the known ones for any other name; *config is then unchanged.
+Status ApplyProfile(Config* config, const char* name);
+inline constexpr const char* kProfileNames = "thesis, realtime";
+
+// The part of a command line that sets the starting config, shared by the
+// apps so that precedence is the same everywhere: the last `--profile NAME`
+// (else default_profile), then every `--config FILE` in order; `--NAME
+// VALUE` parameters, read afterwards by the app, override both. NotFound
+// for an unreadable config file, InvalidArgument for the rest.
+Status ReadConfigArgs(Config* config, int argc, char** argv,
+                      const char* default_profile);
 
 // One line per field: name, type, default, range, help (for --help), and a
 // Markdown table (for the README) when markdown is true.

@@ -1,6 +1,9 @@
 #include "pirfnav/features/sift_extractor.h"
 
+#include "pirfnav/core/box_resample.h"
+
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <new>
 #include <vector>
@@ -14,6 +17,12 @@ struct SiftExtractor::Impl {
   cv::Ptr<cv::SIFT> sift;
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
+  // Frames wider than feature_max_width: the resized frame and BoxResample's row scratch,
+  // reallocated only when the frame size changes (OpenCV allocates per
+  // frame anyway; see the header).
+  cv::Mat scaled;
+  std::vector<std::uint64_t> acc;
+  int max_width = 0;  // Config::feature_max_width
 };
 
 SiftExtractor::~SiftExtractor() { delete impl_; }
@@ -27,6 +36,7 @@ Status SiftExtractor::Init(const Config& config) {
   }
   max_keypoints_ = config.max_keypoints;
   root_sift_ = config.root_sift;
+  impl_->max_width = config.feature_max_width;
   try {
     impl_->sift = cv::SIFT::create(config.max_keypoints,
                                    config.sift_octave_layers,
@@ -59,8 +69,23 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
     const cv::Mat gray(image.height, image.width, CV_8UC1,
                        const_cast<std::uint8_t*>(image.data),
                        static_cast<std::size_t>(image.stride));
+    // An area average (a 2x2 box at half size) is the anti-aliased
+    // reduction SIFT's scale space assumes.
+    const cv::Mat* input = &gray;
+    if (impl_->max_width > 0 && image.width > impl_->max_width) {
+      const double scale = static_cast<double>(impl_->max_width) / image.width;
+      const int w = impl_->max_width;
+      const int h = ScaledLength(image.height, scale);
+      impl_->scaled.create(h, w, CV_8UC1);
+      impl_->acc.resize(static_cast<std::size_t>(w));
+      BoxResample(image,
+                  GrayImageSpan{impl_->scaled.data, w, h,
+                                static_cast<std::ptrdiff_t>(impl_->scaled.step[0])},
+                  impl_->acc.data());
+      input = &impl_->scaled;
+    }
     impl_->keypoints.clear();
-    impl_->sift->detectAndCompute(gray, cv::noArray(), impl_->keypoints,
+    impl_->sift->detectAndCompute(*input, cv::noArray(), impl_->keypoints,
                                   impl_->descriptors);
   } catch (const cv::Exception& e) {
     return Status::Error(StatusCode::kInternal, "SIFT: %s", e.what());

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "pirfnav/core/box_resample.h"  // ScaledLength, BoxResample (its --scale)
 #include "pirfnav/core/image.h"
 #include "pirfnav/core/status.h"
 
@@ -54,15 +55,5 @@ class ImageDecoder {
  private:
   void* jpeg_ = nullptr;  // tjhandle; opaque so users need no turbojpeg.h
 };
-
-// round(length * scale), at least 1.
-int ScaledLength(int length, double scale);
-
-// Area-average (box) resampling of src onto the size dst already has: each
-// output pixel is the exact, rounded mean of the source area it covers,
-// partial pixels weighted by their overlap. `acc` is scratch for dst.width
-// values. Equal sizes copy rows.
-void BoxResample(const GrayImageView& src, const GrayImageSpan& dst,
-                 std::uint64_t* acc);
 
 }  // namespace pirfnav

@@ -1,6 +1,3 @@
-// Area-average resampling, written by hand because the core must not pull
-// in OpenCV imgproc.
-//
 // Exact integer arithmetic: measure source and destination on a common grid
 // (one source pixel = dst.width units across, one destination pixel =
 // src.width units), so every overlap is an integer, the weights of one
@@ -12,7 +9,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "pirfnav/port/image_decoder.h"
+#include "pirfnav/core/box_resample.h"
 
 namespace pirfnav {
 
