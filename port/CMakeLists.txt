@@ -10,12 +10,12 @@ if(PIRFNAV_WITH_V4L2)
   add_subdirectory(v4l2)
 endif()
 
-# Latest-frame handoff between two threads (header-only, plain C++). It
-# lives with the libcamera backend, its first user, and is also what
-# pirfnav-onboard paces file and generated sources with, so it exists with
-# or without libcamera.
+# Latest-frame handoff between two threads (header-only, plain C++, beside
+# the interface it serves): the libcamera backend hands camera buffers
+# through it and pirfnav-onboard paces file and generated sources with it,
+# so it exists with or without libcamera.
 add_library(pirfnav_port_handoff INTERFACE)
-target_include_directories(pirfnav_port_handoff INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/libcamera)
+target_include_directories(pirfnav_port_handoff INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 if(PIRFNAV_WITH_LIBCAMERA)
   add_subdirectory(libcamera)
 endif()

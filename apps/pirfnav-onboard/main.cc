@@ -58,9 +58,7 @@ struct MemoryParts {
   MemoryBudget core;
   std::size_t descriptors = 0;
   std::size_t source = 0;         // the source's own buffers
-  bool source_exact = true;       // false: computed from the source's documented buffers
   std::size_t camera_mapped = 0;  // driver buffers mapped into the process
-  bool camera_mapped_exact = true;
   std::size_t handoff = 0;        // --fps frame ring
   int width = 0;
   int height = 0;
@@ -80,8 +78,8 @@ bool EmitMemory(const MemoryParts& m, const OnboardOptions& o) {
       .UInt("total", m.core.total)
       .EndObject();
   j.UInt("descriptors", m.descriptors);
-  j.UInt("source_buffers", m.source).Bool("source_buffers_exact", m.source_exact);
-  j.UInt("camera_mapped", m.camera_mapped).Bool("camera_mapped_exact", m.camera_mapped_exact);
+  j.UInt("source_buffers", m.source);
+  j.UInt("camera_mapped", m.camera_mapped);
   j.UInt("handoff", m.handoff).Int("handoff_slots", o.fps > 0 ? PacedSource::kSlots : 0);
   j.UInt("total", m.total());
   return Emit(stdout, j);
@@ -125,18 +123,6 @@ class LibcameraControl final : public SourceControl {
 // What FileSource::Open() allocates (file_source.h): a read buffer as large
 // as the largest file and a decode buffer of max_width x max_height. It
 // does not report the figure itself, so it is computed here.
-std::size_t FileSourceBytes(const FileSource& files, const FileSourceOptions& fo) {
-  std::size_t largest = 0;
-  for (int i = 0; i < files.size(); ++i) {
-    struct stat st;
-    if (::stat(files.path(i), &st) == 0 && S_ISREG(st.st_mode)) {
-      largest = std::max(largest, static_cast<std::size_t>(st.st_size));
-    }
-  }
-  largest = std::min(largest, fo.max_file_bytes);
-  return largest + static_cast<std::size_t>(fo.max_width) * static_cast<std::size_t>(fo.max_height);
-}
-
 // The size of a file stream, as a camera would have one: the first frame
 // that decodes (within the first 16). Rewinds the source.
 bool ProbeFileSize(FileSource* files, int* width, int* height) {
@@ -199,8 +185,7 @@ int main(int argc, char** argv) {
       fo.max_height = o.max_height;
       const Status s = files.Open(o.source.arg, fo);
       if (!s.ok()) return Fail(kExitUnavailable, "", s);
-      mem.source = FileSourceBytes(files, fo);
-      mem.source_exact = false;
+      mem.source = files.buffer_bytes();
       mem.width = o.max_width;
       mem.height = o.max_height;
       source = &files;
@@ -240,18 +225,8 @@ int main(int argc, char** argv) {
       }
       mem.width = v4l2.width();
       mem.height = v4l2.height();
-      const bool converted =
-          v4l2.format() == V4l2PixelFormat::kYuyv || v4l2.format() == V4l2PixelFormat::kMjpeg;
-      mem.source = converted ? static_cast<std::size_t>(mem.width) * mem.height : 0;
-      // Mapped driver buffers: bytes per line x height x planes' share
-      // (V4l2Source does not report the mapped length; MJPEG is unknown).
-      double share = 1.0;
-      if (v4l2.format() == V4l2PixelFormat::kNv12 || v4l2.format() == V4l2PixelFormat::kYuv420) {
-        share = 1.5;
-      }
-      mem.camera_mapped = static_cast<std::size_t>(
-          static_cast<double>(v4l2.bytes_per_line()) * mem.height * share * v4l2.buffer_count());
-      mem.camera_mapped_exact = false;
+      mem.source = v4l2.buffer_bytes();
+      mem.camera_mapped = v4l2.mapped_bytes();
       source = &v4l2;
       control = &v4l2_control;
 #else

@@ -2,8 +2,8 @@
 # libcamera`). libcamera's headers need C++17 (we build C++20) and, as the
 # platform notes found, compile with -fno-exceptions -fno-rtti; both are on
 # here so that a dependency on either would not go unnoticed.
-# The latest-frame handoff it uses (pirfnav/port/latest_frame_handoff.h) is
-# plain C++ and available without libcamera as pirfnav_port_handoff (see
+# The latest-frame handoff it uses (port/pirfnav/port/latest_frame_handoff.h)
+# is plain C++ and available without libcamera as pirfnav_port_handoff (see
 # port/CMakeLists.txt).
 add_library(pirfnav_port_libcamera STATIC
   pirfnav/port/libcamera_options.cc

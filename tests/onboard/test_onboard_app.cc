@@ -245,7 +245,9 @@ TEST_CASE("a file source: bad files are bad_frame events naming the file, the ru
   CHECK(v.back().number("frames") == 5);
   CHECK(v.back().string("reason") == "end_of_source");
   CHECK(v.front().string("source") == "file");
-  CHECK(v.front().at("source_buffers_exact").b == false);
+  // FileSource's own buffers: at least the decode buffer for the default
+  // --max-width x --max-height (2048 x 2048).
+  CHECK(v.front().number("source_buffers") >= 2048.0 * 2048.0);
   system(("rm -rf '" + d + "'").c_str());
 }
 

@@ -1,4 +1,4 @@
-// LatestFrameHandoff (port/libcamera/pirfnav/port/latest_frame_handoff.h):
+// LatestFrameHandoff (port/pirfnav/port/latest_frame_handoff.h):
 // newest wins, drops are counted, slots come back to the producer exactly
 // once, and two threads hammering it see frames in order.
 #include <doctest/doctest.h>

@@ -357,13 +357,16 @@ Status FileSource::OpenImpl(const char* path, const FileSourceOptions& options) 
   PIRFNAV_TRY(Allocate(decode_capacity_, "decode", &decode_buf_));
   out_buf_.reset();
   acc_.reset();
+  buffer_bytes_ = file_capacity_ + decode_capacity_;
   if (paired() || scaling) {
-    PIRFNAV_TRY(Allocate(out_width * static_cast<std::size_t>(scaled_max_height),
-                         "output", &out_buf_));
+    const std::size_t out_bytes = out_width * static_cast<std::size_t>(scaled_max_height);
+    PIRFNAV_TRY(Allocate(out_bytes, "output", &out_buf_));
+    buffer_bytes_ += out_bytes;
   }
   if (scaling) {
     PIRFNAV_TRY(Allocate(static_cast<std::size_t>(scaled_max_width_), "scaling",
                          &acc_));
+    buffer_bytes_ += sizeof(std::uint64_t) * static_cast<std::size_t>(scaled_max_width_);
   }
   return decoder_.Init();
 }

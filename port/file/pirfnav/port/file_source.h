@@ -54,6 +54,9 @@ class FileSource final : public FrameSource {
   bool paired() const { return !right_.empty(); }
   // Starts again from frame 0 (buffers are kept).
   void Rewind() { next_ = 0; }
+  // Bytes of the frame buffers Open() took (file, decode, output, scaling
+  // scratch; the file list and the decoder's own state not included).
+  std::size_t buffer_bytes() const { return buffer_bytes_; }
 
  private:
   Status DoNext(Frame* frame) override;
@@ -77,6 +80,7 @@ class FileSource final : public FrameSource {
   std::unique_ptr<std::uint64_t[]> acc_;     // BoxResample scratch
   std::size_t file_capacity_ = 0;
   std::size_t decode_capacity_ = 0;
+  std::size_t buffer_bytes_ = 0;
   int scaled_max_width_ = 0;  // ScaledLength(max_width): one side's bound
   ImageDecoder decoder_;
   int next_ = 0;

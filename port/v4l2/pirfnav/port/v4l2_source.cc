@@ -612,6 +612,12 @@ Status V4l2Source::Convert(int index, std::uint32_t bytesused,
   return Status::Error(StatusCode::kInternal, "%s: unknown format", device_);
 }
 
+std::size_t V4l2Source::mapped_bytes() const {
+  std::size_t total = 0;
+  for (int i = 0; i < buffer_count_; ++i) total += buffers_[i].length;
+  return total;
+}
+
 Status V4l2Source::DoNext(Frame* frame) {
   frame->image = GrayImageView{};
   frame->index = -1;

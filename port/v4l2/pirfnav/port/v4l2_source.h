@@ -152,6 +152,11 @@ class V4l2Source final : public FrameSource {
   double fps() const { return fps_; }
   // Buffers the driver actually gave at Start().
   int buffer_count() const { return buffer_count_; }
+  // Bytes of driver buffers mapped at Start() (their VIDIOC_QUERYBUF
+  // lengths, so MJPEG is exact too), and of our own grayscale buffer (YUYV
+  // and MJPEG only; 0 otherwise).
+  std::size_t mapped_bytes() const;
+  std::size_t buffer_bytes() const { return gray_capacity_; }
   const char* device() const { return device_; }
   // Frames the driver dropped (gaps in v4l2_buffer.sequence) because we did
   // not dequeue fast enough; counted since Start().
