@@ -4,8 +4,20 @@ target_include_directories(pirfnav_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/commo
 target_link_libraries(pirfnav_eval PUBLIC pirfnav_core)
 target_compile_options(pirfnav_eval PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
+# Topological map export (JSON, DOT) and SVG pictures of a run
+# (pirfnav-run --export-map / --plot; see the headers in common/).
+add_library(pirfnav_export STATIC
+  common/map_export.cc
+  common/output_files.cc
+  common/run_plots.cc
+  common/svg_plot.cc
+  common/text_format.cc)
+target_include_directories(pirfnav_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(pirfnav_export PUBLIC pirfnav_eval pirfnav_core)
+target_compile_options(pirfnav_export PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+
 add_executable(pirfnav-run pirfnav-run/main.cc)
-target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_eval pirfnav_port_file pirfnav_port_generated)
+target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_eval pirfnav_export pirfnav_port_file pirfnav_port_generated)
 target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 # Benchmark: per-stage times, step-1 scaling with the map, memory (see

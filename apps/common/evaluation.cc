@@ -75,6 +75,19 @@ Outcome ToOutcome(const FrameResult& r) {
   return o;
 }
 
+std::vector<Outcome> OutcomesOf(const std::vector<FrameResult>& results,
+                                const std::vector<int>& skipped_frames) {
+  std::vector<Outcome> outcomes;
+  outcomes.reserve(results.size() + skipped_frames.size());
+  for (const FrameResult& r : results) outcomes.push_back(ToOutcome(r));
+  for (int frame : skipped_frames) {
+    Outcome o;
+    o.frame = frame;
+    outcomes.push_back(o);
+  }
+  return outcomes;
+}
+
 Metrics Evaluate(const std::vector<Outcome>& outcomes, const GroundTruth& gt,
                  int tolerance) {
   Metrics m;

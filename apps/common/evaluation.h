@@ -37,6 +37,10 @@ struct Outcome {
   double score = 0.0;
 };
 Outcome ToOutcome(const FrameResult& r);
+// The outcomes of a run: one per result, plus one per unreadable frame (a
+// missed revisit, not a smaller test set).
+std::vector<Outcome> OutcomesOf(const std::vector<FrameResult>& results,
+                                const std::vector<int>& skipped_frames);
 
 struct Metrics {
   int queries = 0;  // processed frames with a ground-truth reference

@@ -5,12 +5,16 @@
 // a loop, writes one CSV line per input frame and, given ground truth,
 // prints precision, recall, the score sweep and per-stage median times.
 #include <cstdio>
+#include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "evaluation.h"
+#include "map_export.h"
+#include "run_plots.h"
 #include "pirfnav/core/config.h"
 #include "pirfnav/pipeline.h"
 #include "pirfnav/port/file_source.h"
@@ -45,6 +49,10 @@ void PrintHelp() {
       "  --threads N           OpenCV threads (default 1)\n"
       "  --generated-laps N    laps of the generated sequence (default 2)\n"
       "  --write-generated-gt FILE  write the generated sequence's ground truth\n"
+      "  --export-map DIR      write the topological map: DIR/map.json, DIR/map.dot\n"
+      "  --plot DIR            write SVG pictures: DIR/score_trace.svg,\n"
+      "                        DIR/stored_pirfs.svg, with ground truth also\n"
+      "                        DIR/precision_recall.svg\n"
       "  --quiet               no progress on stderr\n"
       "  --print-config        print the effective parameters and exit\n"
       "  --help                this text\n"
@@ -64,6 +72,8 @@ struct Options {
   const char* ground_truth = nullptr;
   const char* right = nullptr;
   const char* write_generated_gt = nullptr;
+  const char* export_map = nullptr;
+  const char* plot = nullptr;
   int tolerance = 0;
   int threads = 1;
   int generated_laps = 2;
@@ -126,6 +136,8 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
     else if (!std::strcmp(a, "--right")) o->right = v;
     else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
+    else if (!std::strcmp(a, "--export-map")) o->export_map = v;
+    else if (!std::strcmp(a, "--plot")) o->plot = v;
     else if (!std::strcmp(a, "--config")) continue;  // already read
     else if (!std::strcmp(a, "--tolerance")) ok = ParseInt(v, &o->tolerance);
     else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
@@ -222,14 +234,7 @@ void PrintSummary(const std::vector<FrameResult>& results,
   std::printf("\n");
   if (gt == nullptr) return;
 
-  std::vector<Outcome> outcomes;
-  for (const FrameResult& r : results) outcomes.push_back(ToOutcome(r));
-  // An unreadable query frame is a missed revisit, not a smaller test set.
-  for (int frame : skipped_frames) {
-    Outcome o;
-    o.frame = frame;
-    outcomes.push_back(o);
-  }
+  const std::vector<Outcome> outcomes = OutcomesOf(results, skipped_frames);
   const Metrics m = Evaluate(outcomes, *gt, tolerance);
   std::printf("ground truth (tolerance %d): %d queries, %d true positives, "
               "%d false positives\n",
@@ -346,6 +351,7 @@ int main(int argc, char** argv) {
   std::vector<FrameResult> results;
   results.reserve(source->size() > 0 ? static_cast<std::size_t>(source->size()) : 1024);
   std::vector<int> skipped;
+  std::vector<std::string> frame_names;  // by frame index, for --export-map
   for (;;) {
     Frame frame;
     Status s = source->Next(&frame);
@@ -363,6 +369,10 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "pirfnav-run: frame %d (%s): %s\n", frame.index, frame.name, p.message());
     }
     results.push_back(r);
+    if (o.export_map != nullptr && frame.index >= 0) {
+      frame_names.resize(std::max<std::size_t>(frame_names.size(), frame.index + 1));
+      frame_names[frame.index] = frame.name;
+    }
     if (out) WriteCsvRow(out, r);
     if (!o.quiet) {
       if (r.decision == Decision::kLoopClosure) {
@@ -377,5 +387,33 @@ int main(int argc, char** argv) {
   }
   if (out) std::fclose(out);
   PrintSummary(results, skipped, have_gt ? &gt : nullptr, o.tolerance);
+  if (o.export_map != nullptr) {
+    Result<TopologicalMap> map =
+        BuildTopologicalMap(NodesOfMap(pipeline.core().map()), results, frame_names);
+    Status s = map.ok() ? WriteMapFiles(o.export_map, map.value()) : map.status();
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+      return kExitRuntime;
+    }
+    std::printf("map: %s/map.json, %s/map.dot\n", o.export_map, o.export_map);
+  }
+  if (o.plot != nullptr) {
+    RunPlotInput in;
+    in.results = &results;
+    in.skipped_frames = &skipped;
+    in.ground_truth = have_gt ? &gt : nullptr;
+    in.tolerance = o.tolerance;
+    in.tau2 = config.tau2;
+    in.pirf_capacity = static_cast<std::uint32_t>(config.max_stored_pirfs);
+    std::vector<std::string> written;
+    Status s = WritePlotFiles(o.plot, in, &written);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+      return kExitRuntime;
+    }
+    std::printf("plots:");
+    for (const std::string& w : written) std::printf(" %s", w.c_str());
+    std::printf("%s\n", have_gt ? "" : " (no ground truth: no precision-recall curve)");
+  }
   return kExitOk;
 }

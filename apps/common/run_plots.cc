@@ -1,0 +1,187 @@
+#include "run_plots.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "output_files.h"
+#include "text_format.h"
+#include "svg_plot.h"
+
+namespace pirfnav {
+namespace {
+
+constexpr double kGap = std::numeric_limits<double>::quiet_NaN();
+
+// Colours (colour-blind-safe tableau set) shared by the three pictures.
+constexpr const char* kBlue = "#1f77b4";
+constexpr const char* kOrange = "#ff7f0e";
+constexpr const char* kGreen = "#2ca02c";
+constexpr const char* kRed = "#d62728";
+constexpr const char* kGrey = "#8c8c8c";
+constexpr const char* kRevisitBand = "#dbe9f6";
+constexpr const char* kClosureBand = "#d9f0d3";
+
+SeriesStyle Line(const char* color, double width) {
+  SeriesStyle s;
+  s.color = color;
+  s.line_width = width;
+  return s;
+}
+
+SeriesStyle Markers(const char* color, Marker marker, double size, bool filled) {
+  SeriesStyle s;
+  s.color = color;
+  s.line_width = 0;
+  s.marker = marker;
+  s.marker_size = size;
+  s.marker_filled = filled;
+  return s;
+}
+
+const std::vector<int>& Skipped(const RunPlotInput& in) {
+  static const std::vector<int> kNone;
+  return in.skipped_frames ? *in.skipped_frames : kNone;
+}
+
+bool PastStep1(const FrameResult& r) {
+  return r.reason == Reason::kAccepted || r.reason == Reason::kRejectedByTau2;
+}
+
+}  // namespace
+
+std::string PrecisionRecallSvg(const RunPlotInput& in) {
+  const std::vector<Outcome> outcomes = OutcomesOf(*in.results, Skipped(in));
+  const GroundTruth& gt = *in.ground_truth;
+  const std::vector<SweepPoint> sweep = SweepScore(outcomes, gt, in.tolerance);
+  const Metrics run = Evaluate(outcomes, gt, in.tolerance);
+  double best_threshold = 0.0;
+  const double best_recall = BestRecallAtFullPrecision(sweep, &best_threshold);
+
+  // The sweep rises in threshold, so falls in recall: draw it left to right.
+  std::vector<PlotPoint> curve;
+  double lowest = run.precision();
+  for (auto it = sweep.rbegin(); it != sweep.rend(); ++it) {
+    curve.push_back({it->metrics.recall(), it->metrics.precision()});
+    lowest = std::min(lowest, it->metrics.precision());
+  }
+  SvgPlot plot("Precision–recall over the τ2 sweep", "recall", "precision");
+  plot.set_subtitle(StrFormat("scores β_j − T of %zu frames past step 1 · %d ground-truth "
+                           "revisits · tolerance %d frames",
+                           sweep.size(), run.queries, in.tolerance));
+  // Recall over its whole range; precision from the tenth below the lowest
+  // point (at most 0.9), as the field draws it: the top is where it matters.
+  // A little room past 1 on both axes, so that points at 1 are not drawn
+  // on the frame (the ticks stop at 1).
+  const double y_lo = std::min(0.9, std::floor(lowest * 10.0 + 1e-9) / 10.0);
+  plot.SetXRange(0.0, 1.02);
+  plot.SetYRange(y_lo, 1.0 + 0.02 * (1.0 - y_lo));
+  SeriesStyle sweep_style = Line(kBlue, 2.0);
+  sweep_style.marker = Marker::kCircle;
+  sweep_style.marker_size = 2.5;
+  plot.AddSeries(sweep.empty() ? "sweep (no frame passed step 1)" : "sweep over τ2",
+                 std::move(curve), sweep_style);
+  plot.AddSeries(StrFormat("this run, τ2 = %g: precision %.3f, recall %.3f", in.tau2,
+                        run.precision(), run.recall()),
+                 {{run.recall(), run.precision()}}, Markers(kOrange, Marker::kSquare, 5.5, true));
+  if (best_recall > 0.0) {
+    plot.AddSeries(StrFormat("best recall at precision 1: %.3f (score ≥ %.2f)", best_recall,
+                          best_threshold),
+                   {{best_recall, 1.0}}, Markers(kGreen, Marker::kDiamond, 5.5, true));
+  }
+  return plot.Render();
+}
+
+std::string ScoreTraceSvg(const RunPlotInput& in) {
+  const std::vector<FrameResult>& results = *in.results;
+  std::vector<PlotPoint> trace, stopped, rejected, right, wrong;
+  int last = -2, scored = 0;
+  for (const FrameResult& r : results) {
+    if (r.frame != last + 1 || !r.has_score) trace.push_back({static_cast<double>(r.frame), kGap});
+    last = r.frame;
+    if (!r.has_score) continue;
+    ++scored;
+    const PlotPoint p{static_cast<double>(r.frame), r.score};
+    trace.push_back(p);
+    if (r.decision == Decision::kLoopClosure) {
+      const bool ok = in.ground_truth == nullptr ||
+                      in.ground_truth->Matches(r.frame, r.matched_frame, in.tolerance);
+      (ok ? right : wrong).push_back(p);
+    } else {
+      (PastStep1(r) ? rejected : stopped).push_back(p);
+    }
+  }
+  SvgPlot plot("Loop-closure score per frame", "frame", "score β_j − T");
+  plot.set_subtitle(StrFormat("%zu frames, %d scored (candidates older than the exclusion "
+                           "window); a gap is a frame without a score",
+                           results.size(), scored));
+  plot.IncludeY(0.0);
+  if (in.ground_truth != nullptr) {
+    plot.AddXBands("ground truth: revisit",
+                   FrameRuns(results, [&](const FrameResult& r) {
+                     return in.ground_truth->has_references(r.frame);
+                   }),
+                   kRevisitBand);
+  }
+  plot.AddSeries("", std::move(trace), Line(kGrey, 1.0));
+  plot.AddSeries("stopped at step 1 (M_0 won or below τ1)", std::move(stopped),
+                 Markers(kGrey, Marker::kCircle, 2.5, false));
+  plot.AddSeries("past step 1, rejected (≤ τ2)", std::move(rejected),
+                 Markers(kBlue, Marker::kCircle, 2.5, true));
+  const std::size_t n_right = right.size(), n_wrong = wrong.size();
+  plot.AddSeries(in.ground_truth ? StrFormat("accepted loop closure, correct (%zu)", n_right)
+                                 : StrFormat("accepted loop closure (%zu)", n_right),
+                 std::move(right), Markers(kGreen, Marker::kCircle, 4.0, true));
+  if (in.ground_truth != nullptr) {
+    plot.AddSeries(StrFormat("accepted loop closure, wrong (%zu)", n_wrong), std::move(wrong),
+                   Markers(kRed, Marker::kCross, 5.0, true));
+  }
+  SeriesStyle tau2 = Line(kOrange, 1.5);
+  tau2.dash = "6 4";
+  plot.AddHorizontalLine(StrFormat("τ2 = %g", in.tau2), in.tau2, tau2);
+  return plot.Render();
+}
+
+std::string StoredPirfsSvg(const RunPlotInput& in) {
+  const std::vector<FrameResult>& results = *in.results;
+  std::vector<PlotPoint> stored;
+  for (const FrameResult& r : results) {
+    stored.push_back({static_cast<double>(r.frame), static_cast<double>(r.n_stored_pirfs)});
+  }
+  SvgPlot plot("Accumulated number of stored PIRFs", "frame", "stored PIRFs");
+  if (results.empty()) {
+    plot.set_subtitle("no frames");
+  } else {
+    plot.set_subtitle(StrFormat("at the end: %u PIRFs in %d locations (store capacity %u); a "
+                             "loop closure discards its model",
+                             results.back().n_stored_pirfs, results.back().n_locations,
+                             in.pirf_capacity));
+  }
+  plot.IncludeY(0.0);
+  plot.AddXBands("accepted loop closures",
+                 FrameRuns(results, [](const FrameResult& r) {
+                   return r.decision == Decision::kLoopClosure;
+                 }),
+                 kClosureBand);
+  plot.AddSeries("stored PIRFs after the frame", std::move(stored), Line(kBlue, 2.0));
+  return plot.Render();
+}
+
+Status WritePlotFiles(const std::string& dir, const RunPlotInput& in,
+                      std::vector<std::string>* written) {
+  PIRFNAV_TRY(MakeDirectory(dir));
+  const auto write = [&](const char* name, const std::string& svg) -> Status {
+    const std::string path = JoinPath(dir, name);
+    PIRFNAV_TRY(WriteTextFile(path, svg));
+    if (written) written->push_back(path);
+    return Status::Ok();
+  };
+  if (in.ground_truth != nullptr) {
+    PIRFNAV_TRY(write("precision_recall.svg", PrecisionRecallSvg(in)));
+  }
+  PIRFNAV_TRY(write("score_trace.svg", ScoreTraceSvg(in)));
+  return write("stored_pirfs.svg", StoredPirfsSvg(in));
+}
+
+}  // namespace pirfnav
