@@ -49,6 +49,13 @@ bool PastStep1(const FrameResult& r) {
   return r.reason == Reason::kAccepted || r.reason == Reason::kRejectedByTau2;
 }
 
+// The frame axis spans the run, scored or not.
+void IncludeFrames(const std::vector<FrameResult>& results, SvgPlot* plot) {
+  if (results.empty()) return;
+  plot->IncludeX(results.front().frame);
+  plot->IncludeX(results.back().frame);
+}
+
 }  // namespace
 
 std::string PrecisionRecallSvg(const RunPlotInput& in) {
@@ -117,6 +124,7 @@ std::string ScoreTraceSvg(const RunPlotInput& in) {
                            "window); a gap is a frame without a score",
                            results.size(), scored));
   plot.IncludeY(0.0);
+  IncludeFrames(results, &plot);
   if (in.ground_truth != nullptr) {
     plot.AddXBands("ground truth: revisit",
                    FrameRuns(results, [&](const FrameResult& r) {
@@ -159,6 +167,7 @@ std::string StoredPirfsSvg(const RunPlotInput& in) {
                              in.pirf_capacity));
   }
   plot.IncludeY(0.0);
+  IncludeFrames(results, &plot);
   plot.AddXBands("accepted loop closures",
                  FrameRuns(results, [](const FrameResult& r) {
                    return r.decision == Decision::kLoopClosure;

@@ -11,8 +11,8 @@ namespace pirfnav {
 namespace {
 
 // The plot area inside the picture (px).
-constexpr double kLeft = 82, kRight = SvgPlot::kWidth - 24;
-constexpr double kTop = 66, kBottom = SvgPlot::kHeight - 58;
+constexpr double kLeft = SvgPlot::kPlotLeft, kRight = SvgPlot::kPlotRight;
+constexpr double kTop = SvgPlot::kPlotTop, kBottom = SvgPlot::kPlotBottom;
 constexpr double kLegendRow = 18, kCharWidth = 6.9;  // 12 px sans-serif
 
 // Characters (UTF-8 code points) of a label, to size the legend.
@@ -148,6 +148,7 @@ AxisTicks SvgPlot::Axis(bool x) const {
     for (const HLine& h : hlines_) take(h.y);
     for (double v : y_include_) take(v);
   } else {
+    for (double v : x_include_) take(v);
     for (const Bands& b : bands_) {
       for (const auto& band : b.bands) {
         take(band.first);

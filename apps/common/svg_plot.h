@@ -52,6 +52,9 @@ class SvgPlot {
  public:
   static constexpr int kWidth = 860;
   static constexpr int kHeight = 480;
+  // The plot area (the frame around the data), px.
+  static constexpr double kPlotLeft = 82, kPlotRight = kWidth - 24;
+  static constexpr double kPlotTop = 66, kPlotBottom = kHeight - 58;
 
   SvgPlot(std::string title, std::string x_label, std::string y_label);
 
@@ -61,7 +64,8 @@ class SvgPlot {
   // lines and bands), widened to nice ticks.
   void SetXRange(double lo, double hi);
   void SetYRange(double lo, double hi);
-  // Keeps v inside the automatic y range (e.g. 0 for counts).
+  // Keep v inside the automatic range (e.g. 0 for counts, the first frame).
+  void IncludeX(double v) { x_include_.push_back(v); }
   void IncludeY(double v) { y_include_.push_back(v); }
 
   // Points joined in order (a NaN y breaks the line) and/or markers.
@@ -107,7 +111,7 @@ class SvgPlot {
   bool x_fixed_ = false, y_fixed_ = false;
   double x_lo_ = 0, x_hi_ = 1, y_lo_ = 0, y_hi_ = 1;
   LegendCorner legend_corner_ = LegendCorner::kAuto;
-  std::vector<double> y_include_;
+  std::vector<double> x_include_, y_include_;
   std::vector<Series> series_;
   std::vector<HLine> hlines_;
   std::vector<Bands> bands_;
