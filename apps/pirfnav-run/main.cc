@@ -4,9 +4,9 @@
 // sequence with known revisits), decides for every frame whether it closes
 // a loop, writes one CSV line per input frame and, given ground truth,
 // prints precision, recall, the score sweep and per-stage median times.
-#include <cstdio>
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -395,7 +395,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
       return kExitRuntime;
     }
-    std::printf("map: %s/map.json, %s/map.dot\n", o.export_map, o.export_map);
+    std::printf("map files: %s/map.json, %s/map.dot\n", o.export_map, o.export_map);
   }
   if (o.plot != nullptr) {
     RunPlotInput in;
@@ -411,7 +411,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
       return kExitRuntime;
     }
-    std::printf("plots:");
+    std::printf("plot files:");
     for (const std::string& w : written) std::printf(" %s", w.c_str());
     std::printf("%s\n", have_gt ? "" : " (no ground truth: no precision-recall curve)");
   }

@@ -77,7 +77,7 @@ TEST_CASE("--export-map and --plot on the generated sequence") {
   }
   REQUIRE(closures > 0);
   const std::string stdout_text = Slurp(kOut + "/generated.stdout");
-  CHECK(stdout_text.find("map: " + dir + "/map/map.json") != std::string::npos);
+  CHECK(stdout_text.find("map files: " + dir + "/map/map.json") != std::string::npos);
 
   // map.json: a node per stored location, a temporal edge into each but the
   // first, a loop-closure edge per accepted closure with the CSV's score.
