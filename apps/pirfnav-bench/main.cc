@@ -102,7 +102,8 @@ void PrintHelp() {
       "  --callgrind N      only run N frames through the core against a\n"
       "                     100k map, instrumented; use with\n"
       "                     valgrind --tool=callgrind --instr-atstart=no\n"
-      "  --variant V        exact, compact or index (default) for --callgrind\n");
+      "  --variant V        exact, compact, index (default) or index+cseq for\n"
+      "                     --callgrind\n");
 }
 
 bool ParseSizes(const char* s, std::vector<int>* out) {
