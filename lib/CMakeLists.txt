@@ -1,4 +1,5 @@
-# The core, in pipeline order: features -> pirf -> map -> decision.
+# The core, in pipeline order: features -> pirf -> map -> decision;
+# places/ is thesis chapter 3 (place recognition with PIRF dictionaries).
 # Everything but features/ is plain C++ with Eigen and no exceptions;
 # features/ is the OpenCV edge (see its header).
 add_library(pirfnav_core STATIC
@@ -18,6 +19,9 @@ add_library(pirfnav_core STATIC
   pirfnav/index/pirf_index.cc
   pirfnav/index/compact_sequential.cc
   pirfnav/pirfnav.cc
+  pirfnav/places/place_store.cc
+  pirfnav/places/dictionary_builder.cc
+  pirfnav/places/place_recogniser.cc
 )
 target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen)

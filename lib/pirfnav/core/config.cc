@@ -92,6 +92,12 @@ Status Validate(const Config& c) {
   PIRFNAV_TRY(Relation(
       c.virtual_samples_per_model <= c.virtual_capacity,
       "config.virtual_samples_per_model must be <= config.virtual_capacity"));
+  PIRFNAV_TRY(Relation(
+      c.place_max_stored_pirfs >= c.place_max_pirfs_per_place,
+      "config.place_max_stored_pirfs must be >= config.place_max_pirfs_per_place"));
+  PIRFNAV_TRY(Relation(
+      c.place_window <= c.place_max_step_images,
+      "config.place_window must be <= config.place_max_step_images"));
   return Status::Ok();
 }
 

@@ -104,7 +104,36 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   X(double, index_match_angle_deg, 27.0, 1.0, 90.0, "search",                   \
     "index: a stored PIRF farther than this from a PIRF of M_t is not a hit")  \
   X(bool, compact_sequential, false, 0, 1, "search",                            \
-    "sequential matching on uint8 descriptors with the int kernels (as compact_store)")
+    "sequential matching on uint8 descriptors with the int kernels (as compact_store)") \
+  /* ---- place recognition with PIRF dictionaries (thesis ch. 3) ---- */     \
+  X(int, place_max_places, 256, 1, 65535, "places",                             \
+    "ch3: capacity of place dictionaries (trained + created in robot mode)")   \
+  X(int, place_max_pirfs_per_place, 20000, 1, 10000000, "places",              \
+    "ch3: capacity of one place's dictionary (all its sub-places)")            \
+  X(int, place_max_stored_pirfs, 100000, 1, 50000000, "places",                 \
+    "ch3: capacity of the PIRF store of all dictionaries together")            \
+  X(int, place_max_step_images, 64, 2, 100000, "places",                        \
+    "ch3: capacity of one robot-mode step (images decided together)")          \
+  X(int, place_window, 4, 2, 32, "places",                                      \
+    "ch3: images per sub-place (Algorithm 1's w matching vectors = w+1 images)") \
+  X(double, place_theta, 0.6, 0.01, 1.0, "places",                              \
+    "ch3: angle ratio test for sequential matching inside a place (3.3.1)")    \
+  X(double, place_tau, 0.6, 0.0, 2.0, "places",                                 \
+    "ch3 eq. 3.3: a descriptor votes for a place if |z - psi| < tau (unit vectors)") \
+  X(bool, place_confidence_share, false, 0, 1, "places",                        \
+    "ch3 eq. 3.4: S_win / sum of all S (false: / sum of the others, as printed)") \
+  X(double, place_r_theta, 0.6, -1e6, 1e6, "places",                            \
+    "ch3 eq. 3.7: a step is recognised when its reliability r* > theta")       \
+  X(double, place_omega1, 0.6, 0.0, 1e6, "places",                              \
+    "ch3 eq. 3.7: weight of the step's vote count for p*")                     \
+  X(double, place_omega2, 0.4, 0.0, 1e6, "places",                              \
+    "ch3 eq. 3.7: weight of the step's summed confidence for p*")              \
+  X(bool, place_online_scoring, false, 0, 1, "places",                          \
+    "ch3 3.3.4.1 online: a recognised step scores the PIRFs that voted in it") \
+  X(double, place_reduction_rate, 0.0, 0.0, 1.0, "places",                      \
+    "ch3 R: fraction of lowest-scored PIRFs dropped when the store is full (online; 0 = fail)") \
+  X(bool, place_reduce_per_place, false, 0, 1, "places",                        \
+    "ch3: reduction drops R of each dictionary instead of R of all PIRFs")
 
 struct Config {
 #define PIRFNAV_DECLARE_FIELD(type, name, def, lo, hi, stage, help) \
