@@ -17,3 +17,12 @@ target_compile_options(pirfnav-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EX
 # Firmware-style onboard app: live sources, JSON event lines, fixed memory
 # (apps/pirfnav-onboard/README.md).
 add_subdirectory(pirfnav-onboard)
+
+# Place recognition with PIRF dictionaries (thesis chapter 3).
+add_library(pirfnav_place_labels STATIC pirfnav-places/place_labels.cc)
+target_include_directories(pirfnav_place_labels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pirfnav-places)
+target_link_libraries(pirfnav_place_labels PUBLIC pirfnav_eval)
+target_compile_options(pirfnav_place_labels PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+add_executable(pirfnav-places pirfnav-places/main.cc)
+target_link_libraries(pirfnav-places PRIVATE pirfnav pirfnav_place_labels pirfnav_port_file)
+target_compile_options(pirfnav-places PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})

@@ -96,8 +96,8 @@ Status Validate(const Config& c) {
       c.place_max_stored_pirfs >= c.place_max_pirfs_per_place,
       "config.place_max_stored_pirfs must be >= config.place_max_pirfs_per_place"));
   PIRFNAV_TRY(Relation(
-      c.place_window <= c.place_max_step_images,
-      "config.place_window must be <= config.place_max_step_images"));
+      c.place_vote_rule == 0 || c.place_tau <= 1.0,
+      "config.place_tau must be <= 1 for a ratio test (config.place_vote_rule 1, 2)"));
   return Status::Ok();
 }
 

@@ -114,12 +114,14 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "ch3: capacity of the PIRF store of all dictionaries together")            \
   X(int, place_max_step_images, 64, 2, 100000, "places",                        \
     "ch3: capacity of one robot-mode step (images decided together)")          \
-  X(int, place_window, 4, 2, 32, "places",                                      \
-    "ch3: images per sub-place (Algorithm 1's w matching vectors = w+1 images)") \
+  X(int, place_window, 3, 2, 32, "places",                                      \
+    "ch3: images per sub-place W (Fig. 3.3's w = 3 matching vectors is W = 4)") \
   X(double, place_theta, 0.6, 0.01, 1.0, "places",                              \
     "ch3: angle ratio test for sequential matching inside a place (3.3.1)")    \
   X(double, place_tau, 0.6, 0.0, 2.0, "places",                                 \
-    "ch3 eq. 3.3: a descriptor votes for a place if |z - psi| < tau (unit vectors)") \
+    "ch3 eq. 3.3 tau: the ratio (rules 1, 2) or distance (rule 0) a vote must pass") \
+  X(int, place_vote_rule, 2, 0, 2, "places",                                    \
+    "ch3 vote: 0 |z-psi|<tau; 1 ratio test in each dictionary; 2 ratio test over all") \
   X(bool, place_confidence_share, false, 0, 1, "places",                        \
     "ch3 eq. 3.4: S_win / sum of all S (false: / sum of the others, as printed)") \
   X(double, place_r_theta, 0.6, -1e6, 1e6, "places",                            \

@@ -51,9 +51,10 @@ bool PlaceRecogniser::Carve(Arena* arena) {
   ok = builder_.Init(arena, config_) && ok;
   ok = search_.Init(arena) && ok;
   votes_ = arena->Take<int>(places);
+  overall_ = arena->Take<NearestTwo>(static_cast<std::size_t>(config_.max_keypoints));
   step_places_ = arena->Take<int>(step);
   step_conf_ = arena->Take<double>(step);
-  return ok && votes_ && step_places_ && step_conf_;
+  return ok && votes_ && overall_ && step_places_ && step_conf_;
 }
 
 Result<std::size_t> PlaceRecogniser::Budget(const Config& config) {
@@ -80,6 +81,9 @@ Status PlaceRecogniser::Init(const Config& config) {
   bytes_ = budget.value();
   const double tau = config.place_tau;
   min_cos_ = static_cast<float>(1.0 - tau * tau / 2.0);
+  tau_ = static_cast<float>(tau);
+  lone_second_angle_ =
+      static_cast<float>(config.lone_second_angle_deg * 3.14159265358979 / 180.0);
   initialised_ = true;
   Reset();
   return Status::Ok();
@@ -170,16 +174,45 @@ void PlaceRecogniser::Vote(const Descriptor* descriptors, int n,
                            bool record_hits, ImageRecognition* out) {
   const int places = store_.places();
   for (int p = 0; p < places; ++p) votes_[p] = 0;
-  SearchNearestTwo(descriptors, n, store_.pirfs(), store_.group_begin(), places,
-                   nullptr, search_.dots, search_.state,
-                   [&](int place, int, const NearestTwo& nearest) {
-                     // eq. 3.3: min_j |z - psi_j| < tau.
-                     if (nearest.best_index < 0 || !(nearest.best > min_cos_)) return;
-                     ++votes_[place];
-                     if (record_hits) {
-                       store_.AddHit(static_cast<std::uint32_t>(nearest.best_index));
-                     }
-                   });
+  if (n > config_.max_keypoints) n = config_.max_keypoints;
+  const int rule = config_.place_vote_rule;
+  if (rule == 2) {
+    for (int q = 0; q < n; ++q) overall_[q] = NearestTwo{};
+  }
+  auto vote = [&](int place, const NearestTwo& nearest) {
+    ++votes_[place];
+    if (record_hits) store_.AddHit(static_cast<std::uint32_t>(nearest.best_index));
+  };
+  SearchNearestTwo(
+      descriptors, n, store_.pirfs(), store_.group_begin(), places, nullptr,
+      search_.dots, search_.state, [&](int place, int q, const NearestTwo& nearest) {
+        if (nearest.best_index < 0) return;
+        if (rule == 0) {
+          // eq. 3.3 as printed: min_j |z - psi_j| < tau.
+          if (nearest.best > min_cos_) vote(place, nearest);
+        } else if (rule == 1) {
+          // 3.3.1's matching criterion inside this dictionary.
+          if (PassesAngleRatio(nearest, tau_, lone_second_angle_)) vote(place, nearest);
+        } else {
+          // Merge into the nearest two over all dictionaries.
+          NearestTwo& all = overall_[q];
+          if (nearest.best > all.best) {
+            all.second = all.best > nearest.second ? all.best : nearest.second;
+            all.best = nearest.best;
+            all.best_index = nearest.best_index;
+          } else if (nearest.best > all.second) {
+            all.second = nearest.best;
+          }
+        }
+      });
+  if (rule == 2) {
+    for (int q = 0; q < n; ++q) {
+      const NearestTwo& all = overall_[q];
+      if (PassesAngleRatio(all, tau_, lone_second_angle_)) {
+        vote(store_.place_of(static_cast<std::uint32_t>(all.best_index)), all);
+      }
+    }
+  }
   ImageRecognition r;
   r.n_descriptors = n;
   int total = 0;

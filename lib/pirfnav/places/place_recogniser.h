@@ -12,10 +12,21 @@
 //
 // Open points of the thesis, decided here (each is a config field or named
 // in the function that implements it):
-//  - eq. 3.3 is taken literally: descriptor z votes for place i when its
-//    nearest PIRF in D^i is within Euclidean distance tau (unit vectors, so
-//    cos > 1 - tau^2 / 2). Places vote independently, so one descriptor can
+//  - eq. 3.3 prints a distance threshold, min_j |z - psi_j| < tau, but its
+//    tau = 0.6 is "the similarity threshold for feature matching" found
+//    "earlier", i.e. 3.3.1's Lowe criterion with threshold 0.6, so tau is
+//    read as that ratio. Default (place_vote_rule 2): the angle ratio test
+//    acos(z.psi1) < tau * acos(z.psi2) over all dictionaries at once, and
+//    z votes for the place of its nearest PIRF. Rule 1 reads "each [place]
+//    checks if z_k is similar to any PIRF in its dictionary" literally: the
+//    ratio test against the second nearest *in D^i*, every place on its
+//    own. Rule 0 is the printed distance (unit vectors: cos > 1 - tau^2/2).
+//    Rules 0 and 1 were measured too (README): on rtabmap-samples they are
+//    at chance level, a place's vote count following its dictionary's size
+//    and spread more than the image, so rule 2 is the default.
+//    With rules 0 and 1 places vote independently, so one descriptor can
 //    vote for several places (the thesis's "parallel" voters).
+//  - descriptors beyond max_keypoints are ignored (as in PirfNav).
 //  - argmax ties go to the lower place id (the older place).
 //  - eq. 3.4 divides by the other places' votes; when they are all zero the
 //    denominator counts as one vote, so c = S_win (the formula's value had
@@ -144,7 +155,10 @@ class PlaceRecogniser {
   double* step_conf_ = nullptr;     // place_max_step_images
   int step_images_ = 0;
   bool step_hits_ = false;          // pending hits recorded in this step
-  float min_cos_ = 1.f;             // eq. 3.3 threshold as a cosine
+  NearestTwo* overall_ = nullptr;   // max_keypoints: vote rule 2
+  float min_cos_ = 1.f;             // eq. 3.3 threshold as a cosine (rule 0)
+  float tau_ = 0.6f;                // ratio (rules 1, 2)
+  float lone_second_angle_ = 0.f;
   Mode mode_ = Mode::kIdle;
   std::size_t bytes_ = 0;
   bool initialised_ = false;
