@@ -194,10 +194,13 @@ void PlaceRecogniser::Vote(const Descriptor* descriptors, int n,
           // 3.3.1's matching criterion inside this dictionary.
           if (PassesAngleRatio(nearest, tau_, lone_second_angle_)) vote(place, nearest);
         } else {
-          // Merge into the nearest two over all dictionaries.
+          // The nearest PIRF overall against the nearest of every *other*
+          // dictionary: Algorithm 1 repeats a feature tracked through more
+          // than W images in several sub-places of one place, so a second
+          // nearest taken inside the same place would be its own near copy.
           NearestTwo& all = overall_[q];
           if (nearest.best > all.best) {
-            all.second = all.best > nearest.second ? all.best : nearest.second;
+            all.second = all.best;
             all.best = nearest.best;
             all.best_index = nearest.best_index;
           } else if (nearest.best > all.second) {

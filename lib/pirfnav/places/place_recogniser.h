@@ -16,11 +16,14 @@
 //    tau = 0.6 is "the similarity threshold for feature matching" found
 //    "earlier", i.e. 3.3.1's Lowe criterion with threshold 0.6, so tau is
 //    read as that ratio. Default (place_vote_rule 2): the angle ratio test
-//    acos(z.psi1) < tau * acos(z.psi2) over all dictionaries at once, and
-//    z votes for the place of its nearest PIRF. Rule 1 reads "each [place]
+//    acos(z.psi1) < tau * acos(z.psi2), psi1 the nearest PIRF of all and
+//    psi2 the nearest PIRF of any other place (not the second nearest of
+//    psi1's own place: Algorithm 1 puts a feature tracked through more than
+//    W images into several sub-places, so that would be its near copy);
+//    z votes for psi1's place. Rule 1 reads "each [place]
 //    checks if z_k is similar to any PIRF in its dictionary" literally: the
 //    ratio test against the second nearest *in D^i*, every place on its
-//    own. Rule 0 is the printed distance (unit vectors: cos > 1 - tau^2/2).
+//    own (and so meets those near copies). Rule 0 is the printed distance (unit vectors: cos > 1 - tau^2/2).
 //    Rules 0 and 1 were measured too (README): on rtabmap-samples they are
 //    at chance level, a place's vote count following its dictionary's size
 //    and spread more than the image, so rule 2 is the default.
