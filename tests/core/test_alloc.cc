@@ -28,6 +28,7 @@
 
 #include "pirfnav/features/sift_extractor.h"
 #include "pirfnav/pirfnav.h"
+#include "pirfnav/places/place_recogniser.h"
 #include "test_util.h"
 
 // ------------------------------------------------------------------ counting
@@ -246,6 +247,116 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
   CHECK(total_mallocs == 0);
   CHECK(total_news == 0);
   CHECK(in_use_changes == 0);
+}
+
+// ------------------------------------------------- place recognition (ch. 3)
+
+// 20 trained places of 6 images (place p, image k sees world features
+// [150p + 10k, +200) with noise), then every query-time call: single-image
+// recognition, the batch re-test and reduction, and robot steps, known
+// ones and unknown ones that become new places until the store is full and
+// online reduction has to make room.
+TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduce, robot steps)") {
+  Config config;
+  config.max_keypoints = 300;
+  config.place_max_places = 64;
+  config.place_max_pirfs_per_place = 2000;
+  config.place_max_stored_pirfs = 16000;
+  config.place_online_scoring = true;
+  config.place_reduction_rate = 0.25;
+  REQUIRE(Validate(config).ok());
+  constexpr int kPlaces = 20, kImages = 6, kSeen = 200;
+  auto observe = [](std::uint64_t first, std::uint64_t seed, std::vector<Descriptor>* out) {
+    Rng noise(seed);
+    out->resize(kSeen);
+    for (int i = 0; i < kSeen; ++i) {
+      (*out)[i] = test::Observe(test::WorldFeature(5000000u + first + i), 0.02f, &noise);
+    }
+  };
+  PlaceRecogniser places;
+  const Snapshot before_init = Take();
+  REQUIRE(places.Init(config).ok());
+  const Snapshot after_init = Take();
+  CHECK(after_init.news - before_init.news <= 1);
+  CHECK(after_init.mallocs - before_init.mallocs == 1);  // the arena block
+  MESSAGE("PlaceRecogniser::Init: " << places.bytes() << " bytes in one block");
+
+  // All images are made before counting; the counted calls only see them.
+  std::vector<std::vector<Descriptor>> train(kPlaces * kImages), query(kPlaces * 3),
+      unknown(30 * 3);
+  for (int p = 0; p < kPlaces; ++p) {
+    for (int k = 0; k < kImages; ++k) {
+      observe(150u * p + 10u * k, 100u + p * 10u + k, &train[p * kImages + k]);
+    }
+    for (int k = 0; k < 3; ++k) observe(150u * p + 10u * k, 9000u + p * 10u + k, &query[p * 3 + k]);
+  }
+  for (int u = 0; u < 30; ++u) {
+    for (int k = 0; k < 3; ++k) observe(900000u + 400u * u + 10u * k, 70000u + u * 10u + k, &unknown[u * 3 + k]);
+  }
+  long allocating_calls = 0, total = 0;
+  int correct = 0, recognised_steps = 0, new_places = 0;
+  std::uint32_t reduced = 0;
+  auto count = [&](const Snapshot& a) {
+    const Snapshot b = Take();
+    const long m = (b.mallocs - a.mallocs) + (b.news - a.news);
+    if (m != 0 || b.in_use != a.in_use) ++allocating_calls;
+    total += m;
+  };
+  for (int p = 0; p < kPlaces; ++p) {
+    Snapshot a = Take();
+    REQUIRE(places.BeginPlace().ok());
+    for (int k = 0; k < kImages; ++k) {
+      REQUIRE(places.AddPlaceImage(train[p * kImages + k].data(), kSeen).ok());
+    }
+    Result<int> id = places.EndPlace();
+    count(a);
+    REQUIRE(id.ok());
+  }
+  for (int p = 0; p < kPlaces; ++p) {
+    ImageRecognition r;
+    Snapshot a = Take();
+    REQUIRE(places.Recognise(query[p * 3].data(), kSeen, &r).ok());
+    count(a);
+    correct += r.place == p;
+    a = Take();
+    REQUIRE(places.ScoreImage(train[p * kImages].data(), kSeen, p, &r).ok());
+    count(a);
+  }
+  {
+    const Snapshot a = Take();
+    Result<std::uint32_t> dropped = places.Reduce(0.25);
+    count(a);
+    REQUIRE(dropped.ok());
+    CHECK(dropped.value() > 0);
+  }
+  auto step = [&](const std::vector<std::vector<Descriptor>>& images, int first) {
+    StepDecision d;
+    ImageRecognition r;
+    const Snapshot a = Take();
+    REQUIRE(places.BeginStep().ok());
+    for (int k = 0; k < 3; ++k) {
+      REQUIRE(places.AddStepImage(images[first + k].data(), kSeen, &r).ok());
+    }
+    const Status s = places.EndStep(&d);
+    count(a);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    recognised_steps += d.recognised;
+    new_places += d.new_place >= 0;
+    reduced += d.reduced;
+  };
+  for (int p = 0; p < kPlaces; ++p) step(query, p * 3);
+  for (int u = 0; u < 30; ++u) step(unknown, u * 3);
+  MESSAGE("places: " << correct << "/" << kPlaces << " queries right, " << recognised_steps
+                     << " steps recognised, " << new_places << " new places, " << reduced
+                     << " PIRFs dropped online, " << places.store().total_pirfs() << " stored");
+  // The scenario exercised what it claims.
+  CHECK(correct == kPlaces);
+  CHECK(recognised_steps == kPlaces);
+  CHECK(new_places == 30);
+  CHECK(reduced > 0);
+  // The claim.
+  CHECK(allocating_calls == 0);
+  CHECK(total == 0);
 }
 
 // --------------------------------------------------------- the SIFT edge
