@@ -48,6 +48,8 @@ void PrintHelp() {
       "  --reduce LIST       reduction rates R, comma separated\n"
       "                      (default 0.25,0.5,0.75; 'none' for none)\n"
       "  --quiet-images      no per-image and per-step lines\n"
+      "  --timing-repeats K  time each single-image recognition K times after\n"
+      "                      an untimed one; the median is over all (default 5)\n"
       "  --config FILE       'name = value' lines for any parameter\n"
       "  --scale S           resize frames by S in (0,1] (default 1)\n"
       "  --threads N         OpenCV threads (default 1)\n"
@@ -75,6 +77,7 @@ struct Options {
   int frames_per_place = 5;
   int step = 5;
   int threads = 1;
+  int timing_repeats = 5;
   double scale = 1.0;
   bool quiet_images = false;
   std::vector<double> rates = {0.25, 0.5, 0.75};
@@ -143,6 +146,7 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--frames-per-place")) ok = ParseInt(v, &o->frames_per_place);
     else if (!std::strcmp(a, "--step")) ok = ParseInt(v, &o->step) && o->step >= 2;
     else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
+    else if (!std::strcmp(a, "--timing-repeats")) ok = ParseInt(v, &o->timing_repeats) && o->timing_repeats >= 1;
     else if (!std::strcmp(a, "--reduce")) ok = ParseRates(v, &o->rates);
     else if (!std::strcmp(a, "--scale")) {
       o->scale = std::strtod(v, nullptr);
@@ -335,7 +339,7 @@ int TrueId(const Places& places, const std::string& name) {
 Status SingleImage(PlaceRecogniser* rec, const Places& places,
                    const std::vector<LabelledFrame>& test,
                    const std::vector<FrameFeatures>& features, bool print_images,
-                   RunFigures* fig) {
+                   int timing_repeats, RunFigures* fig) {
   const int n_places = static_cast<int>(places.names.size());
   // rows: true place (last row: not a training place); columns: recognised
   // place (last column: none).
@@ -346,10 +350,16 @@ Status SingleImage(PlaceRecogniser* rec, const Places& places,
   for (const LabelledFrame& l : test) {
     const FrameFeatures& f = features[static_cast<std::size_t>(l.frame)];
     ImageRecognition r;
-    const auto t0 = std::chrono::steady_clock::now();
-    PIRFNAV_TRY(rec->Recognise(Data(f), Count(f), &r));
-    ms.push_back(std::chrono::duration<double, std::milli>(
-                     std::chrono::steady_clock::now() - t0).count());
+    // Recognise has no side effect: a first untimed call warms the caches,
+    // then it is timed timing_repeats times so that one time slice lost to
+    // another process does not decide the median.
+    for (int k = 0; k <= timing_repeats; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      PIRFNAV_TRY(rec->Recognise(Data(f), Count(f), &r));
+      if (k == 0) continue;
+      ms.push_back(std::chrono::duration<double, std::milli>(
+                       std::chrono::steady_clock::now() - t0).count());
+    }
     const int truth = TrueId(places, l.place);
     fig->single_correct += r.place >= 0 && r.place == truth;
     ++fig->single_total;
@@ -505,7 +515,7 @@ int main(int argc, char** argv) {
     if (s.ok()) {
       fig.pirfs = rec.store().total_pirfs();
       std::printf("  dictionaries: %d places, %u PIRFs\n", rec.store().places(), fig.pirfs);
-      s = SingleImage(&rec, places, test, features, !o.quiet_images, &fig);
+      s = SingleImage(&rec, places, test, features, !o.quiet_images, o.timing_repeats, &fig);
     }
     if (s.ok()) s = RobotMode(&rec, places, test, features, o.step, !o.quiet_images, &fig);
     if (!s.ok()) {
