@@ -6,3 +6,8 @@ target_include_directories(test_places PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../co
 target_link_libraries(test_places PRIVATE pirfnav_core pirfnav_place_labels doctest::doctest)
 target_compile_options(test_places PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_places TEST_PREFIX "places.")
+
+add_test(NAME places.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_places_cli.sh $<TARGET_FILE:pirfnav-places>)
+add_test(NAME places.rtabmap_samples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_places_cli.sh
+         $<TARGET_FILE:pirfnav-places> ${PIRFNAV_DATA_DIR})
+set_tests_properties(places.rtabmap_samples PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
