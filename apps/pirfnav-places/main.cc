@@ -420,7 +420,12 @@ Status RobotMode(PlaceRecogniser* rec, const Places& places,
                          : d.recognised ? "recognised"
                          : d.new_place >= 0 ? "new place"
                          : "new place, no PIRF (not added)";
-      const std::string added = d.new_place >= 0 ? Name(places, d.new_place) : "";
+      std::string added = d.new_place >= 0 ? Name(places, d.new_place) : "";
+      if (d.reduced > 0) {
+        added += " (online reduction dropped ";
+        added += std::to_string(d.reduced);
+        added += " PIRFs first)";
+      }
       std::printf("  %4zu %d-%d %4s %4s %d/%d %.3f %s %s\n", &s - steps.data(),
                   test[s.front()].frame, test[s.back()].frame, truth.c_str(),
                   Name(places, d.reliability.place).c_str(), d.reliability.images,
