@@ -133,6 +133,12 @@ Status Validate(const Config& c) {
   PIRFNAV_TRY(Relation(
       c.virtual_samples_per_model <= c.virtual_capacity,
       "config.virtual_samples_per_model must be <= config.virtual_capacity"));
+  PIRFNAV_TRY(Relation(
+      c.place_max_stored_pirfs >= c.place_max_pirfs_per_place,
+      "config.place_max_stored_pirfs must be >= config.place_max_pirfs_per_place"));
+  PIRFNAV_TRY(Relation(
+      c.place_vote_rule == 0 || c.place_tau <= 1.0,
+      "config.place_tau must be <= 1 for a ratio test (config.place_vote_rule 1, 2)"));
   return Status::Ok();
 }
 
