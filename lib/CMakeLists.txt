@@ -18,9 +18,13 @@ add_library(pirfnav_core STATIC
   pirfnav/index/pirf_index.cc
   pirfnav/index/compact_sequential.cc
   pirfnav/pirfnav.cc
+  pirfnav/persist/byte_io.cc
+  pirfnav/persist/map_file.cc
 )
 target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen)
+# zlib: CRC-32 of the map file's sections (pirfnav/persist).
+find_package(ZLIB REQUIRED)
+target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB)
 # Eigen's GEMM packs its operands in buffers it puts on the stack below this
 # size and on the heap above it; our search blocks (kSearch*Block) need
 # ~200 KiB, so raising the limit keeps ProcessFrame allocation-free.

@@ -80,8 +80,15 @@ class PirfNav {
   // M_t of the last processed frame.
   const Descriptor* last_model() const { return model_; }
   int frames_processed() const { return frames_processed_; }
+  // Index of the last frame processed or added (-1: none yet); the next
+  // ProcessFrame() index must exceed it.
+  int last_frame() const { return last_frame_; }
+  bool initialised() const { return initialised_; }
 
  private:
+  // Saves and restores every member below (lib/pirfnav/persist).
+  friend class MapFile;
+
   // buffer == nullptr: take one heap block.
   Status InitInto(const Config& config, void* buffer, std::size_t bytes);
   Status Carve(Arena* arena, MemoryBudget* budget);

@@ -98,6 +98,23 @@ Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
   return Status::Ok();
 }
 
+void LocationMap::RestoreLocation(int source_frame, int n_pirf) {
+  const std::uint32_t begin = group_begin_[size_];
+  locations_[size_] = Location{source_frame, begin, static_cast<std::uint16_t>(n_pirf)};
+  group_begin_[size_ + 1] = begin + static_cast<std::uint32_t>(n_pirf);
+  ++size_;
+}
+
+void LocationMap::RebuildIndex() {
+  if (!has_index_) return;
+  // Add() inserts every PIRF in id order and nothing else changes the
+  // index, so inserting them again in that order rebuilds the very same
+  // tree (Insert is deterministic). A store that removes PIRFs (forgetting)
+  // breaks this: then the index itself must be saved.
+  index_.Clear();
+  for (std::uint32_t i = 0; i < stored_pirfs(); ++i) index_.Insert(i);
+}
+
 int LocationMap::CandidateCount(int frame, int exclusion_window) const {
   int n = size_;
   while (n > 0 && frame - locations_[n - 1].source_frame <= exclusion_window) {

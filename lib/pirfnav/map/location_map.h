@@ -67,6 +67,15 @@ class LocationMap {
   // size() + 1 entries: location i owns PIRFs [group_begin[i], group_begin[i+1]).
   const std::uint32_t* group_begin() const { return group_begin_; }
 
+  // Persistence hooks (lib/pirfnav/persist), for records the loader has
+  // already validated (frames increasing, counts within capacity): append a
+  // location whose n_pirf PIRFs the loader writes into the store itself,
+  // then rebuild the index from the store in id order.
+  void RestoreLocation(int source_frame, int n_pirf);
+  Descriptor* mutable_pirfs() { return pirfs_; }
+  CompactDescriptor* mutable_compact_pirfs() { return compact_; }
+  void RebuildIndex();
+
   // Locations eligible as loop-closure candidates at `frame`: those created
   // more than `exclusion_window` frames ago. They form a prefix of the map.
   int CandidateCount(int frame, int exclusion_window) const;

@@ -56,6 +56,19 @@ class VirtualLocation {
   std::uint64_t rebuilds() const { return rebuilds_; }
   const Rng& rng() const { return rng_; }
 
+  // Persistence hooks (lib/pirfnav/persist): the loader writes size
+  // validated samples into the storage, then restores the counters and the
+  // PRNG state.
+  Descriptor* mutable_pirfs() { return pirfs_; }
+  int* mutable_source_frames() { return source_frame_; }
+  void Restore(int size, std::uint64_t replacements, std::uint64_t rebuilds,
+               std::uint64_t rng_state) {
+    size_ = size;
+    replacements_ = replacements;
+    rebuilds_ = rebuilds;
+    rng_.set_state(rng_state);
+  }
+
  private:
   // Draws k distinct indices of [0, n) into picks_ (k <= n <= 150 here).
   int SampleWithoutReplacement(int n, int k);

@@ -1,0 +1,806 @@
+#include "pirfnav/persist/map_file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+
+namespace pirfnav {
+namespace {
+
+using namespace persist;
+
+constexpr std::uint8_t kMagic[8] = {'P', 'I', 'R', 'F', 'N', 'A', 'V', 'M'};
+constexpr std::uint32_t kEndianMarker = 0x01020304u;
+constexpr std::size_t kHeaderBytes = 40;
+constexpr std::uint32_t kMaxSections = 64;
+constexpr std::uint16_t kSectionOptional = 1;  // readers that do not know the tag skip it
+
+constexpr std::uint32_t Tag(const char (&s)[5]) {
+  return static_cast<std::uint32_t>(static_cast<std::uint8_t>(s[0])) |
+         static_cast<std::uint32_t>(static_cast<std::uint8_t>(s[1])) << 8 |
+         static_cast<std::uint32_t>(static_cast<std::uint8_t>(s[2])) << 16 |
+         static_cast<std::uint32_t>(static_cast<std::uint8_t>(s[3])) << 24;
+}
+
+// The sections, in file order. A new kind of state is a new entry here
+// (a new tag; kSectionOptional if older readers may ignore it), a change
+// of an existing payload a new version of its section.
+enum Section { kConf, kStat, kLocs, kPirf, kVloc, kWind, kSectionCount };
+struct SectionSpec {
+  std::uint32_t tag;
+  std::uint16_t version;  // the version this build writes and the highest it reads
+  const char* name;
+};
+constexpr SectionSpec kSections[kSectionCount] = {
+    {Tag("CONF"), 1, "CONF"}, {Tag("STAT"), 1, "STAT"}, {Tag("LOCS"), 1, "LOCS"},
+    {Tag("PIRF"), 1, "PIRF"}, {Tag("VLOC"), 1, "VLOC"}, {Tag("WIND"), 1, "WIND"},
+};
+
+// ---- the config, field by field ----
+enum FieldType : std::uint8_t { kFieldInt = 0, kFieldDouble = 1, kFieldBool = 2 };
+std::uint8_t TypeOf(const int*) { return kFieldInt; }
+std::uint8_t TypeOf(const double*) { return kFieldDouble; }
+std::uint8_t TypeOf(const bool*) { return kFieldBool; }
+std::uint64_t Encode(int v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(v)); }
+std::uint64_t Encode(double v) { return std::bit_cast<std::uint64_t>(v); }
+std::uint64_t Encode(bool v) { return v ? 1u : 0u; }
+
+struct FieldView {
+  const char* name;
+  std::uint8_t type;
+  std::uint64_t value;
+  std::uint64_t default_value;
+};
+#define PIRFNAV_COUNT_FIELD(type, name, def, lo, hi, stage, help) +1
+constexpr int kFieldCount = 0 PIRFNAV_CONFIG_FIELDS(PIRFNAV_COUNT_FIELD);
+#undef PIRFNAV_COUNT_FIELD
+
+void CollectFields(const Config& c, FieldView* out) {
+  const Config d;
+  int n = 0;
+#define PIRFNAV_VIEW_FIELD(type, name, def, lo, hi, stage, help) \
+  out[n++] = FieldView{#name, TypeOf(&c.name), Encode(c.name), Encode(d.name)};
+  PIRFNAV_CONFIG_FIELDS(PIRFNAV_VIEW_FIELD)
+#undef PIRFNAV_VIEW_FIELD
+}
+
+void FormatValue(std::uint8_t type, std::uint64_t v, char* out, std::size_t n) {
+  if (type == kFieldDouble) {
+    std::snprintf(out, n, "%.17g", std::bit_cast<double>(v));
+  } else if (type == kFieldBool) {
+    std::snprintf(out, n, "%s", v ? "true" : "false");
+  } else {
+    std::snprintf(out, n, "%lld", static_cast<long long>(v));
+  }
+}
+
+StatusCode CodeOf(MapError e) {
+  switch (e) {
+    case MapError::kBadMagic: return StatusCode::kInvalidArgument;
+    case MapError::kVersion:
+    case MapError::kConfigMismatch:
+    case MapError::kNotInitialised: return StatusCode::kFailedPrecondition;
+    case MapError::kIo: return StatusCode::kInternal;
+    default: return StatusCode::kDataLoss;
+  }
+}
+
+// A failed check: records the kind, returns a Status naming it.
+Status Fail(MapError* error, MapError kind, const char* format, ...)
+    __attribute__((format(printf, 3, 4)));
+Status Fail(MapError* error, MapError kind, const char* format, ...) {
+  char what[Status::kMessageCapacity];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(what, sizeof what, format, args);
+  va_end(args);
+  *error = kind;
+  return Status::Error(CodeOf(kind), "map %s: %s", MapErrorName(kind), what);
+}
+
+bool AllFinite(const float* v, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+// One load: the section table from the scan, then the parse (twice: check,
+// then commit).
+struct Loader {
+  // The buffer's first half buffers reads, the second holds values read
+  // only to be checked.
+  Loader(const ByteSource& s, std::uint8_t* buffer, std::size_t bytes, const Config& c,
+         LocationMap* m, VirtualLocation* v, FrameWindow* w, MapError* e)
+      : source(s), read_buffer(buffer), read_capacity(bytes / 2), scratch(buffer + bytes / 2),
+        scratch_capacity(bytes / 2), config(c), map(m), virtual_location(v), window(w),
+        error(e) {}
+
+  const ByteSource& source;
+  std::uint8_t* read_buffer;
+  std::size_t read_capacity;
+  std::uint8_t* scratch;
+  std::size_t scratch_capacity;
+  // The PirfNav's config and stores; written only when commit.
+  const Config& config;
+  LocationMap* map;
+  VirtualLocation* virtual_location;
+  FrameWindow* window;
+  MapError* error;
+  bool commit = false;
+  // STAT, applied by the caller after a commit.
+  int frames_processed = 0;
+  int last_window = 0;
+
+  struct Found {
+    std::uint64_t payload_at = 0;
+    std::uint64_t bytes = 0;
+    bool present = false;
+  } found[kSectionCount];
+  std::uint64_t file_bytes = 0;
+
+  // Facts of earlier sections, for the checks of later ones.
+  int last_frame = -1;
+  int n_locations = 0;
+  std::uint32_t total_pirfs = 0;
+
+  Status Scan();
+  Status Parse();
+  Status ParseSection(int s, RangeReader* r);
+  Status ParseConf(RangeReader* r);
+  Status ParseStat(RangeReader* r);
+  Status ParseLocs(RangeReader* r);
+  Status ParsePirf(RangeReader* r);
+  Status ParseVloc(RangeReader* r);
+  Status ParseWind(RangeReader* r);
+  // n floats (checked finite) into dst when committing, else through the
+  // scratch buffer.
+  bool Floats(RangeReader* r, float* dst, std::size_t n, bool* finite);
+  // n bytes into dst when committing, else skipped through the scratch.
+  bool Bytes(RangeReader* r, void* dst, std::size_t n);
+  Status Short(int s, const RangeReader& r);
+  Status Bad(int s, const char* format, ...) __attribute__((format(printf, 3, 4)));
+};
+
+Status Loader::Bad(int s, const char* format, ...) {
+  char what[160];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(what, sizeof what, format, args);
+  va_end(args);
+  return Fail(error, MapError::kMalformed, "section %s: %s", kSections[s].name, what);
+}
+
+Status Loader::Short(int s, const RangeReader& r) {
+  if (!r.io_status().ok()) {
+    return Fail(error, MapError::kIo, "section %s: %s", kSections[s].name,
+                r.io_status().message());
+  }
+  return Bad(s, "payload ends early");
+}
+
+Status Loader::Scan() {
+  const std::uint64_t size = source.size();
+  std::uint8_t h[kHeaderBytes];
+  if (size >= sizeof kMagic) {
+    PIRFNAV_TRY(source.ReadAt(0, h, sizeof kMagic));
+    if (std::memcmp(h, kMagic, sizeof kMagic) != 0) {
+      return Fail(error, MapError::kBadMagic, "not a PIRF-Nav map file (magic)");
+    }
+  }
+  if (size < kHeaderBytes) {
+    return Fail(error, MapError::kTruncated, "file has %llu bytes, its header alone %zu",
+                static_cast<unsigned long long>(size), kHeaderBytes);
+  }
+  PIRFNAV_TRY(source.ReadAt(0, h, kHeaderBytes));
+  if (Crc32(0, h, kHeaderBytes - 4) != LoadLe32(h + 36)) {
+    return Fail(error, MapError::kChecksum, "file header CRC mismatch");
+  }
+  const std::uint32_t marker = LoadLe32(h + 12);
+  if (marker != kEndianMarker) {
+    return Fail(error, MapError::kEndianness,
+                "endianness marker reads 0x%08x, expected 0x%08x (little-endian)", marker,
+                kEndianMarker);
+  }
+  const std::uint32_t version = LoadLe32(h + 8);
+  if (version != MapFile::kFormatVersion) {
+    return Fail(error, MapError::kVersion, "format version %u; this build reads version %u",
+                version, MapFile::kFormatVersion);
+  }
+  const std::uint32_t n_sections = LoadLe32(h + 16);
+  file_bytes = LoadLe64(h + 24);
+  if (size < file_bytes) {
+    return Fail(error, MapError::kTruncated, "file has %llu of its %llu bytes",
+                static_cast<unsigned long long>(size),
+                static_cast<unsigned long long>(file_bytes));
+  }
+  if (size > file_bytes) {
+    return Fail(error, MapError::kMalformed, "%llu bytes after the end the header gives",
+                static_cast<unsigned long long>(size - file_bytes));
+  }
+  if (n_sections > kMaxSections) {
+    return Fail(error, MapError::kMalformed, "%u sections", n_sections);
+  }
+
+  std::uint64_t pos = kHeaderBytes;
+  int last_known = -1;
+  for (std::uint32_t i = 0; i < n_sections; ++i) {
+    std::uint8_t sh[kSectionHeaderBytes];
+    if (file_bytes - pos < kSectionHeaderBytes) {
+      return Fail(error, MapError::kMalformed, "section %u header past the end", i);
+    }
+    PIRFNAV_TRY(source.ReadAt(pos, sh, sizeof sh));
+    if (Crc32(0, sh, 20) != LoadLe32(sh + 20)) {
+      return Fail(error, MapError::kChecksum, "header CRC mismatch of section %u (at %llu)", i,
+                  static_cast<unsigned long long>(pos));
+    }
+    const std::uint32_t tag = LoadLe32(sh);
+    const std::uint16_t sversion = LoadLe16(sh + 4);
+    const std::uint16_t flags = LoadLe16(sh + 6);
+    const std::uint64_t bytes = LoadLe64(sh + 8);
+    const std::uint32_t crc = LoadLe32(sh + 16);
+    char name[5] = {static_cast<char>(sh[0]), static_cast<char>(sh[1]),
+                    static_cast<char>(sh[2]), static_cast<char>(sh[3]), 0};
+    for (char& c : name) {
+      if (c != 0 && (c < 32 || c > 126)) c = '?';
+    }
+    pos += kSectionHeaderBytes;
+    if (bytes > file_bytes - pos) {
+      return Fail(error, MapError::kMalformed, "section %s longer than the file", name);
+    }
+    int known = -1;
+    for (int s = 0; s < kSectionCount; ++s) {
+      if (kSections[s].tag == tag) known = s;
+    }
+    if (known < 0 && (flags & kSectionOptional) == 0) {
+      return Fail(error, MapError::kVersion,
+                  "required section %s unknown to this build (a newer writer?)", name);
+    }
+    if (known >= 0) {
+      if (sversion == 0 || sversion > kSections[known].version) {
+        return Fail(error, MapError::kVersion, "section %s version %u; this build reads <= %u",
+                    name, sversion, kSections[known].version);
+      }
+      if (known <= last_known) {
+        return Fail(error, MapError::kMalformed, "section %s repeated or out of order", name);
+      }
+      last_known = known;
+      found[known] = Found{pos, bytes, true};
+    }
+    // The payload's CRC, in buffer-sized pieces.
+    std::uint32_t c = 0;
+    for (std::uint64_t done = 0; done < bytes;) {
+      const std::size_t k = static_cast<std::size_t>(
+          bytes - done < read_capacity ? bytes - done : read_capacity);
+      Status rs = source.ReadAt(pos + done, read_buffer, k);
+      if (!rs.ok()) return Fail(error, MapError::kIo, "section %s: %s", name, rs.message());
+      c = Crc32(c, read_buffer, k);
+      done += k;
+    }
+    if (c != crc) {
+      return Fail(error, MapError::kChecksum, "payload CRC mismatch of section %s", name);
+    }
+    pos += bytes;
+  }
+  if (pos != file_bytes) {
+    return Fail(error, MapError::kMalformed, "%llu bytes after the last section",
+                static_cast<unsigned long long>(file_bytes - pos));
+  }
+  for (int s = 0; s < kSectionCount; ++s) {
+    if (!found[s].present) {
+      return Fail(error, MapError::kMalformed, "section %s missing", kSections[s].name);
+    }
+  }
+  return Status::Ok();
+}
+
+Status Loader::Parse() {
+  for (int s = 0; s < kSectionCount; ++s) {
+    RangeReader r(source, found[s].payload_at, found[s].payload_at + found[s].bytes,
+                  read_buffer, read_capacity);
+    PIRFNAV_TRY(ParseSection(s, &r));
+    if (r.failed()) return Short(s, r);
+    if (r.remaining() != 0) {
+      return Bad(s, "%llu bytes after its content",
+                 static_cast<unsigned long long>(r.remaining()));
+    }
+  }
+  return Status::Ok();
+}
+
+Status Loader::ParseSection(int s, RangeReader* r) {
+  switch (s) {
+    case kConf: return ParseConf(r);
+    case kStat: return ParseStat(r);
+    case kLocs: return ParseLocs(r);
+    case kPirf: return ParsePirf(r);
+    case kVloc: return ParseVloc(r);
+    case kWind: return ParseWind(r);
+    default: return Bad(s, "no parser");
+  }
+}
+
+bool Loader::Bytes(RangeReader* r, void* dst, std::size_t n) {
+  if (commit) return r->Read(dst, n);
+  while (n > 0) {
+    const std::size_t k = n < scratch_capacity ? n : scratch_capacity;
+    if (!r->Read(scratch, k)) return false;
+    n -= k;
+  }
+  return true;
+}
+
+bool Loader::Floats(RangeReader* r, float* dst, std::size_t n, bool* finite) {
+  if (commit) {
+    if (!r->F32s(dst, n)) return false;
+    *finite = AllFinite(dst, n) && *finite;
+    return true;
+  }
+  auto* tmp = reinterpret_cast<float*>(scratch);
+  const std::size_t chunk = scratch_capacity / sizeof(float);
+  while (n > 0) {
+    const std::size_t k = n < chunk ? n : chunk;
+    if (!r->F32s(tmp, k)) return false;
+    *finite = AllFinite(tmp, k) && *finite;
+    n -= k;
+  }
+  return true;
+}
+
+Status Loader::ParseConf(RangeReader* r) {
+    FieldView fields[kFieldCount];
+  CollectFields(config, fields);
+  bool seen[kFieldCount] = {};
+  std::uint32_t n = 0;
+  if (!r->U32(&n)) return Status::Ok();  // Parse() reports the short payload
+  if (n > 4096) return Bad(kConf, "%u fields", n);
+  char have[32], want[32];
+  for (std::uint32_t i = 0; i < n; ++i) {
+    std::uint8_t len = 0, type = 0;
+    std::uint64_t value = 0;
+    char name[256];
+    if (!r->U8(&len) || !r->Read(name, len) || !r->U8(&type) || !r->U64(&value)) {
+      return Status::Ok();
+    }
+    name[len] = '\0';
+    if (std::strlen(name) != len) return Bad(kConf, "field %u: name holds a NUL", i);
+    int f = 0;
+    while (f < kFieldCount && std::strcmp(fields[f].name, name) != 0) ++f;
+    if (f == kFieldCount) {
+      return Fail(error, MapError::kConfigMismatch,
+                  "parameter '%s' of the map is unknown to this build", name);
+    }
+    if (seen[f]) return Bad(kConf, "parameter %s twice", name);
+    seen[f] = true;
+    if (type != fields[f].type) {
+      return Fail(error, MapError::kConfigMismatch, "config.%s has type %u in the map", name,
+                  type);
+    }
+    if (value != fields[f].value) {
+      FormatValue(type, value, have, sizeof have);
+      FormatValue(type, fields[f].value, want, sizeof want);
+      return Fail(error, MapError::kConfigMismatch, "config.%s is %s in the map, %s here",
+                  name, have, want);
+    }
+  }
+  // A parameter added after the map was saved: the map was made with its
+  // default, so only that value matches.
+  for (int f = 0; f < kFieldCount; ++f) {
+    if (seen[f] || fields[f].value == fields[f].default_value) continue;
+    FormatValue(fields[f].type, fields[f].default_value, have, sizeof have);
+    FormatValue(fields[f].type, fields[f].value, want, sizeof want);
+    return Fail(error, MapError::kConfigMismatch,
+                "config.%s is not in the map (made at its default %s), %s here",
+                fields[f].name, have, want);
+  }
+  return Status::Ok();
+}
+
+Status Loader::ParseStat(RangeReader* r) {
+  std::int32_t last = 0, processed = 0, w = 0;
+  if (!r->I32(&last) || !r->I32(&processed) || !r->I32(&w)) return Status::Ok();
+  const Config& c = config;
+  if (last < -1) return Bad(kStat, "last frame %d", last);
+  // Frame indices strictly increase from 0.
+  if (processed < 0 || static_cast<std::int64_t>(processed) > static_cast<std::int64_t>(last) + 1) {
+    return Bad(kStat, "%d frames processed up to frame %d", processed, last);
+  }
+  if (w < 2 || w > c.window_max) return Bad(kStat, "window %d", w);
+  last_frame = last;
+  frames_processed = processed;
+  last_window = w;
+  return Status::Ok();
+}
+
+Status Loader::ParseLocs(RangeReader* r) {
+  const Config& c = config;
+  std::uint32_t n = 0;
+  if (!r->U32(&n)) return Status::Ok();
+  if (n > static_cast<std::uint32_t>(c.max_locations)) {
+    return Bad(kLocs, "%u locations, capacity %d", n, c.max_locations);
+  }
+  LocationMap* target = commit ? map : nullptr;
+  if (target) target->Clear();
+  std::int64_t previous = -1;
+  std::uint64_t total = 0;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    std::int32_t frame = 0;
+    std::uint16_t n_pirf = 0;
+    if (!r->I32(&frame) || !r->U16(&n_pirf)) return Status::Ok();
+    if (frame <= previous || frame > last_frame) {
+      return Bad(kLocs, "location %u: frame %d after %lld (last frame %d)", i, frame,
+                 static_cast<long long>(previous), last_frame);
+    }
+    if (n_pirf < 1 || n_pirf > c.max_pirfs_per_image) {
+      return Bad(kLocs, "location %u: %u PIRFs", i, n_pirf);
+    }
+    total += n_pirf;
+    if (total > static_cast<std::uint64_t>(c.max_stored_pirfs)) {
+      return Bad(kLocs, "more PIRFs than the store holds (%d)", c.max_stored_pirfs);
+    }
+    previous = frame;
+    if (target) target->RestoreLocation(frame, n_pirf);
+  }
+  n_locations = static_cast<int>(n);
+  total_pirfs = static_cast<std::uint32_t>(total);
+  return Status::Ok();
+}
+
+Status Loader::ParsePirf(RangeReader* r) {
+  std::uint8_t kind = 0, pad[3] = {};
+  std::uint32_t count = 0;
+  if (!r->U8(&kind) || !r->Read(pad, 3) || !r->U32(&count)) return Status::Ok();
+  const bool compact = map->compact();
+  if (kind != (compact ? 1 : 0) || pad[0] || pad[1] || pad[2]) {
+    return Bad(kPirf, "store kind %u, this map's is %d", kind, compact ? 1 : 0);
+  }
+  if (count != total_pirfs) {
+    return Bad(kPirf, "%u PIRFs, the locations own %u", count, total_pirfs);
+  }
+  if (compact) {
+    if (!Bytes(r, commit ? map->mutable_compact_pirfs() : nullptr,
+               static_cast<std::size_t>(count) * sizeof(CompactDescriptor))) {
+      return Status::Ok();
+    }
+  } else {
+    bool finite = true;
+    if (!Floats(r, commit ? map->mutable_pirfs()->v : nullptr,
+                static_cast<std::size_t>(count) * kDescriptorLength, &finite)) {
+      return Status::Ok();
+    }
+    if (!finite) return Bad(kPirf, "a PIRF is not finite");
+  }
+  if (commit) map->RebuildIndex();
+  return Status::Ok();
+}
+
+Status Loader::ParseVloc(RangeReader* r) {
+  const Config& c = config;
+  std::uint32_t size = 0;
+  std::uint64_t rng = 0, replacements = 0, rebuilds = 0;
+  if (!r->U32(&size) || !r->U64(&rng) || !r->U64(&replacements) || !r->U64(&rebuilds)) {
+    return Status::Ok();
+  }
+  if (size > static_cast<std::uint32_t>(c.virtual_capacity)) {
+    return Bad(kVloc, "%u samples, capacity %d", size, c.virtual_capacity);
+  }
+  // ~0 is the detector's "never synchronised" mark (LoopDetector).
+  if (rebuilds == ~std::uint64_t{0}) return Bad(kVloc, "rebuild count");
+  VirtualLocation& v = *virtual_location;
+  int* frames = commit ? v.mutable_source_frames() : reinterpret_cast<int*>(scratch);
+  for (std::uint32_t i = 0; i < size; ++i) {
+    std::int32_t f = 0;
+    if (!r->I32(&f)) return Status::Ok();
+    if (f < 0 || f > last_frame) return Bad(kVloc, "sample %u: frame %d", i, f);
+    if (commit) frames[i] = f;
+  }
+  bool finite = true;
+  if (!Floats(r, commit ? v.mutable_pirfs()->v : nullptr,
+              static_cast<std::size_t>(size) * kDescriptorLength, &finite)) {
+    return Status::Ok();
+  }
+  if (!finite) return Bad(kVloc, "a sample is not finite");
+  if (commit) v.Restore(static_cast<int>(size), replacements, rebuilds, rng);
+  return Status::Ok();
+}
+
+Status Loader::ParseWind(RangeReader* r) {
+  const Config& c = config;
+  std::uint32_t max_frames = 0, size = 0;
+  if (!r->U32(&max_frames) || !r->U32(&size)) return Status::Ok();
+  if (max_frames != static_cast<std::uint32_t>(c.window_max) || size > max_frames) {
+    return Bad(kWind, "%u of %u frames (window_max %d)", size, max_frames, c.window_max);
+  }
+  if (commit) window->Clear();
+  std::int64_t previous_frame = -1;
+  std::uint32_t previous_count = 0;
+  for (std::uint32_t k = 0; k < size; ++k) {  // oldest first
+    std::int32_t frame = 0;
+    std::uint32_t count = 0;
+    if (!r->I32(&frame) || !r->U32(&count)) return Status::Ok();
+    if (frame <= previous_frame || frame > last_frame) {
+      return Bad(kWind, "frame %d after %lld", frame, static_cast<long long>(previous_frame));
+    }
+    if (count > static_cast<std::uint32_t>(c.max_keypoints)) {
+      return Bad(kWind, "frame %d: %u features", frame, count);
+    }
+    WindowFrame* f = nullptr;
+    if (commit) {
+      f = &window->Push(frame);
+      f->count = static_cast<int>(count);
+    }
+    bool finite = true;
+    if (!Floats(r, f ? f->descriptors->v : nullptr,
+                static_cast<std::size_t>(count) * kDescriptorLength, &finite)) {
+      return Status::Ok();
+    }
+    // Links to the frame before: -1 or an index into it. The oldest
+    // frame's links point out of the window and are never followed; when
+    // the window is not full it is the first frame after a reset (none).
+    const bool oldest = k == 0;
+    const std::int64_t link_end = oldest ? (size < max_frames ? 0 : c.max_keypoints)
+                                         : static_cast<std::int64_t>(previous_count);
+    auto* links = reinterpret_cast<std::int32_t*>(scratch);
+    const std::size_t chunk = scratch_capacity / sizeof(std::int32_t);
+    for (std::uint32_t done = 0; done < count;) {
+      const std::uint32_t n = static_cast<std::uint32_t>(
+          count - done < chunk ? count - done : chunk);
+      std::int32_t* dst = f ? f->match_prev + done : links;
+      if (!r->I32s(dst, n)) return Status::Ok();
+      for (std::uint32_t i = 0; i < n; ++i) {
+        if (dst[i] < -1 || dst[i] >= link_end) {
+          return Bad(kWind, "frame %d: feature %u links to %d", frame, done + i, dst[i]);
+        }
+      }
+      done += n;
+    }
+    if (!Floats(r, f ? f->match_cos : nullptr, count, &finite)) return Status::Ok();
+    if (!finite) return Bad(kWind, "frame %d: a value is not finite", frame);
+    if (oldest) {
+      // Chain lengths of the oldest frame (saved); later frames' follow
+      // from their links exactly as the sequential matcher sets them.
+      for (std::uint32_t done = 0; done < count;) {
+        const std::uint32_t n = static_cast<std::uint32_t>(
+            count - done < scratch_capacity ? count - done : scratch_capacity);
+        std::uint8_t* dst = f ? f->chain_len + done : scratch;
+        if (!r->Read(dst, n)) return Status::Ok();
+        for (std::uint32_t i = 0; i < n; ++i) {
+          const int limit = size < max_frames ? 1 : c.window_max;
+          if (dst[i] < 1 || dst[i] > limit) {
+            return Bad(kWind, "oldest frame: chain length %u", dst[i]);
+          }
+        }
+        done += n;
+      }
+    } else if (f) {
+      const WindowFrame& before = window->Back(1);
+      for (std::uint32_t i = 0; i < count; ++i) {
+        const int p = f->match_prev[i];
+        const int len = p < 0 ? 1 : before.chain_len[p] + 1;
+        f->chain_len[i] = static_cast<std::uint8_t>(len < c.window_max ? len : c.window_max);
+      }
+    }
+    previous_frame = frame;
+    previous_count = count;
+  }
+  return Status::Ok();
+}
+
+// ---- saving ----
+
+void WriteHeader(std::uint32_t sections, std::uint64_t file_bytes, std::uint8_t* h) {
+  std::memset(h, 0, kHeaderBytes);
+  std::memcpy(h, kMagic, sizeof kMagic);
+  StoreLe32(h + 8, MapFile::kFormatVersion);
+  StoreLe32(h + 12, kEndianMarker);
+  StoreLe32(h + 16, sections);
+  StoreLe32(h + 20, 0);  // flags
+  StoreLe64(h + 24, file_bytes);
+  StoreLe32(h + 32, 0);  // reserved
+  StoreLe32(h + 36, Crc32(0, h, kHeaderBytes - 4));
+}
+
+}  // namespace
+
+const char* MapErrorName(MapError error) {
+  switch (error) {
+    case MapError::kNone: return "ok";
+    case MapError::kIo: return "i/o error";
+    case MapError::kBadMagic: return "bad magic";
+    case MapError::kVersion: return "unsupported version";
+    case MapError::kEndianness: return "bad endianness marker";
+    case MapError::kTruncated: return "truncated";
+    case MapError::kChecksum: return "checksum mismatch";
+    case MapError::kMalformed: return "malformed";
+    case MapError::kConfigMismatch: return "config mismatch";
+    case MapError::kNotInitialised: return "not initialised";
+    case MapError::kChangedWhileLoading: return "changed while loading";
+  }
+  return "?";
+}
+
+Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
+  FileWriter w(fd, buffer_, kBufferBytes);
+  std::uint8_t header[kHeaderBytes] = {};
+  w.Put(header, sizeof header);  // completed at the end
+
+  w.BeginSection(kSections[kConf].tag, kSections[kConf].version, 0);
+  FieldView fields[kFieldCount];
+  CollectFields(nav.config_, fields);
+  w.U32(kFieldCount);
+  for (const FieldView& f : fields) {
+    const std::size_t len = std::strlen(f.name);
+    w.U8(static_cast<std::uint8_t>(len));
+    w.Put(f.name, len);
+    w.U8(f.type);
+    w.U64(f.value);
+  }
+  w.EndSection();
+
+  w.BeginSection(kSections[kStat].tag, kSections[kStat].version, 0);
+  w.I32(nav.last_frame_);
+  w.I32(nav.frames_processed_);
+  w.I32(nav.last_window_);
+  w.EndSection();
+
+  const LocationMap& map = nav.map_;
+  w.BeginSection(kSections[kLocs].tag, kSections[kLocs].version, 0);
+  w.U32(static_cast<std::uint32_t>(map.size()));
+  for (int i = 0; i < map.size(); ++i) {
+    w.I32(map.location(i).source_frame);
+    w.U16(map.location(i).n_pirf);
+  }
+  w.EndSection();
+
+  w.BeginSection(kSections[kPirf].tag, kSections[kPirf].version, 0);
+  const std::uint32_t count = map.stored_pirfs();
+  w.U8(map.compact() ? 1 : 0);
+  const std::uint8_t pad[3] = {};
+  w.Put(pad, 3);
+  w.U32(count);
+  if (map.compact()) {
+    w.Put(map.compact_pirfs(), static_cast<std::size_t>(count) * sizeof(CompactDescriptor));
+  } else if (count > 0) {
+    w.F32s(map.pirfs()->v, static_cast<std::size_t>(count) * kDescriptorLength);
+  }
+  w.EndSection();
+
+  const VirtualLocation& v = nav.virtual_;
+  w.BeginSection(kSections[kVloc].tag, kSections[kVloc].version, 0);
+  w.U32(static_cast<std::uint32_t>(v.size()));
+  w.U64(v.rng().state());
+  w.U64(v.replacements());
+  w.U64(v.rebuilds());
+  w.I32s(v.source_frames(), static_cast<std::size_t>(v.size()));
+  if (v.size() > 0) w.F32s(v.pirfs()->v, static_cast<std::size_t>(v.size()) * kDescriptorLength);
+  w.EndSection();
+
+  const FrameWindow& window = nav.window_;
+  w.BeginSection(kSections[kWind].tag, kSections[kWind].version, 0);
+  w.U32(static_cast<std::uint32_t>(window.max_frames()));
+  w.U32(static_cast<std::uint32_t>(window.size()));
+  for (int k = window.size() - 1; k >= 0; --k) {
+    const WindowFrame& f = window.Back(k);
+    const auto n = static_cast<std::size_t>(f.count);
+    w.I32(f.frame_index);
+    w.U32(static_cast<std::uint32_t>(f.count));
+    if (n > 0) w.F32s(f.descriptors->v, n * kDescriptorLength);
+    w.I32s(f.match_prev, n);
+    w.F32s(f.match_cos, n);
+    if (k == window.size() - 1) w.Put(f.chain_len, n);
+  }
+  w.EndSection();
+
+  const std::uint64_t total = w.offset();
+  WriteHeader(kSectionCount, total, header);
+  w.PatchAt(0, header, sizeof header);
+  stats_.bytes = total;
+  return w.Finish();
+}
+
+Status MapFile::Save(const PirfNav& nav, const char* path) {
+  error_ = MapError::kNone;
+  if (!nav.initialised_) {
+    return Fail(&error_, MapError::kNotInitialised, "save before PirfNav::Init");
+  }
+  const int n = std::snprintf(tmp_path_, sizeof tmp_path_, "%s.tmp", path);
+  if (n < 0 || static_cast<std::size_t>(n) >= sizeof tmp_path_) {
+    return Fail(&error_, MapError::kIo, "path too long: %s", path);
+  }
+  const int fd = ::open(tmp_path_, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    return Fail(&error_, MapError::kIo, "cannot create %s: %s", tmp_path_,
+                std::strerror(errno));
+  }
+  Status s = SaveToFd(nav, fd);
+  if (s.ok() && ::fsync(fd) != 0) {
+    s = Status::Error(StatusCode::kInternal, "fsync: %s", std::strerror(errno));
+  }
+  if (::close(fd) != 0 && s.ok()) {
+    s = Status::Error(StatusCode::kInternal, "close: %s", std::strerror(errno));
+  }
+  if (s.ok() && std::rename(tmp_path_, path) != 0) {
+    s = Status::Error(StatusCode::kInternal, "rename to %s: %s", path, std::strerror(errno));
+  }
+  if (!s.ok()) {
+    ::unlink(tmp_path_);
+    return Fail(&error_, MapError::kIo, "%s: %s", path, s.message());
+  }
+  // The rename is durable once the directory entry is: fsync the directory.
+  const char* slash = std::strrchr(path, '/');
+  if (slash == nullptr) {
+    std::snprintf(tmp_path_, sizeof tmp_path_, ".");
+  } else {
+    const std::size_t len = slash == path ? 1 : static_cast<std::size_t>(slash - path);
+    std::memcpy(tmp_path_, path, len);
+    tmp_path_[len] = '\0';
+  }
+  const int dir = ::open(tmp_path_, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir < 0 || ::fsync(dir) != 0) {
+    const int e = errno;
+    if (dir >= 0) ::close(dir);
+    return Fail(&error_, MapError::kIo, "fsync of directory %s: %s", tmp_path_, std::strerror(e));
+  }
+  ::close(dir);
+  stats_.locations = nav.map_.size();
+  stats_.pirfs = nav.map_.stored_pirfs();
+  stats_.last_frame = nav.last_frame_;
+  return Status::Ok();
+}
+
+Status MapFile::LoadFrom(const ByteSource& source, PirfNav* nav) {
+  error_ = MapError::kNone;
+  if (nav == nullptr || !nav->initialised_) {
+    return Fail(&error_, MapError::kNotInitialised, "load before PirfNav::Init");
+  }
+  Loader loader(source, buffer_, kBufferBytes, nav->config_, &nav->map_, &nav->virtual_,
+                &nav->window_, &error_);
+  PIRFNAV_TRY(loader.Scan());
+  PIRFNAV_TRY(loader.Parse());  // checks only
+  loader.commit = true;
+  const Status filled = loader.Parse();
+  if (!filled.ok()) {
+    nav->Reset();
+    return Fail(&error_, MapError::kChangedWhileLoading,
+                "the file changed between check and fill; map reset (%s)", filled.message());
+  }
+  nav->last_frame_ = loader.last_frame;
+  nav->frames_processed_ = loader.frames_processed;
+  nav->last_window_ = loader.last_window;
+  // Derived caches start over; they rebuild to the same state.
+  nav->detector_.InvalidateVirtualCache();
+  nav->compact_matcher_.Reset();
+  stats_.bytes = source.size();
+  stats_.locations = nav->map_.size();
+  stats_.pirfs = nav->map_.stored_pirfs();
+  stats_.last_frame = nav->last_frame_;
+  return Status::Ok();
+}
+
+Status MapFile::Load(const char* path, PirfNav* nav) {
+  error_ = MapError::kNone;
+  const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    const int e = errno;
+    error_ = MapError::kIo;
+    return Status::Error(e == ENOENT ? StatusCode::kNotFound : StatusCode::kInternal,
+                         "map i/o error: cannot open %s: %s", path, std::strerror(e));
+  }
+  FdSource source(fd);
+  const Status s = LoadFrom(source, nav);
+  ::close(fd);
+  return s;
+}
+
+Status MapFile::LoadFromMemory(const void* data, std::size_t bytes, PirfNav* nav) {
+  MemorySource source(data, bytes);
+  return LoadFrom(source, nav);
+}
+
+}  // namespace pirfnav
