@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace pirfnav {
@@ -72,7 +73,10 @@ void CollectFields(const Config& c, FieldView* out) {
 
 void FormatValue(std::uint8_t type, std::uint64_t v, char* out, std::size_t n) {
   if (type == kFieldDouble) {
-    std::snprintf(out, n, "%.17g", std::bit_cast<double>(v));
+    // The shortest of %.15g / %.17g that reads back as the same double.
+    const double d = std::bit_cast<double>(v);
+    std::snprintf(out, n, "%.15g", d);
+    if (std::strtod(out, nullptr) != d) std::snprintf(out, n, "%.17g", d);
   } else if (type == kFieldBool) {
     std::snprintf(out, n, "%s", v ? "true" : "false");
   } else {

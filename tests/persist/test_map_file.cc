@@ -1,0 +1,338 @@
+// The map file's format and the loader's refusals: every bad file gives
+// its named error and leaves the PirfNav exactly as it was (its state
+// saved before and after compares equal byte for byte).
+#include <doctest/doctest.h>
+
+#include <sys/stat.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "persist_util.h"
+#include "pirfnav/persist/byte_io.h"
+
+namespace pirfnav::test {
+namespace {
+
+using persist::Crc32;
+using persist::LoadLe16;
+using persist::LoadLe32;
+using persist::LoadLe64;
+using persist::StoreLe16;
+using persist::StoreLe32;
+using persist::StoreLe64;
+
+struct SectionAt {
+  std::size_t header = 0;   // offset of its 24-byte header
+  std::size_t payload = 0;  // offset of its payload
+  std::size_t bytes = 0;
+  std::string tag;
+};
+
+std::vector<SectionAt> Sections(const std::vector<std::uint8_t>& f) {
+  std::vector<SectionAt> out;
+  std::size_t pos = 40;
+  const std::uint32_t n = LoadLe32(f.data() + 16);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    SectionAt s;
+    s.header = pos;
+    s.payload = pos + 24;
+    s.bytes = static_cast<std::size_t>(LoadLe64(f.data() + pos + 8));
+    s.tag.assign(reinterpret_cast<const char*>(f.data() + pos), 4);
+    out.push_back(s);
+    pos = s.payload + s.bytes;
+  }
+  return out;
+}
+
+void FixHeaderCrc(std::vector<std::uint8_t>* f) {
+  StoreLe32(f->data() + 36, Crc32(0, f->data(), 36));
+}
+void FixSectionCrcs(std::vector<std::uint8_t>* f, const SectionAt& s) {
+  std::uint8_t* h = f->data() + s.header;
+  StoreLe32(h + 16, Crc32(0, f->data() + s.payload, s.bytes));
+  StoreLe32(h + 20, Crc32(0, h, 20));
+}
+
+// A map of the synthetic route's first 80 frames (float store; the resume
+// tests cover the compact one), and a PirfNav with another state to load
+// into.
+struct Fixture {
+  Config config;
+  std::string dir = TempDir();
+  std::vector<std::uint8_t> map;     // the file
+  PirfNav target;                    // holds a different, non-empty state
+  std::vector<std::uint8_t> before;  // target's state
+  MapFile file;
+
+  Fixture() {
+    config.virtual_capacity = 60;
+    config.max_keypoints = 200;
+    const Sequence seq = RouteSequence();
+    PirfNav source;
+    REQUIRE(source.Init(config).ok());
+    std::vector<FrameResult> results;
+    REQUIRE(Run(&source, seq, 0, 80, &results).ok());
+    map = StateBytes(source, dir);
+    REQUIRE(map.size() > 1000);
+    REQUIRE(target.Init(config).ok());
+    results.clear();
+    REQUIRE(Run(&target, seq, 0, 23, &results).ok());
+    before = StateBytes(target, dir);
+  }
+
+  // Loads bytes into target; checks the error kind and that target is
+  // unchanged. Returns the status code (the message in `message`).
+  StatusCode Refused(const std::vector<std::uint8_t>& bytes, MapError expected) {
+    const Status s = file.LoadFromMemory(bytes.data(), bytes.size(), &target);
+    CHECK_FALSE(s.ok());
+    CHECK_MESSAGE(file.last_error() == expected, "got '", MapErrorName(file.last_error()),
+                  "': ", s.message());
+    CHECK(StateBytes(target, dir) == before);
+    message = s.message();
+    return s.code();
+  }
+  std::string message;
+};
+
+}  // namespace
+
+TEST_CASE("map file: header, sections in order, little-endian fields") {
+  Fixture fx;
+  const std::vector<std::uint8_t>& f = fx.map;
+  CHECK(std::memcmp(f.data(), "PIRFNAVM", 8) == 0);
+  CHECK(LoadLe32(f.data() + 8) == MapFile::kFormatVersion);
+  // The marker 0x01020304 is stored least significant byte first.
+  CHECK(f[12] == 0x04);
+  CHECK(f[15] == 0x01);
+  CHECK(LoadLe64(f.data() + 24) == f.size());
+  std::string tags;
+  for (const SectionAt& s : Sections(f)) tags += s.tag + " ";
+  CHECK(tags == "CONF STAT LOCS PIRF VLOC WIND ");
+  // STAT: last frame 79, 80 frames processed.
+  const SectionAt stat = Sections(f)[1];
+  CHECK(static_cast<std::int32_t>(LoadLe32(f.data() + stat.payload)) == 79);
+  CHECK(static_cast<std::int32_t>(LoadLe32(f.data() + stat.payload + 4)) == 80);
+  // Loading it succeeds and replaces the target's state.
+  REQUIRE(fx.file.LoadFromMemory(f.data(), f.size(), &fx.target).ok());
+  CHECK(StateBytes(fx.target, fx.dir) == f);
+  CHECK(fx.target.last_frame() == 79);
+}
+
+TEST_CASE("map file: truncated at every section boundary and at random offsets") {
+  Fixture fx;
+  std::vector<std::size_t> cuts = {0, 1, 7, 8, 20, 39, 40};
+  for (const SectionAt& s : Sections(fx.map)) {
+    for (std::size_t at : {s.header, s.header + 1, s.payload - 1, s.payload, s.payload + 1,
+                           s.payload + s.bytes - 1}) {
+      cuts.push_back(at);
+    }
+  }
+  Rng rng(99);
+  for (int i = 0; i < 60; ++i) cuts.push_back(rng.Below(static_cast<std::uint32_t>(fx.map.size())));
+  cuts.push_back(fx.map.size() - 1);
+  for (std::size_t cut : cuts) {
+    CAPTURE(cut);
+    const std::vector<std::uint8_t> part(fx.map.begin(), fx.map.begin() + static_cast<long>(cut));
+    CHECK(fx.Refused(part, MapError::kTruncated) == StatusCode::kDataLoss);
+  }
+  // From a file too.
+  const std::string path = fx.dir + "/cut.map";
+  REQUIRE(WriteAll(path, std::vector<std::uint8_t>(fx.map.begin(), fx.map.end() - 100)));
+  CHECK(fx.file.Load(path.c_str(), &fx.target).code() == StatusCode::kDataLoss);
+  CHECK(fx.file.last_error() == MapError::kTruncated);
+  CHECK(StateBytes(fx.target, fx.dir) == fx.before);
+}
+
+TEST_CASE("map file: a flipped byte in the header or in any section is a checksum error") {
+  Fixture fx;
+  std::vector<std::size_t> at = {8, 12, 16, 24, 33, 36};
+  for (const SectionAt& s : Sections(fx.map)) {
+    at.push_back(s.header);             // tag
+    at.push_back(s.header + 9);         // length
+    at.push_back(s.header + 22);        // header CRC
+    at.push_back(s.payload);            // first payload byte
+    at.push_back(s.payload + s.bytes / 2);
+    at.push_back(s.payload + s.bytes - 1);
+  }
+  for (std::size_t i : at) {
+    CAPTURE(i);
+    std::vector<std::uint8_t> bad = fx.map;
+    bad[i] ^= 0x20;
+    fx.Refused(bad, MapError::kChecksum);
+  }
+}
+
+TEST_CASE("map file: wrong magic, foreign versions, wrong endianness") {
+  Fixture fx;
+  {
+    std::vector<std::uint8_t> bad = fx.map;
+    bad[0] = 'X';
+    CHECK(fx.Refused(bad, MapError::kBadMagic) == StatusCode::kInvalidArgument);
+    const std::vector<std::uint8_t> text = {'h', 'e', 'l', 'l', 'o', ' ', 'w', 'o', 'r', 'l', 'd'};
+    fx.Refused(text, MapError::kBadMagic);
+  }
+  {
+    std::vector<std::uint8_t> bad = fx.map;
+    StoreLe32(bad.data() + 8, MapFile::kFormatVersion + 1);
+    FixHeaderCrc(&bad);
+    CHECK(fx.Refused(bad, MapError::kVersion) == StatusCode::kFailedPrecondition);
+    CHECK(fx.message.find("version 2") != std::string::npos);
+  }
+  {
+    std::vector<std::uint8_t> bad = fx.map;
+    StoreLe32(bad.data() + 12, 0x04030201u);  // a writer that stored its own order
+    FixHeaderCrc(&bad);
+    fx.Refused(bad, MapError::kEndianness);
+  }
+  for (const SectionAt& s : Sections(fx.map)) {
+    CAPTURE(s.tag);
+    std::vector<std::uint8_t> bad = fx.map;
+    StoreLe16(bad.data() + s.header + 4, 2);  // a section version from the future
+    FixSectionCrcs(&bad, s);
+    fx.Refused(bad, MapError::kVersion);
+  }
+  {
+    // A required section this build does not know ...
+    std::vector<std::uint8_t> bad = fx.map;
+    const SectionAt wind = Sections(bad)[5];
+    bad[wind.header + 3] = 'X';
+    FixSectionCrcs(&bad, wind);
+    fx.Refused(bad, MapError::kVersion);
+    // ... marked optional is skipped; then WIND is missing.
+    StoreLe16(bad.data() + wind.header + 6, 1);
+    FixSectionCrcs(&bad, wind);
+    fx.Refused(bad, MapError::kMalformed);
+  }
+}
+
+TEST_CASE("map file: an unknown optional section (a newer writer's) is skipped") {
+  Fixture fx;
+  std::vector<std::uint8_t> f = fx.map;
+  // Append a section "ZZZZ" v1, optional, 5 payload bytes.
+  std::vector<std::uint8_t> extra(24 + 5, 0xAB);
+  const std::uint8_t payload[5] = {1, 2, 3, 4, 5};
+  std::memcpy(extra.data() + 24, payload, 5);
+  persist::EncodeSectionHeader(0x5a5a5a5au, 1, 1, 5, Crc32(0, payload, 5), extra.data());
+  f.insert(f.end(), extra.begin(), extra.end());
+  StoreLe32(f.data() + 16, LoadLe32(f.data() + 16) + 1);
+  StoreLe64(f.data() + 24, f.size());
+  FixHeaderCrc(&f);
+  const Status s = fx.file.LoadFromMemory(f.data(), f.size(), &fx.target);
+  REQUIRE_MESSAGE(s.ok(), s.message());
+  CHECK(StateBytes(fx.target, fx.dir) == fx.map);
+}
+
+TEST_CASE("map file: saved with another config") {
+  Fixture fx;
+  Config other = fx.config;
+  other.tau2 = 2.5;
+  PirfNav nav;
+  REQUIRE(nav.Init(other).ok());
+  const std::vector<std::uint8_t> empty = StateBytes(nav, fx.dir);
+  Status s = fx.file.LoadFromMemory(fx.map.data(), fx.map.size(), &nav);
+  CHECK(fx.file.last_error() == MapError::kConfigMismatch);
+  CHECK(s.code() == StatusCode::kFailedPrecondition);
+  CHECK(std::strstr(s.message(), "config.tau2 is 3.1") != nullptr);
+  CHECK(StateBytes(nav, fx.dir) == empty);
+
+  Config capacity = fx.config;
+  capacity.max_locations = 999;
+  PirfNav small;
+  REQUIRE(small.Init(capacity).ok());
+  s = fx.file.LoadFromMemory(fx.map.data(), fx.map.size(), &small);
+  CHECK(fx.file.last_error() == MapError::kConfigMismatch);
+  CHECK(std::strstr(s.message(), "max_locations") != nullptr);
+}
+
+TEST_CASE("map file: consistent checksums, inconsistent content") {
+  Fixture fx;
+  const std::vector<SectionAt> sec = Sections(fx.map);
+  auto patched = [&](int section, std::size_t offset, std::uint32_t value) {
+    std::vector<std::uint8_t> bad = fx.map;
+    StoreLe32(bad.data() + sec[static_cast<std::size_t>(section)].payload + offset, value);
+    FixSectionCrcs(&bad, sec[static_cast<std::size_t>(section)]);
+    return bad;
+  };
+  fx.Refused(patched(1, 0, 0xfffffff0u), MapError::kMalformed);  // STAT: last frame -16
+  fx.Refused(patched(1, 8, 40), MapError::kMalformed);          // STAT: window 40
+  fx.Refused(patched(2, 0, 1u << 30), MapError::kMalformed);    // LOCS: count
+  fx.Refused(patched(2, 4, 5000), MapError::kMalformed);        // LOCS: frame after the last
+  fx.Refused(patched(3, 4, 7), MapError::kMalformed);           // PIRF: count
+  fx.Refused(patched(4, 0, 61), MapError::kMalformed);          // VLOC: above capacity
+  fx.Refused(patched(5, 4, 9), MapError::kMalformed);           // WIND: more than window_max
+  {
+    // WIND: the newest frame's first link points past the frame before it.
+    const std::vector<std::uint8_t>& f = fx.map;
+    std::size_t pos = sec[5].payload + 8;
+    const std::uint32_t frames = LoadLe32(f.data() + sec[5].payload + 4);
+    REQUIRE(frames >= 2);
+    std::uint32_t count = 0;
+    for (std::uint32_t k = 0; k < frames; ++k) {
+      count = LoadLe32(f.data() + pos + 4);
+      if (k + 1 == frames) break;
+      pos += 8 + count * (512 + 4 + 4) + (k == 0 ? count : 0);
+    }
+    REQUIRE(count > 0);
+    const std::size_t link = pos + 8 + count * 512 - sec[5].payload;
+    fx.Refused(patched(5, link, 100000), MapError::kMalformed);
+  }
+  {
+    // Bytes after the end the header gives.
+    std::vector<std::uint8_t> bad = fx.map;
+    bad.push_back(0);
+    fx.Refused(bad, MapError::kMalformed);
+  }
+  {
+    // A NaN in the stored PIRFs is refused, not searched.
+    Config floats = fx.config;
+    PirfNav nav;
+    REQUIRE(nav.Init(floats).ok());
+    std::vector<FrameResult> results;
+    REQUIRE(Run(&nav, RouteSequence(), 0, 30, &results).ok());
+    std::vector<std::uint8_t> bad = StateBytes(nav, fx.dir);
+    const SectionAt pirf = Sections(bad)[3];
+    StoreLe32(bad.data() + pirf.payload + 8 + 4 * 77, 0x7fc00000u);
+    FixSectionCrcs(&bad, pirf);
+    fx.Refused(bad, MapError::kMalformed);
+  }
+}
+
+TEST_CASE("map file: load and save before Init, missing file") {
+  PirfNav nav;
+  MapFile file;
+  const std::vector<std::uint8_t> bytes(64, 0);
+  CHECK(file.LoadFromMemory(bytes.data(), bytes.size(), &nav).code() ==
+        StatusCode::kFailedPrecondition);
+  CHECK(file.last_error() == MapError::kNotInitialised);
+  CHECK(file.Save(nav, "/tmp/never.map").code() == StatusCode::kFailedPrecondition);
+  REQUIRE(nav.Init(Config{}).ok());
+  CHECK(file.Load("/nonexistent/dir/x.map", &nav).code() == StatusCode::kNotFound);
+  CHECK(file.last_error() == MapError::kIo);
+}
+
+TEST_CASE("map file: save replaces the old map whole, a failed save leaves it") {
+  Fixture fx;
+  const std::string path = fx.dir + "/atomic.map";
+  REQUIRE(WriteAll(path, fx.map));
+  // A save into a folder that does not exist fails before touching anything.
+  CHECK(fx.file.Save(fx.target, (fx.dir + "/missing/atomic.map").c_str()).code() ==
+        StatusCode::kInternal);
+  CHECK(fx.file.last_error() == MapError::kIo);
+  // A rename that fails (the path is a non-empty folder) removes the temp file.
+  const std::string folder = fx.dir + "/folder";
+  REQUIRE(::mkdir(folder.c_str(), 0755) == 0);
+  REQUIRE(WriteAll(folder + "/x", {1}));
+  CHECK_FALSE(fx.file.Save(fx.target, folder.c_str()).ok());
+  struct stat st;
+  CHECK(::stat((folder + ".tmp").c_str(), &st) != 0);
+  CHECK(ReadAll(path) == fx.map);
+  // A good save replaces it, and leaves no temp file.
+  REQUIRE(fx.file.Save(fx.target, path.c_str()).ok());
+  CHECK(ReadAll(path) == fx.before);
+  CHECK(fx.file.stats().bytes == fx.before.size());
+  CHECK(::stat((path + ".tmp").c_str(), &st) != 0);
+}
+
+}  // namespace pirfnav::test

@@ -1,0 +1,53 @@
+// Loading a map fills the stores PirfNav took at Init and allocates
+// nothing else; a refused load and a save allocate nothing either (the
+// onboard app saves every N frames). Counted over the whole process
+// (malloc & co. and operator new, see alloc_count.h).
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include "alloc_count.h"
+#include "persist_util.h"
+
+namespace pirfnav::test {
+
+TEST_CASE("Load (file and memory), refused loads and Save do not allocate") {
+  const std::string dir = TempDir();
+  const std::string path = dir + "/alloc.map";
+  for (bool indexed : {false, true}) {
+    CAPTURE(indexed);
+    Config config;
+    config.virtual_capacity = 60;
+    config.pirf_index = indexed;
+    config.max_keypoints = 200;
+    const Sequence seq = RouteSequence();
+    auto file = std::make_unique<MapFile>();
+    PirfNav source, target;
+    REQUIRE(source.Init(config).ok());
+    REQUIRE(target.Init(config).ok());
+    std::vector<FrameResult> results;
+    results.reserve(seq.size());
+    REQUIRE(Run(&source, seq, 0, 100, &results).ok());
+    const std::vector<std::uint8_t> bytes = StateBytes(source, dir);
+    std::vector<std::uint8_t> corrupt = bytes;
+    corrupt[corrupt.size() / 2] ^= 1;
+
+    long before = pirfnav_test::Allocations();
+    const Status saved = file->Save(source, path.c_str());
+    CHECK(pirfnav_test::Allocations() == before);
+    REQUIRE_MESSAGE(saved.ok(), saved.message());
+
+    before = pirfnav_test::Allocations();
+    const Status from_file = file->Load(path.c_str(), &target);
+    const Status from_memory = file->LoadFromMemory(bytes.data(), bytes.size(), &target);
+    const Status refused = file->LoadFromMemory(corrupt.data(), corrupt.size(), &target);
+    const Status truncated = file->LoadFromMemory(bytes.data(), bytes.size() / 3, &target);
+    CHECK(pirfnav_test::Allocations() == before);
+    CHECK_MESSAGE(from_file.ok(), from_file.message());
+    CHECK_MESSAGE(from_memory.ok(), from_memory.message());
+    CHECK_FALSE(refused.ok());
+    CHECK_FALSE(truncated.ok());
+    CHECK(target.map().size() == source.map().size());
+  }
+}
+
+}  // namespace pirfnav::test

@@ -1,0 +1,155 @@
+// Resume is exact: frames 0..k, save, load into a fresh PirfNav, frames
+// k+1..N give the decisions of one uninterrupted run, and the state at the
+// end is the same bytes. On a synthetic route (float, compact and indexed
+// stores, with M_0 replacement and rebuilds), on the generated image
+// sequence and on the real sample (SIFT once per frame, then the core).
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "persist_util.h"
+#include "pirfnav/port/file_source.h"
+#include "pirfnav/port/generated_source.h"
+
+namespace pirfnav::test {
+namespace {
+
+struct Reference {
+  std::vector<std::string> decisions;
+  std::vector<std::uint8_t> final_state;
+  int loop_closures = 0;
+};
+
+Reference Uninterrupted(const Config& config, const Sequence& seq, const std::string& dir) {
+  Reference ref;
+  PirfNav nav;
+  REQUIRE(nav.Init(config).ok());
+  std::vector<FrameResult> results;
+  REQUIRE(Run(&nav, seq, 0, static_cast<int>(seq.size()), &results).ok());
+  for (const FrameResult& r : results) {
+    ref.decisions.push_back(DecisionLine(r));
+    ref.loop_closures += r.decision == Decision::kLoopClosure;
+  }
+  ref.final_state = StateBytes(nav, dir);
+  REQUIRE(!ref.final_state.empty());
+  return ref;
+}
+
+// Frames 0..k in one PirfNav, save, load into another, k+1.. there.
+void CheckResumeAt(const Config& config, const Sequence& seq, const Reference& ref, int k,
+                   const std::string& dir) {
+  CAPTURE(k);
+  const int n = static_cast<int>(seq.size());
+  const std::string path = dir + "/resume.map";
+  std::vector<FrameResult> results;
+  static MapFile file;
+  std::vector<std::uint8_t> saved;
+  {
+    PirfNav first;
+    REQUIRE(first.Init(config).ok());
+    REQUIRE(Run(&first, seq, 0, k + 1, &results).ok());
+    const Status s = file.Save(first, path.c_str());
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    saved = ReadAll(path);
+  }
+  PirfNav second;
+  REQUIRE(second.Init(config).ok());
+  const Status s = file.Load(path.c_str(), &second);
+  REQUIRE_MESSAGE(s.ok(), s.message());
+  CHECK(second.last_frame() == k);
+  // Loaded state saves to the very bytes it was loaded from.
+  CHECK(StateBytes(second, dir) == saved);
+  REQUIRE(Run(&second, seq, k + 1, n, &results).ok());
+  REQUIRE(results.size() == ref.decisions.size());
+  int differing = 0;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const std::string line = DecisionLine(results[i]);
+    if (line != ref.decisions[i] && ++differing <= 3) {
+      MESSAGE("frame " << i << ": resumed '" << line << "' vs uninterrupted '"
+                       << ref.decisions[i] << "'");
+    }
+  }
+  CHECK(differing == 0);
+  CHECK(StateBytes(second, dir) == ref.final_state);
+}
+
+void CheckResume(const Config& config, const Sequence& seq, std::initializer_list<int> ks) {
+  const std::string dir = TempDir();
+  const Reference ref = Uninterrupted(config, seq, dir);
+  MESSAGE(seq.size() << " frames, " << ref.loop_closures << " loop closures, map file "
+                     << ref.final_state.size() << " bytes");
+  CHECK(ref.loop_closures > 0);  // the run has revisits to get right
+  for (int k : ks) CheckResumeAt(config, seq, ref, k, dir);
+}
+
+Config SmallVirtual(Config c) {
+  // M_0 fills and replaces within the run, and is rebuilt every 17 frames.
+  c.virtual_capacity = 60;
+  c.virtual_rebuild_period = 17;
+  c.max_keypoints = 200;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("resume: synthetic route, float store") {
+  const Sequence seq = RouteSequence();
+  CheckResume(SmallVirtual(Config{}), seq, {0, 1, 4, 16, 17, 59, 80, 120});
+}
+
+TEST_CASE("resume: synthetic route, compact store and compact sequential matching") {
+  Config c = SmallVirtual(Config{});
+  c.compact_store = true;
+  c.compact_sequential = true;
+  CheckResume(c, RouteSequence(true), {2, 33, 74, 133});
+}
+
+TEST_CASE("resume: synthetic route, PIRF index (rebuilt on load)") {
+  Config c = SmallVirtual(Config{});
+  c.pirf_index = true;
+  c.virtual_skip_recent = false;  // M_0 searched for hits on recent PIRFs too
+  CheckResume(c, RouteSequence(true), {3, 50, 75, 101});
+}
+
+TEST_CASE("resume: synthetic route, window persisted, featureless frames skipped") {
+  Config c = SmallVirtual(Config{});
+  c.window_persist = true;
+  Sequence seq = RouteSequence();
+  for (int f : {20, 21, 63, 64, 65}) seq[static_cast<std::size_t>(f)].resize(3);  // blank views
+  CheckResume(c, seq, {20, 21, 62, 65, 66});
+}
+
+TEST_CASE("resume: generated image sequence (SIFT once, default config)") {
+  GeneratedSource source;
+  REQUIRE(source.Open(GeneratedSequenceOptions{}).ok());
+  Sequence seq;
+  SetFeatureThreads(1);
+  REQUIRE(ExtractSequence(&source, Config{}, &seq).ok());
+  CheckResume(Config{}, seq, {60, 129, 200});
+  Config indexed;
+  indexed.pirf_index = true;
+  CheckResume(indexed, seq, {130});
+}
+
+TEST_CASE("resume: real sample rtabmap-samples (SIFT once, default config)") {
+  const std::string frames = SampleFrames();
+  if (frames.empty()) {
+    MESSAGE("SKIPPED: rtabmap-samples not found (set PIRFNAV_DATA_DIR or the CMake "
+            "cache variable PIRFNAV_DATA_DIR)");
+    return;
+  }
+  FileSource source;
+  REQUIRE(source.Open(frames.c_str(), FileSourceOptions{}).ok());
+  Sequence seq;
+  SetFeatureThreads(1);
+  REQUIRE(ExtractSequence(&source, Config{}, &seq).ok());
+  REQUIRE(seq.size() == 84);
+  CheckResume(Config{}, seq, {10, 41, 42, 70});
+  Config compact;
+  compact.compact_store = true;
+  CheckResume(compact, seq, {41});
+}
+
+}  // namespace pirfnav::test
