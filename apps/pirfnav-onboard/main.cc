@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include "onboard_options.h"
 #include "paced_source.h"
 #include "pirfnav/core/config.h"
+#include "pirfnav/persist/map_file.h"
 #include "pirfnav/pipeline.h"
 #include "pirfnav/port/file_source.h"
 #include "pirfnav/port/generated_source.h"
@@ -154,6 +156,23 @@ bool ProbeFileSize(FileSource* files, int* width, int* height) {
   files->Rewind();
   return found;
 }
+
+// --save-map through a MapFile (its 64 KiB buffer lives with it).
+class FileCheckpoint final : public MapCheckpoint {
+ public:
+  FileCheckpoint(MapFile* file, const PirfNav* core, const char* path)
+      : file_(file), core_(core), path_(path) {}
+  Status Save() override { return file_->Save(*core_, path_); }
+  const char* path() const override { return path_; }
+  std::uint64_t bytes() const override { return file_->stats().bytes; }
+  int locations() const override { return core_->map().size(); }
+  int last_frame() const override { return core_->last_frame(); }
+
+ private:
+  MapFile* file_;
+  const PirfNav* core_;
+  const char* path_;
+};
 
 }  // namespace
 
@@ -318,7 +337,30 @@ int main(int argc, char** argv) {
     return kExitRuntime;
   }
 
+  // ---- the saved map ----
+  static MapFile map_file;
   LoopSettings settings;
+  if (o.load_map != nullptr) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Status s = map_file.Load(o.load_map, &pipeline.core());
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-onboard: --load-map %s: %s\n", o.load_map, s.message());
+      return kExitMap;
+    }
+    settings.frame_offset = pipeline.core().last_frame() + 1;
+    JsonLine j("map_loaded");
+    j.Str("path", o.load_map).UInt("bytes", map_file.stats().bytes);
+    j.Int("locations", map_file.stats().locations).UInt("pirfs", map_file.stats().pirfs);
+    j.Int("last_frame", map_file.stats().last_frame);
+    j.Num("ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count(), 1);
+    if (!Emit(stdout, j)) return kExitRuntime;
+  }
+  FileCheckpoint checkpoint(&map_file, &pipeline.core(), o.save_map);
+  if (o.save_map != nullptr) {
+    settings.checkpoint = &checkpoint;
+    settings.save_every = o.save_every;
+  }
   settings.max_frames = o.max_frames;
   settings.health_seconds = o.health_seconds;
   settings.source_name = source_name;

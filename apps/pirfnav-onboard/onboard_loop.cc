@@ -114,6 +114,8 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
     }
     MaybeHealth(Now());
   }
+  // The map is saved however the loop ended (a signal included).
+  if (settings_.checkpoint != nullptr && !SaveMap()) exit_code = kExitRuntime;
   if (output_failed_) exit_code = kExitRuntime;
   Summary(Now(), exit_code);
   return output_failed_ ? kExitRuntime : exit_code;
@@ -124,7 +126,8 @@ void OnboardLoop::OnFrame(const Frame& frame) {
   FrameResult r;
   const std::int64_t t0 = SteadyNs();
   const std::int64_t c0 = ThreadCpuNs();
-  const Status p = processor_->Process(frame.index, frame.image, &r);
+  const int index = frame.index + settings_.frame_offset;
+  const Status p = processor_->Process(index, frame.image, &r);
   const double ms = static_cast<double>(SteadyNs() - t0) * 1e-6 + frame.decode_ms;
   cpu_latency_.Add(static_cast<double>(ThreadCpuNs() - c0) * 1e-6);
   r.time.decode_ms = frame.decode_ms;
@@ -134,30 +137,51 @@ void OnboardLoop::OnFrame(const Frame& frame) {
   if (!p.ok() || r.decision == Decision::kBadImage) {
     ++totals_.bad_frames;
     JsonLine j("bad_frame");
-    j.Num("t", now, 3).Int("frame", frame.index).Str("reason", ReasonName(r.reason));
+    j.Num("t", now, 3).Int("frame", index).Str("reason", ReasonName(r.reason));
     j.Str("message", p.ok() ? "" : p.message()).Num("ms", ms, 2);
     Write(j);
   } else if (r.decision == Decision::kLoopClosure) {
     ++totals_.loop_closures;
     JsonLine j("loop_closure");
-    j.Num("t", now, 3).Int("frame", frame.index).Int("matched_frame", r.matched_frame);
+    j.Num("t", now, 3).Int("frame", index).Int("matched_frame", r.matched_frame);
     j.Int("matched_location", r.matched_location).Num("score", r.score, 3).Num("ms", ms, 2);
     Write(j);
   } else {
     ++totals_.new_places;
     JsonLine j("new_place");
-    j.Num("t", now, 3).Int("frame", frame.index);
+    j.Num("t", now, 3).Int("frame", index);
     j.Int("location", r.store == StoreOutcome::kAdded ? r.n_locations - 1 : -1);
     j.Str("store", StoreOutcomeName(r.store)).Int("n_pirf", r.n_pirf).Num("ms", ms, 2);
     Write(j);
   }
+  if (settings_.checkpoint != nullptr && settings_.save_every > 0 &&
+      totals_.processed % settings_.save_every == 0) {
+    SaveMap();  // a failure is reported; the next period tries again
+  }
+}
+
+bool OnboardLoop::SaveMap() {
+  MapCheckpoint* c = settings_.checkpoint;
+  const std::int64_t t0 = SteadyNs();
+  const Status s = c->Save();
+  const double ms = static_cast<double>(SteadyNs() - t0) * 1e-6;
+  JsonLine j(s.ok() ? "map_saved" : "map_save_failed");
+  j.Num("t", Now(), 3).Int("frame", c->last_frame()).Str("path", c->path());
+  if (s.ok()) {
+    j.UInt("bytes", c->bytes()).Int("locations", c->locations()).Num("ms", ms, 1);
+  } else {
+    j.Str("message", s.message());
+  }
+  Write(j);
+  return s.ok();
 }
 
 void OnboardLoop::OnSourceError(const Frame& frame, const Status& status) {
   ++totals_.frames;
   ++totals_.bad_frames;
   JsonLine j("bad_frame");
-  j.Num("t", Now(), 3).Int("frame", frame.index).Str("reason", "decode_error");
+  j.Num("t", Now(), 3).Int("frame", frame.index + settings_.frame_offset);
+  j.Str("reason", "decode_error");
   j.Str("message", status.message());
   Write(j);
 }

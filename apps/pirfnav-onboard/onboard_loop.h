@@ -16,6 +16,10 @@
 //                 for SIFT + core: wall time minus waiting for the CPU), dropped,
 //                 locations, locations_capacity, pirfs, pirfs_capacity,
 //                 rss_kb (resident memory, /proc/self/statm; -1 without /proc)
+//   map_saved     frame (the last one in the map), path, bytes, locations,
+//                 ms (--save-map: every --save-every frames and at the end)
+//   map_save_failed  frame, path, message (periodic: the loop goes on;
+//                 the final save failing makes the exit code 1)
 //   error         message (fatal: the loop ends with exit code 1)
 //   summary       reason (signal | max_frames | end_of_source | error),
 //                 exit_code, frames, processed, new_places, loop_closures,
@@ -49,6 +53,7 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitRuntime = 1;      // init failed, fatal source or output error
 inline constexpr int kExitUsage = 2;        // bad command line, parameter or config file
 inline constexpr int kExitUnavailable = 3;  // the source cannot be opened at start
+inline constexpr int kExitMap = 4;          // --load-map refused (missing, corrupt, foreign, other config)
 
 struct StoreFill {
   int locations = 0;
@@ -94,12 +99,28 @@ class SourceControl {
   }
 };
 
+// Saves the map (--save-map): periodically and when the loop ends.
+class MapCheckpoint {
+ public:
+  virtual ~MapCheckpoint() = default;
+  virtual Status Save() = 0;
+  virtual const char* path() const = 0;
+  virtual std::uint64_t bytes() const = 0;  // of the last save
+  virtual int locations() const = 0;
+  virtual int last_frame() const = 0;
+};
+
 struct LoopSettings {
   long long max_frames = 0;     // 0: no limit
   double health_seconds = 5.0;  // 0: no health lines
   const char* source_name = "";
   double backoff_initial_s = 0.5;
   double backoff_max_s = 5.0;
+  // Added to the source's frame indices (after --load-map: the map's last
+  // frame + 1, so that indices keep increasing across runs).
+  int frame_offset = 0;
+  MapCheckpoint* checkpoint = nullptr;  // null: no saving
+  long long save_every = 0;             // processed frames; 0: only at the end
 };
 
 // 0.5 s, 1 s, 2 s, 4 s, 5 s, 5 s, ... (initial doubling up to max).
@@ -159,6 +180,8 @@ class OnboardLoop {
   void MaybeHealth(double now);
   void Health(double now);
   void Summary(double now, int exit_code);
+  // Saves through the checkpoint and reports it; false if it failed.
+  bool SaveMap();
   std::uint64_t Dropped() const { return control_ != nullptr ? control_->dropped() : 0; }
   void Write(JsonLine& line);
 

@@ -142,17 +142,27 @@ void PrintOnboardHelp(std::FILE* out) {
       "  --buffers N            camera buffers (v4l2 [2,32], libcamera [3,16]; 4)\n"
       "  --timeout-ms MS        camera wait per frame (default 1000)\n"
       "  --threads N            OpenCV threads (default 1)\n"
+      "  --load-map FILE        start from a saved map (made with the same\n"
+      "                         config); frame indices continue after its last\n"
+      "  --save-map FILE        save the map to FILE (atomically: FILE.tmp,\n"
+      "                         fsync, rename) when the loop ends, signals\n"
+      "                         included, and every --save-every frames\n"
+      "  --save-every N         also save every N processed frames (needs\n"
+      "                         --save-map; default 0: at the end only)\n"
       "  --print-config         print the effective parameters and exit\n"
       "  --help                 this text\n"
       "\n"
-      "Stops cleanly on SIGINT/SIGTERM (after the frame in progress) with the\n"
-      "summary line.\n"
+      "Stops cleanly on SIGINT/SIGTERM (after the frame in progress), saves the\n"
+      "map if --save-map is given, and writes the summary line.\n"
       "\n"
       "exit codes: 0 ok (end of source, --max-frames, or a signal);\n"
       "1 runtime failure (init, a fatal source error, output not writable);\n"
       "2 bad command line, parameter value or config file;\n"
       "3 the source cannot be opened at start (missing folder or device, no\n"
-      "camera, busy, built without that backend).\n"
+      "camera, busy, built without that backend);\n"
+      "4 --load-map refused: missing, truncated, corrupt, foreign version or\n"
+      "saved with another config (the message says which).\n"
+      "A failed save at the end makes the exit code 1.\n"
       "\n"
       "parameters (--NAME VALUE):\n");
   PrintConfigFields(out, false);
@@ -230,6 +240,12 @@ int ParseOnboardArgs(int argc, char** argv, OnboardOptions* o, Config* config,
       ok = ParseInt(v, 1, 3600000, &o->timeout_ms);
     } else if (!std::strcmp(a, "--threads")) {
       ok = ParseInt(v, 1, 64, &o->threads);
+    } else if (!std::strcmp(a, "--load-map")) {
+      o->load_map = v;
+    } else if (!std::strcmp(a, "--save-map")) {
+      o->save_map = v;
+    } else if (!std::strcmp(a, "--save-every")) {
+      ok = ParseLong(v, 0, 1000000000000LL, &o->save_every);
     } else {
       const Status s = SetField(config, a + 2, v);
       if (!s.ok()) {
@@ -251,6 +267,10 @@ int ParseOnboardArgs(int argc, char** argv, OnboardOptions* o, Config* config,
   if (o->print_config) return -1;
   if (!o->have_source) {
     std::fprintf(err, "pirfnav-onboard: --source is required (see --help)\n");
+    return kExitUsage;
+  }
+  if (o->save_every > 0 && o->save_map == nullptr) {
+    std::fprintf(err, "pirfnav-onboard: --save-every needs --save-map\n");
     return kExitUsage;
   }
   // Options that do not apply to the chosen source are mistakes, not no-ops.

@@ -36,6 +36,9 @@ struct OnboardOptions {
   int timeout_ms = 1000;        // camera wait per frame
   int threads = 1;              // OpenCV threads
   bool print_config = false;
+  const char* load_map = nullptr;  // start from this saved map
+  const char* save_map = nullptr;  // save the map here (atomically) ...
+  long long save_every = 0;        // ... every N processed frames (0: at the end only)
 };
 
 void PrintOnboardHelp(std::FILE* out);

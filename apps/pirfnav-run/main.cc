@@ -4,6 +4,7 @@
 // sequence with known revisits), decides for every frame whether it closes
 // a loop, writes one CSV line per input frame and, given ground truth,
 // prints precision, recall, the score sweep and per-stage median times.
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -12,6 +13,7 @@
 
 #include "evaluation.h"
 #include "pirfnav/core/config.h"
+#include "pirfnav/persist/map_file.h"
 #include "pirfnav/pipeline.h"
 #include "pirfnav/port/file_source.h"
 #include "pirfnav/port/generated_source.h"
@@ -25,6 +27,7 @@ constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;  // could not init or write output
 constexpr int kExitUsage = 2;    // bad command line or config value
 constexpr int kExitInput = 3;    // FRAMES, ground truth or config not readable
+constexpr int kExitMap = 4;      // --load-map refused (missing, corrupt, foreign, other config)
 
 void PrintHelp() {
   std::printf(
@@ -44,6 +47,11 @@ void PrintHelp() {
       "  --right FRAMES        right images, paired side by side with FRAMES\n"
       "  --threads N           OpenCV threads (default 1)\n"
       "  --generated-laps N    laps of the generated sequence (default 2)\n"
+      "  --range START:END     process only frames START..END (inclusive, 0-based,\n"
+      "                        indices kept; END may be omitted: to the end)\n"
+      "  --load-map FILE       start from a saved map (same config); without\n"
+      "                        --range, frames after the map's last one\n"
+      "  --save-map FILE       save the map at the end (atomically)\n"
       "  --write-generated-gt FILE  write the generated sequence's ground truth\n"
       "  --quiet               no progress on stderr\n"
       "  --print-config        print the effective parameters and exit\n"
@@ -52,8 +60,10 @@ void PrintHelp() {
       "parameters (--NAME VALUE; thesis defaults, see README):\n");
   PrintConfigFields(stdout, false);
   std::printf(
-      "\nexit codes: 0 ok; 1 runtime failure (init, output); 2 bad command\n"
-      "line or parameter; 3 input (FRAMES, ground truth, config) unreadable.\n"
+      "\nexit codes: 0 ok; 1 runtime failure (init, output, --save-map); 2 bad\n"
+      "command line or parameter; 3 input (FRAMES, ground truth, config)\n"
+      "unreadable; 4 --load-map refused (missing, truncated, corrupt, foreign\n"
+      "version, or saved with another config: the message says which).\n"
       "Unreadable or corrupt frames are skipped, reported and counted; they\n"
       "do not change the exit code.\n");
 }
@@ -64,6 +74,10 @@ struct Options {
   const char* ground_truth = nullptr;
   const char* right = nullptr;
   const char* write_generated_gt = nullptr;
+  const char* load_map = nullptr;
+  const char* save_map = nullptr;
+  int range_begin = -1;  // -1: from the start (or after the loaded map)
+  int range_end = -1;    // -1: to the end
   int tolerance = 0;
   int threads = 1;
   int generated_laps = 2;
@@ -72,12 +86,32 @@ struct Options {
   bool print_config = false;
 };
 
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
 bool ParseInt(const char* s, int* out) {
   char* end = nullptr;
   long v = std::strtol(s, &end, 10);
   if (end == s || *end != '\0' || v < 0 || v > 1000000000) return false;
   *out = static_cast<int>(v);
   return true;
+}
+
+// "START:END", "START:" or "START" (one frame).
+bool ParseRange(const char* s, int* begin, int* end) {
+  const char* colon = std::strchr(s, ':');
+  std::string first = colon ? std::string(s, colon) : std::string(s);
+  if (!ParseInt(first.c_str(), begin)) return false;
+  if (colon == nullptr) {
+    *end = *begin;
+    return true;
+  }
+  if (colon[1] == '\0') {
+    *end = -1;
+    return true;
+  }
+  return ParseInt(colon + 1, end) && *end >= *begin;
 }
 
 // Returns -1 to continue, or an exit code.
@@ -126,6 +160,9 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
     else if (!std::strcmp(a, "--right")) o->right = v;
     else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
+    else if (!std::strcmp(a, "--load-map")) o->load_map = v;
+    else if (!std::strcmp(a, "--save-map")) o->save_map = v;
+    else if (!std::strcmp(a, "--range")) ok = ParseRange(v, &o->range_begin, &o->range_end);
     else if (!std::strcmp(a, "--config")) continue;  // already read
     else if (!std::strcmp(a, "--tolerance")) ok = ParseInt(v, &o->tolerance);
     else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
@@ -333,6 +370,30 @@ int main(int argc, char** argv) {
   }
   if (!o.quiet) pipeline.core().budget().Print(stderr);
 
+  static MapFile map_file;  // 64 KiB of I/O buffer: not on the stack
+  if (o.load_map != nullptr) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Status s = map_file.Load(o.load_map, &pipeline.core());
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: --load-map %s: %s\n", o.load_map, s.message());
+      return kExitMap;
+    }
+    const int last = pipeline.core().last_frame();
+    if (!o.quiet) {
+      std::fprintf(stderr, "map: loaded %s (%llu bytes, %d locations, %u PIRFs, frames up to %d) "
+                   "in %.1f ms\n", o.load_map,
+                   static_cast<unsigned long long>(map_file.stats().bytes),
+                   map_file.stats().locations, map_file.stats().pirfs, last, MsSince(t0));
+    }
+    if (o.range_begin < 0) {
+      o.range_begin = last + 1;
+    } else if (o.range_begin <= last) {
+      std::fprintf(stderr, "pirfnav-run: --range starts at frame %d but the map already holds "
+                   "frames up to %d\n", o.range_begin, last);
+      return kExitUsage;
+    }
+  }
+
   std::FILE* out = nullptr;
   if (o.out != nullptr) {
     out = std::fopen(o.out, "w");
@@ -350,6 +411,8 @@ int main(int argc, char** argv) {
     Frame frame;
     Status s = source->Next(&frame);
     if (s.code() == StatusCode::kOutOfRange) break;
+    if (frame.index < o.range_begin) continue;
+    if (o.range_end >= 0 && frame.index > o.range_end) break;
     if (!s.ok()) {
       skipped.push_back(frame.index);
       std::fprintf(stderr, "pirfnav-run: skipping frame %d: %s\n", frame.index, s.message());
@@ -377,5 +440,16 @@ int main(int argc, char** argv) {
   }
   if (out) std::fclose(out);
   PrintSummary(results, skipped, have_gt ? &gt : nullptr, o.tolerance);
+  if (o.save_map != nullptr) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Status s = map_file.Save(pipeline.core(), o.save_map);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: --save-map %s: %s\n", o.save_map, s.message());
+      return kExitRuntime;
+    }
+    std::printf("map: saved %s (%llu bytes, %d locations, %u PIRFs) in %.1f ms\n", o.save_map,
+                static_cast<unsigned long long>(map_file.stats().bytes),
+                map_file.stats().locations, map_file.stats().pirfs, MsSince(t0));
+  }
   return kExitOk;
 }
