@@ -108,11 +108,17 @@ Status Fail(MapError* error, MapError kind, const char* format, ...) {
   return Status::Error(CodeOf(kind), "map %s: %s", MapErrorName(kind), what);
 }
 
-bool AllFinite(const float* v, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
+// Descriptors are unit vectors, so every component is within [-1, 1] (up
+// to rounding: kUnitBound); the integer kernels rely on a bound (Quantise
+// and WidenQuery convert v * scale to int). Link cosines come from the
+// compact kernels too, whose quantisation can take them a little past 1:
+// they only need to be finite (kAnyFinite). NaN fails either test.
+constexpr float kUnitBound = 1.001f;
+constexpr float kAnyFinite = 3.4e38f;
+bool AllWithin(const float* v, std::size_t n, float bound) {
+  bool ok = true;
+  for (std::size_t i = 0; i < n; ++i) ok &= v[i] >= -bound && v[i] <= bound;
+  return ok;
 }
 
 // One load: the section table from the scan, then the parse (twice: check,
@@ -163,9 +169,10 @@ struct Loader {
   Status ParsePirf(RangeReader* r);
   Status ParseVloc(RangeReader* r);
   Status ParseWind(RangeReader* r);
-  // n floats (checked finite) into dst when committing, else through the
-  // scratch buffer.
-  bool Floats(RangeReader* r, float* dst, std::size_t n, bool* finite);
+  // n floats into dst when committing, else through the scratch buffer;
+  // *in_range stays true while all are within [-bound, bound].
+  bool Floats(RangeReader* r, float* dst, std::size_t n, bool* in_range,
+              float bound = kUnitBound);
   // n bytes into dst when committing, else skipped through the scratch.
   bool Bytes(RangeReader* r, void* dst, std::size_t n);
   Status Short(int s, const RangeReader& r);
@@ -340,10 +347,11 @@ bool Loader::Bytes(RangeReader* r, void* dst, std::size_t n) {
   return true;
 }
 
-bool Loader::Floats(RangeReader* r, float* dst, std::size_t n, bool* finite) {
+bool Loader::Floats(RangeReader* r, float* dst, std::size_t n, bool* in_range,
+                    float bound) {
   if (commit) {
     if (!r->F32s(dst, n)) return false;
-    *finite = AllFinite(dst, n) && *finite;
+    *in_range = AllWithin(dst, n, bound) && *in_range;
     return true;
   }
   auto* tmp = reinterpret_cast<float*>(scratch);
@@ -351,7 +359,7 @@ bool Loader::Floats(RangeReader* r, float* dst, std::size_t n, bool* finite) {
   while (n > 0) {
     const std::size_t k = n < chunk ? n : chunk;
     if (!r->F32s(tmp, k)) return false;
-    *finite = AllFinite(tmp, k) && *finite;
+    *in_range = AllWithin(tmp, k, bound) && *in_range;
     n -= k;
   }
   return true;
@@ -473,12 +481,12 @@ Status Loader::ParsePirf(RangeReader* r) {
       return Status::Ok();
     }
   } else {
-    bool finite = true;
+    bool in_range = true;
     if (!Floats(r, commit ? map->mutable_pirfs()->v : nullptr,
-                static_cast<std::size_t>(count) * kDescriptorLength, &finite)) {
+                static_cast<std::size_t>(count) * kDescriptorLength, &in_range)) {
       return Status::Ok();
     }
-    if (!finite) return Bad(kPirf, "a PIRF is not finite");
+    if (!in_range) return Bad(kPirf, "a PIRF component is outside [-1, 1]");
   }
   if (commit) map->RebuildIndex();
   return Status::Ok();
@@ -504,12 +512,12 @@ Status Loader::ParseVloc(RangeReader* r) {
     if (f < 0 || f > last_frame) return Bad(kVloc, "sample %u: frame %d", i, f);
     if (commit) frames[i] = f;
   }
-  bool finite = true;
+  bool in_range = true;
   if (!Floats(r, commit ? v.mutable_pirfs()->v : nullptr,
-              static_cast<std::size_t>(size) * kDescriptorLength, &finite)) {
+              static_cast<std::size_t>(size) * kDescriptorLength, &in_range)) {
     return Status::Ok();
   }
-  if (!finite) return Bad(kVloc, "a sample is not finite");
+  if (!in_range) return Bad(kVloc, "a sample component is outside [-1, 1]");
   if (commit) v.Restore(static_cast<int>(size), replacements, rebuilds, rng);
   return Status::Ok();
 }
@@ -539,9 +547,9 @@ Status Loader::ParseWind(RangeReader* r) {
       f = &window->Push(frame);
       f->count = static_cast<int>(count);
     }
-    bool finite = true;
+    bool in_range = true;
     if (!Floats(r, f ? f->descriptors->v : nullptr,
-                static_cast<std::size_t>(count) * kDescriptorLength, &finite)) {
+                static_cast<std::size_t>(count) * kDescriptorLength, &in_range)) {
       return Status::Ok();
     }
     // Links to the frame before: -1 or an index into it. The oldest
@@ -564,8 +572,13 @@ Status Loader::ParseWind(RangeReader* r) {
       }
       done += n;
     }
-    if (!Floats(r, f ? f->match_cos : nullptr, count, &finite)) return Status::Ok();
-    if (!finite) return Bad(kWind, "frame %d: a value is not finite", frame);
+    if (!Floats(r, f ? f->match_cos : nullptr, count, &in_range, kAnyFinite)) {
+      return Status::Ok();
+    }
+    if (!in_range) {
+      return Bad(kWind, "frame %d: a descriptor component outside [-1, 1] or a cosine not finite",
+                 frame);
+    }
     if (oldest) {
       // Chain lengths of the oldest frame (saved); later frames' follow
       // from their links exactly as the sequential matcher sets them.
