@@ -17,3 +17,8 @@ target_compile_options(pirfnav-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EX
 # Firmware-style onboard app: live sources, JSON event lines, fixed memory
 # (apps/pirfnav-onboard/README.md).
 add_subdirectory(pirfnav-onboard)
+
+# Map files: size and save/load time at a given map size (lib/pirfnav/persist).
+add_executable(pirfnav-map-bench pirfnav-map-bench/main.cc)
+target_link_libraries(pirfnav-map-bench PRIVATE pirfnav_core)
+target_compile_options(pirfnav-map-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
