@@ -6,6 +6,8 @@
 #                      real sample when PIRFNAV_DATA_DIR has it).
 # test_persist_alloc : own executable (replaces the allocation functions):
 #                      Load and Save allocate nothing.
+# onboard_map.sh     : pirfnav-onboard --save-map/--save-every/--load-map,
+#                      a save on SIGTERM, exit codes.
 # resume_cli.sh      : pirfnav-run --range 0:k --save-map, then --load-map
 #                      --range k+1:N in a new process, equals one run.
 add_executable(test_persist test_main.cc test_map_file.cc test_resume.cc)
@@ -25,3 +27,7 @@ add_test(NAME persist.resume_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/resume_cli.sh $<TARGET_FILE:pirfnav-run>
                  ${PIRFNAV_DATA_DIR})
 set_tests_properties(persist.resume_cli PROPERTIES TIMEOUT 900)
+
+add_test(NAME persist.onboard_map
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/onboard_map.sh $<TARGET_FILE:pirfnav-onboard>)
+set_tests_properties(persist.onboard_map PROPERTIES TIMEOUT 300)
