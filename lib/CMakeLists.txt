@@ -10,6 +10,7 @@ add_library(pirfnav_core STATIC
   pirfnav/pirf/frame_window.cc
   pirfnav/pirf/sequential_matcher.cc
   pirfnav/pirf/pirf_extractor.cc
+  pirfnav/map/forgetting.cc
   pirfnav/map/location_map.cc
   pirfnav/map/virtual_location.cc
   pirfnav/decision/frame_result.cc

@@ -53,14 +53,22 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   }
   ok = extractor_.Init(arena, config_) && ok;
   ok = detector_.Init(arena, config_) && ok;
+  ok = forgetting_.Init(arena, config_) && ok;
   model_ = arena->Take<Descriptor>(
       static_cast<std::size_t>(config_.max_pirfs_per_image));
   ok = model_ != nullptr && ok;
+  merge_ = nullptr;
+  if (config_.model_update) {
+    merge_ = arena->Take<Descriptor>(
+        static_cast<std::size_t>(config_.max_pirfs_per_image));
+    ok = merge_ != nullptr && ok;
+  }
   part(&budget->scratch);
-  // The location records are small; report them apart from the PIRFs.
+  // The location records (with group_begin and ordinals) are small; report
+  // them apart from the PIRFs (and their scores).
   const std::size_t records =
       static_cast<std::size_t>(config_.max_locations) *
-      (sizeof(Location) + sizeof(std::uint32_t)) + sizeof(std::uint32_t);
+      (sizeof(Location) + 2 * sizeof(std::uint32_t)) + sizeof(std::uint32_t);
   budget->locations = records;
   budget->pirf_store -= records < budget->pirf_store ? records : 0;
   // The index (in the map) and its search scratch (in the detector).
@@ -128,6 +136,7 @@ void PirfNav::Reset() {
   virtual_.Reset(static_cast<std::uint64_t>(config_.seed));
   detector_.InvalidateVirtualCache();
   compact_matcher_.Reset();
+  forgetting_.ResetCounters();
   last_window_ = config_.window_initial;
   last_frame_ = -1;
   frames_processed_ = 0;
@@ -149,10 +158,57 @@ Status PirfNav::AddLocation(int source_frame, const Descriptor* pirfs,
                          "location of %d PIRFs (allowed 1..%d)", n_pirf,
                          config_.max_pirfs_per_image);
   }
-  PIRFNAV_TRY(map_.Add(source_frame, pirfs, n_pirf));
-  virtual_.AddModelSamples(source_frame, pirfs, n_pirf);
+  FrameResult scratch;
+  if (!StoreModel(source_frame, pirfs, n_pirf, &scratch)) {
+    return map_.Add(source_frame, pirfs, n_pirf);  // says which store is full
+  }
   last_frame_ = source_frame;
   return Status::Ok();
+}
+
+bool PirfNav::StoreModel(int source_frame, const Descriptor* pirfs, int n,
+                         FrameResult* result) {
+  if (!map_.Fits(n) && forgetting_.enabled()) {
+    const ForgetOutcome f = forgetting_.MakeRoom(n, &map_, &virtual_);
+    result->forgotten_locations = f.locations;
+    result->removed_pirfs = f.pirfs;
+    detector_.InvalidateVirtualCache();  // M_0 slots and store ids changed
+  }
+  if (!map_.Add(source_frame, pirfs, n).ok()) {
+    result->store = StoreOutcome::kStoreFull;
+    return false;
+  }
+  result->store = StoreOutcome::kAdded;
+  virtual_.AddModelSamples(source_frame, map_.location(map_.size() - 1).first_pirf,
+                           pirfs, n);
+  return true;
+}
+
+void PirfNav::OnLoopClosure(int frame, int j, int n_pirf, FrameResult* result) {
+  UpdatePirfScores(&map_, detector_.match_ids(), detector_.n_match_ids(), j,
+                   config_.omega);
+  map_.MarkSeen(j, frame);
+  result->store = StoreOutcome::kDiscarded;
+  if (merge_ == nullptr) return;
+  // Model update (thesis 4.3.2.4 discards M_t): the PIRFs of M_t that
+  // matched nothing in M_j are what the revisit saw that M_j lacks. They
+  // join M_j in M_t's order (most stable chains first) as far as the
+  // per-image cap and the store allow; no forgetting for a merge.
+  const Location& loc = map_.location(j);
+  int room = config_.max_pirfs_per_image - loc.n_pirf;
+  const std::uint32_t free_pirfs = map_.pirf_capacity() - map_.stored_pirfs();
+  if (static_cast<std::uint32_t>(room) > free_pirfs) room = static_cast<int>(free_pirfs);
+  int k = 0;
+  for (int q = 0; q < n_pirf && k < room; ++q) {
+    if (!detector_.matched(j, q)) merge_[k++] = model_[q];
+  }
+  if (k == 0) return;
+  const std::uint32_t at = map_.group_begin()[j + 1];
+  map_.MergeInto(j, merge_, k);
+  virtual_.ShiftStoreIds(at, static_cast<std::uint32_t>(k));
+  detector_.InvalidateVirtualCache();  // the index path maps slots to ids
+  result->store = StoreOutcome::kMerged;
+  result->merged_pirfs = k;
 }
 
 Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
@@ -235,12 +291,9 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     start = std::chrono::steady_clock::now();
     detector_.Steps24(step1, map_, result);
     if (result->decision == Decision::kLoopClosure) {
-      result->store = StoreOutcome::kDiscarded;
-    } else if (map_.Add(frame_index, model_, pirfs.n_pirf).ok()) {
-      result->store = StoreOutcome::kAdded;
-      virtual_.AddModelSamples(frame_index, model_, pirfs.n_pirf);
+      OnLoopClosure(frame_index, result->matched_location, pirfs.n_pirf, result);
     } else {
-      result->store = StoreOutcome::kStoreFull;
+      StoreModel(frame_index, model_, pirfs.n_pirf, result);
     }
   } else {
     start = std::chrono::steady_clock::now();

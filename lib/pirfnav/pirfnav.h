@@ -18,6 +18,7 @@
 #include "pirfnav/decision/frame_result.h"
 #include "pirfnav/decision/loop_detector.h"
 #include "pirfnav/index/compact_sequential.h"
+#include "pirfnav/map/forgetting.h"
 #include "pirfnav/map/location_map.h"
 #include "pirfnav/map/virtual_location.h"
 #include "pirfnav/pirf/frame_window.h"
@@ -76,6 +77,7 @@ class PirfNav {
   const VirtualLocation& virtual_location() const { return virtual_; }
   const FrameWindow& window() const { return window_; }
   const LoopDetector& detector() const { return detector_; }
+  const Forgetting& forgetting() const { return forgetting_; }
   const MemoryBudget& budget() const { return budget_; }
   // M_t of the last processed frame.
   const Descriptor* last_model() const { return model_; }
@@ -88,6 +90,12 @@ class PirfNav {
   // Bookkeeping every frame ends with (M_0 rebuild schedule, map sizes).
   void FinishFrame(FrameResult* result,
                    std::chrono::steady_clock::time_point start);
+  // Adds M_t (n PIRFs) as a location, forgetting first if the policy
+  // says so; fills the store outcome.
+  bool StoreModel(int source_frame, const Descriptor* pirfs, int n,
+                  FrameResult* result);
+  // Loop closure to location j: scores, hits, and model_update's merge.
+  void OnLoopClosure(int frame, int j, int n_pirf, FrameResult* result);
 
   Config config_;
   Arena arena_;
@@ -99,7 +107,9 @@ class PirfNav {
   LocationMap map_;
   VirtualLocation virtual_;
   LoopDetector detector_;
+  Forgetting forgetting_;
   Descriptor* model_ = nullptr;  // M_t, max_pirfs_per_image
+  Descriptor* merge_ = nullptr;  // model_update: M_t's new PIRFs
   int last_window_ = 0;
   int last_frame_ = -1;
   int frames_processed_ = 0;

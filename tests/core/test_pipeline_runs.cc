@@ -32,20 +32,23 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   descriptors 768000 + 64, match_prev 6000 + 64, match_cos 6000 + 64,
   //   chain_len 1500 + 64 = 781756; 264 + 5 * 781756 = 3909044.
   CHECK(b.value().window == 3909044u);
-  // map: Location (12 B) x 4000 = 48000 + 64, group_begin 4001 x 4 = 16004
-  //   + 64, PIRFs 120000 x 512 = 61440000 + 64 -> 61504196, reported as
-  //   locations = 4000 x (12 + 4) + 4 = 64004 and pirf_store = the rest.
-  CHECK(b.value().locations == 64004u);
-  CHECK(b.value().pirf_store == 61504196u - 64004u);
-  // M_0: 3000 x 512 + 64, 3000 x 4 + 64, 3000 x 1 + 64 = 1551192.
-  CHECK(b.value().virtual_location == 1551192u);
+  // map: Location (16 B) x 4000 = 64000 + 64, group_begin 4001 x 4 = 16004
+  //   + 64, ordinals 4000 x 4 = 16000 + 64, scores 120000 x 2 = 240000 + 64,
+  //   PIRFs 120000 x 512 = 61440000 + 64 -> 61776324, reported as
+  //   locations = 4000 x (16 + 4 + 4) + 4 = 96004 and pirf_store = the rest.
+  CHECK(b.value().locations == 96004u);
+  CHECK(b.value().pirf_store == 61776324u - 96004u);
+  // M_0: 3000 x 512 + 64, 3000 x 4 + 64 (source frames), 3000 x 4 + 64
+  //   (store ids), 3000 x 1 + 64 = 1563256.
+  CHECK(b.value().virtual_location == 1563256u);
   // scratch: search (160 x 256 floats = 163840 + 64; 160 NearestTwo x 12 =
   //   1920 + 64) = 165888; extractor candidates 1500 x 8 + 64 = 12064;
   //   detector: matched bits 4000 x 3 x 8 + 64 = 96064, match_count 16064,
-  //   4 x (4000 doubles + 64) = 128256, its own search 165888 -> 406272;
-  //   M_t 150 x 512 + 64 = 76864. Total 661088.
-  CHECK(b.value().scratch == 661088u);
-  CHECK(b.value().total == 3909044u + 61504196u + 1551192u + 661088u);
+  //   matched store ids 9600 x 4 + 64 = 38464, 4 x (4000 doubles + 64) =
+  //   128256, its own search 165888 -> 444736; M_t 150 x 512 + 64 = 76864.
+  //   Total 699552 (no forgetting scratch: forget_policy 0).
+  CHECK(b.value().scratch == 699552u);
+  CHECK(b.value().total == 3909044u + 61776324u + 1563256u + 699552u);
   CHECK(b.value().window + b.value().locations + b.value().pirf_store +
             b.value().virtual_location + b.value().scratch ==
         b.value().total);

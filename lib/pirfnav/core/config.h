@@ -67,6 +67,15 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "seed of the PRNG that samples M_0 (runs are reproducible)")                \
   X(bool, virtual_skip_recent, true, 0, 1, "map",                               \
     "ignore M_0 samples from locations inside the exclusion window")            \
+  /* ---- long-term operation (thesis 3.3.4, 4.3.2.4; pirfnav/map/forgetting.h) */ \
+  X(int, forget_policy, 0, 0, 3, "forget",                                      \
+    "full store: 0 none (frame not stored), 1 drop lowest-scored PIRFs, 2 forget least useful locations, 3 drop negative-scored PIRFs then forget locations") \
+  X(double, forget_fraction, 0.05, 0.0001, 0.5, "forget",                       \
+    "share of the store's capacity freed per forgetting event (amortises the in-place compaction)") \
+  X(int, forget_hit_frames, 1000, 0, 100000000, "forget",                       \
+    "frames of extra life per loop closure to a location: it is forgotten by last_seen + hits x this") \
+  X(bool, model_update, false, 0, 1, "forget",                                  \
+    "on loop closure merge M_t's PIRFs that match nothing in the matched location into it (4.3.2.4)") \
   /* ---- loop-closure decision (thesis 4.3.2.1-4.3.2.4) ---- */              \
   X(double, match_theta, 0.5, 0.01, 1.0, "decision",                            \
     "angle ratio test theta for step 1 (PIRF of M_t vs model M_i)")             \

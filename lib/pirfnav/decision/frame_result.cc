@@ -30,6 +30,7 @@ const char* StoreOutcomeName(StoreOutcome s) {
     case StoreOutcome::kDiscarded: return "discarded";
     case StoreOutcome::kNotStored: return "not_stored";
     case StoreOutcome::kStoreFull: return "store_full";
+    case StoreOutcome::kMerged: return "merged";
   }
   return "?";
 }

@@ -27,6 +27,7 @@ enum class StoreOutcome : std::uint8_t {
   kDiscarded,   // loop closure: M_t discarded (thesis 4.3.2.4)
   kNotStored,   // bad image: no model
   kStoreFull,   // rejected but the location or PIRF store is full
+  kMerged,      // loop closure with model_update: new PIRFs of M_t merged
 };
 
 const char* DecisionName(Decision d);
@@ -70,6 +71,13 @@ struct FrameResult {
   int n_candidates = 0;   // locations searched in step 1
   int n_locations = 0;    // map size after this frame
   std::uint32_t n_stored_pirfs = 0;
+  // Long-term operation (map/forgetting.h): what this frame's forgetting
+  // event removed to make room, and PIRFs merged by model_update. Location
+  // indices above (candidate_location, matched_location) refer to the map
+  // as step 1 saw it, before this frame's forgetting.
+  int forgotten_locations = 0;
+  std::uint32_t removed_pirfs = 0;
+  int merged_pirfs = 0;
   StageTimes time;
 };
 

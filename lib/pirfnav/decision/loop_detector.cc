@@ -11,6 +11,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   const auto n = static_cast<std::size_t>(config.max_locations);
   matched_ = arena->Take<std::uint64_t>(n * kWords);
   match_count_ = arena->Take<int>(n);
+  match_ids_ = arena->Take<std::uint32_t>(kMaxMatchIds);
   s_ = arena->Take<double>(n);
   beta_ = arena->Take<double>(n);
   c_ = arena->Take<double>(n);
@@ -70,7 +71,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
     index_scratch_bytes_ = arena->used() - before;
   }
   InvalidateVirtualCache();
-  return scratch_.Init(arena) && matched_ && match_count_ && s_ && beta_ &&
+  return scratch_.Init(arena) && matched_ && match_count_ && match_ids_ && s_ && beta_ &&
          c_ && c_prime_ && ok;
 }
 
@@ -143,9 +144,14 @@ void LoopDetector::GaussianKernel(int omega, double sigma, bool normalised,
   }
 }
 
-void LoopDetector::RecordMatch(int g, int q) {
+void LoopDetector::RecordMatch(int g, int q, int store_id) {
   matched_[static_cast<std::size_t>(g) * kWords + q / 64] |= std::uint64_t{1}
                                                              << (q % 64);
+  if (n_match_ids_ < kMaxMatchIds) {
+    match_ids_[n_match_ids_++] = static_cast<std::uint32_t>(store_id);
+  } else {
+    ++lost_match_ids_;
+  }
   ++match_count_[g];
   ++n_wk_[q];
 }
@@ -162,7 +168,7 @@ void LoopDetector::MatchFloat(int frame, const Descriptor* m_t, int n_pirf,
   SearchNearestTwo(m_t, n_pirf, map.pirfs(), map.group_begin(), n, nullptr,
                    scratch_.dots, scratch_.state,
                    [&](int g, int q, const NearestTwo& nt) {
-                     if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q);
+                     if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q, nt.best_index);
                    });
 
   // M_0 is one model: one group over its samples.
@@ -189,7 +195,7 @@ void LoopDetector::MatchCompact(int frame, const Descriptor* m_t, int n_pirf,
   SearchNearestTwoCompact(queries_, n_pirf, map.compact_pirfs(),
                           map.group_begin(), n, nullptr, int_dots_, int_state_,
                           [&](int g, int q, const NearestTwo& nt) {
-                            if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q);
+                            if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q, nt.best_index);
                           });
   SyncVirtual(*virtual_location, map);
   if (virtual_location->size() > 0) {
@@ -272,7 +278,7 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
     }
     for (int k = 0; k < n_lq; ++k) {
       if (PassesAngleRatio(int_state_[k].ToCosine(), theta, lone_angle_)) {
-        RecordMatch(g, loc_queries_[k]);
+        RecordMatch(g, loc_queries_[k], int_state_[k].best_index);
       }
     }
   }
@@ -312,6 +318,8 @@ Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
                                 const LocationMap& map,
                                 VirtualLocation* virtual_location) {
   Step1Result r;
+  n_match_ids_ = 0;
+  lost_match_ids_ = 0;
   r.n_candidates = map.CandidateCount(frame, config_.exclusion_window);
   const int n = r.n_candidates;
   if (n == 0) return r;
@@ -359,30 +367,58 @@ Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
   return r;
 }
 
+namespace {
+
+// Position of location i in time.
+std::uint32_t At(const std::uint32_t* ordinal, int i) {
+  return ordinal != nullptr ? ordinal[i] : static_cast<std::uint32_t>(i);
+}
+
+// Distance in time between locations i and k.
+int Gap(const std::uint32_t* ordinal, int i, int k) {
+  const std::uint32_t a = At(ordinal, i), b = At(ordinal, k);
+  return static_cast<int>(a > b ? a - b : b - a);
+}
+
+}  // namespace
+
 void LoopDetector::SmoothNeighbours(const double* s, int n, int omega,
-                                    const double* kernel, double* beta) {
+                                    const double* kernel, double* beta,
+                                    const std::uint32_t* ordinal) {
+  // Ordinals increase by at least 1 per index, so every location within
+  // omega ordinals of i is within omega indices of it.
   for (int i = 0; i < n; ++i) {
     double b = 0.0;
     const int lo = std::max(0, i - omega);
     const int hi = std::min(n - 1, i + omega);
-    for (int k = lo; k <= hi; ++k) b += s[k] * kernel[std::abs(i - k)];
+    for (int k = lo; k <= hi; ++k) {
+      const int d = Gap(ordinal, i, k);
+      if (d <= omega) b += s[k] * kernel[d];
+    }
     beta[i] = b;
   }
 }
 
 Normalisation LoopDetector::Normalise(const double* beta, int n, int l_n,
-                                      double* c) {
+                                      double* c, const std::uint32_t* ordinal) {
   Normalisation out;
   if (n <= 0) return out;
   const int j0 = static_cast<int>(std::max_element(beta, beta + n) - beta);
   const int lo = std::max(0, j0 - l_n);
   const int hi = std::min(n - 1, j0 + l_n);
   double sum = 0.0;
-  for (int i = lo; i <= hi; ++i) sum += beta[i];
-  const double count = hi - lo + 1;
+  int count = 0;
+  for (int i = lo; i <= hi; ++i) {
+    if (Gap(ordinal, i, j0) > l_n) continue;
+    sum += beta[i];
+    ++count;
+  }
   out.mean = sum / count;
   double var = 0.0;
-  for (int i = lo; i <= hi; ++i) var += (beta[i] - out.mean) * (beta[i] - out.mean);
+  for (int i = lo; i <= hi; ++i) {
+    if (Gap(ordinal, i, j0) > l_n) continue;
+    var += (beta[i] - out.mean) * (beta[i] - out.mean);
+  }
   out.deviation = std::sqrt(var / count);
   out.T = out.mean + out.deviation;
 
@@ -401,13 +437,19 @@ Normalisation LoopDetector::Normalise(const double* beta, int n, int l_n,
 
 int LoopDetector::Relocalise(const double* c, int n, int omega,
                              const double* kernel, double pad,
-                             double* c_prime) {
+                             double* c_prime, const std::uint32_t* ordinal) {
   int best = 0;
   for (int i = 0; i < n; ++i) {
+    // Each ordinal within omega of i counts with the C of its location, or
+    // with pad where there is none (beyond the map, forgotten).
+    const std::int64_t centre = At(ordinal, i);
+    int k = std::max(0, i - omega);
     double v = 0.0;
-    for (int k = i - omega; k <= i + omega; ++k) {
-      const double ck = (k < 0 || k >= n) ? pad : c[k];
-      v += ck * kernel[std::abs(i - k)];
+    for (int d = -omega; d <= omega; ++d) {
+      const std::int64_t target = centre + d;
+      while (k < n && static_cast<std::int64_t>(At(ordinal, k)) < target) ++k;
+      const bool present = k < n && static_cast<std::int64_t>(At(ordinal, k)) == target;
+      v += (present ? c[k] : pad) * kernel[std::abs(d)];
     }
     c_prime[i] = v;
     if (v > c_prime[best]) best = i;
@@ -429,8 +471,8 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
   }
 
   // Step 2 and 3 always run, for the reported candidate and score.
-  SmoothNeighbours(s_, n, config_.omega, kernel_, beta_);
-  const Normalisation norm = Normalise(beta_, n, config_.l_n, c_);
+  SmoothNeighbours(s_, n, config_.omega, kernel_, beta_, map.ordinals());
+  const Normalisation norm = Normalise(beta_, n, config_.l_n, c_, map.ordinals());
   result->has_score = true;
   result->candidate_location = norm.j;
   result->candidate_frame = map.location(norm.j).source_frame;
@@ -453,7 +495,7 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
   }
   // Step 4 accepted: re-localise (eq. 4.8-4.9).
   const int j = Relocalise(c_, n, config_.omega, kernel_,
-                           config_.relocalise_pad, c_prime_);
+                           config_.relocalise_pad, c_prime_, map.ordinals());
   result->decision = Decision::kLoopClosure;
   result->reason = Reason::kAccepted;
   result->matched_location = j;

@@ -23,6 +23,16 @@
 //  - Step 4, re-localisation (eq. 4.8) pads C beyond the map with
 //    relocalise_pad (1, the value eq. 4.5 gives a non-peak), so the first
 //    and last omega locations stay reachable.
+//  - Steps 2-4 measure the distance between locations i and k in creation
+//    ordinals (LocationMap::ordinals()), which equal indices until a
+//    location is forgotten. A forgotten location's ordinal is a hole: its
+//    score counts as 0 in step 2 (like a place outside the candidates), the
+//    l_n window of step 3 spans ordinals, and its C is relocalise_pad in
+//    step 4 (like a place beyond the map). So forgetting in the middle of
+//    the map never makes two places time neighbours that were not.
+//  - Step 1 remembers which stored PIRF each match hit (the nearest in
+//    M_i), up to kMaxMatchIds per frame, for the usefulness scores of
+//    thesis 3.3.4.1 (see UpdatePirfScores in map/forgetting.h).
 //  - Steps 2-3 run even when step 1 already rejected, so that every frame
 //    with candidates reports its best candidate and beta_j - T (for
 //    precision-recall sweeps); only the decision uses the rejection.
@@ -110,18 +120,29 @@ class LoopDetector {
   // M_0 slots not mapped to a stored PIRF at the last step 1 (0 normally).
   int unmapped_virtual_slots() const { return unmapped_slots_; }
   const double* beta() const { return beta_; }
+  // Store ids of the PIRFs that matched in the last step 1 (the nearest in
+  // M_i of each matched (i, PIRF of M_t) pair), in no particular order; and
+  // the matches that did not fit in kMaxMatchIds (their ids are unknown).
+  const std::uint32_t* match_ids() const { return match_ids_; }
+  int n_match_ids() const { return n_match_ids_; }
+  int lost_match_ids() const { return lost_match_ids_; }
+  static constexpr int kMaxMatchIds = 64 * kMaxPirfsPerImageCap;
   const double* normalised() const { return c_; }
 
-  // The pure parts, for tests and tools.
+  // The pure parts, for tests and tools. `ordinal` (n increasing entries)
+  // gives each location's position in time; nullptr means ordinal = index.
   // kernel[d] = p_T(i, i +- d), d = 0..omega.
   static void GaussianKernel(int omega, double sigma, bool normalised,
                              double* kernel);
   static void SmoothNeighbours(const double* s, int n, int omega,
-                               const double* kernel, double* beta);
+                               const double* kernel, double* beta,
+                               const std::uint32_t* ordinal = nullptr);
   static Normalisation Normalise(const double* beta, int n, int l_n,
-                                 double* c);
+                                 double* c,
+                                 const std::uint32_t* ordinal = nullptr);
   static int Relocalise(const double* c, int n, int omega,
-                        const double* kernel, double pad, double* c_prime);
+                        const double* kernel, double pad, double* c_prime,
+                        const std::uint32_t* ordinal = nullptr);
 
   static constexpr int kMaxOmega = 100;  // Config range of omega
 
@@ -129,7 +150,7 @@ class LoopDetector {
   static constexpr int kWords = (kMaxPirfsPerImageCap + 63) / 64;
 
   // Marks PIRF q of M_t as matched in candidate g / in M_0.
-  void RecordMatch(int g, int q);
+  void RecordMatch(int g, int q, int store_id);
   void RecordVirtualMatch(int q);
   void MatchFloat(int frame, const Descriptor* m_t, int n_pirf, int n,
                   const LocationMap& map, VirtualLocation* virtual_location);
@@ -170,6 +191,9 @@ class LoopDetector {
   std::size_t index_scratch_bytes_ = 0;
   static constexpr std::uint32_t kNoId = 0xffffffffu;
   std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits
+  std::uint32_t* match_ids_ = nullptr;  // kMaxMatchIds
+  int n_match_ids_ = 0;
+  int lost_match_ids_ = 0;
   int* match_count_ = nullptr;        // per location
   double* s_ = nullptr;
   double* beta_ = nullptr;

@@ -381,19 +381,15 @@ void PirfIndex::RemoveChild(int parent, int child) {
   }
 }
 
-void PirfIndex::RemoveRange(std::uint32_t begin, std::uint32_t end,
-                            bool renumber) {
-  if (end <= begin) return;
-  const std::uint32_t delta = end - begin;
+template <typename NewId>
+void PirfIndex::FilterIds(NewId new_id) {
   for (int leaf = 0; leaf < max_leaves_; ++leaf) {
     if (leaf_parent_[leaf] < 0) continue;
     std::uint32_t* items = leaf_items_ + static_cast<std::size_t>(leaf) * kC;
     int kept = 0;
     for (int i = 0; i < leaf_count_[leaf]; ++i) {
-      std::uint32_t id = items[i];
-      if (id >= begin && id < end) continue;
-      if (renumber && id >= end) id -= delta;
-      items[kept++] = id;
+      const std::uint32_t id = new_id(items[i]);
+      if (id != kIndexRemovedId) items[kept++] = id;
     }
     size_ -= leaf_count_[leaf] - kept;
     leaf_count_[leaf] = kept;
@@ -408,6 +404,33 @@ void PirfIndex::RemoveRange(std::uint32_t begin, std::uint32_t end,
     FreeInternal(root_);
     root_ = child;
     parent_[root_] = -1;
+  }
+}
+
+void PirfIndex::RemoveRange(std::uint32_t begin, std::uint32_t end,
+                            bool renumber) {
+  if (end <= begin) return;
+  const std::uint32_t delta = end - begin;
+  FilterIds([&](std::uint32_t id) {
+    if (id >= begin && id < end) return kIndexRemovedId;
+    return renumber && id >= end ? id - delta : id;
+  });
+}
+
+void PirfIndex::Remap(const std::uint32_t* new_id, std::uint32_t n_ids) {
+  FilterIds([&](std::uint32_t id) {
+    return id < n_ids ? new_id[id] : id;
+  });
+}
+
+void PirfIndex::ShiftIds(std::uint32_t from, std::uint32_t delta) {
+  if (delta == 0) return;
+  for (int leaf = 0; leaf < max_leaves_; ++leaf) {
+    if (leaf_parent_[leaf] < 0) continue;
+    std::uint32_t* items = leaf_items_ + static_cast<std::size_t>(leaf) * kC;
+    for (int i = 0; i < leaf_count_[leaf]; ++i) {
+      if (items[i] >= from) items[i] += delta;
+    }
   }
 }
 

@@ -24,9 +24,12 @@
 //  - Search runs a beam over the levels (the `beam` nearest nodes per level
 //    per query), scans the `probes` nearest leaves and keeps the query's
 //    `max_hits` nearest PIRFs above a cosine floor;
-//  - RemoveRange drops ids (and can renumber the ids above them, for a
-//    store that compacts after forgetting); empty leaves and internal nodes
-//    go back to their pools.
+//  - RemoveRange drops ids (and can renumber the ids above them), Remap
+//    drops or renumbers any ids (the store compacting after forgetting,
+//    pirfnav/map/forgetting.h), ShiftIds makes room for a model that grows
+//    (model update); empty leaves and internal nodes go back to their pools.
+//    Leaves emptied only in part are not merged: their centroids stay,
+//    later inserts refill them.
 // Centroids are set when a node is made and not moved by later inserts, so
 // a search never depends on insertion order more than through the shape.
 //
@@ -62,6 +65,8 @@ inline constexpr int kIndexMaxDepth = 16;  // levels of internal nodes
 inline constexpr int kIndexMaxBeam = 32;
 inline constexpr int kIndexMaxProbes = 128;
 inline constexpr int kIndexMaxHits = 64;
+
+inline constexpr std::uint32_t kIndexRemovedId = 0xffffffffu;  // see Remap
 
 struct IndexSearchParams {
   int beam = 4;              // internal nodes kept per level, per query
@@ -113,6 +118,12 @@ class PirfIndex {
   // Removes the ids in [begin, end); with renumber, ids >= end become
   // id - (end - begin), as after compacting the store.
   void RemoveRange(std::uint32_t begin, std::uint32_t end, bool renumber);
+  // Every id < n_ids becomes new_id[id]; kIndexRemovedId removes it (the
+  // forgetting compaction, which drops ids anywhere in the store).
+  void Remap(const std::uint32_t* new_id, std::uint32_t n_ids);
+  // Ids >= from become id + delta (a model grown in the middle of the
+  // store). The caller keeps ids below capacity.
+  void ShiftIds(std::uint32_t from, std::uint32_t delta);
 
   // For query q: hits[q * params.max_hits + k], k < counts[q], nearest
   // first. nq <= scratch->max_queries; params within the scratch's limits.
@@ -150,6 +161,10 @@ class PirfIndex {
   void TwoMeans(const QueryDescriptor* x, int n, std::uint8_t* side,
                 CompactDescriptor* c0, CompactDescriptor* c1);
   bool InsertFallback(std::uint32_t id, const QueryDescriptor& x, int leaf);
+  // Keeps each id as new_id(id), drops it where that is kIndexRemovedId;
+  // frees emptied leaves and nodes.
+  template <typename NewId>
+  void FilterIds(NewId new_id);
 
   const CompactDescriptor* store_ = nullptr;
   int capacity_ = 0;

@@ -1,5 +1,6 @@
 #include "pirfnav/map/location_map.h"
 
+#include <algorithm>
 #include <cstring>
 
 namespace pirfnav {
@@ -15,6 +16,8 @@ bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
   const auto n_loc = static_cast<std::size_t>(max_locations);
   locations_ = arena->Take<Location>(n_loc);
   group_begin_ = arena->Take<std::uint32_t>(n_loc + 1);
+  ordinal_ = arena->Take<std::uint32_t>(n_loc);
+  scores_ = arena->Take<std::int16_t>(static_cast<std::size_t>(max_stored_pirfs));
   pirfs_ = nullptr;
   compact_ = nullptr;
   bool store = false;
@@ -33,7 +36,8 @@ bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
     store = pirfs_ != nullptr;
   }
   size_ = 0;
-  return locations_ && group_begin_ && store;
+  next_ordinal_ = 0;
+  return locations_ && group_begin_ && ordinal_ && scores_ && store;
 }
 
 Descriptor LocationMap::pirf(std::uint32_t i) const {
@@ -64,8 +68,41 @@ int LocationMap::FindBySourceFrame(int source_frame) const {
 
 void LocationMap::Clear() {
   size_ = 0;
+  next_ordinal_ = 0;
   group_begin_[0] = 0;
   if (has_index_) index_.Clear();
+}
+
+bool LocationMap::Fits(int n_pirf) const {
+  return size_ < max_locations_ &&
+         group_begin_[size_] + static_cast<std::uint32_t>(n_pirf) <= max_pirfs_;
+}
+
+void LocationMap::StorePirfs(std::uint32_t at, const Descriptor* pirfs, int n) {
+  if (compact_ != nullptr) {
+    for (int k = 0; k < n; ++k) Quantise(pirfs[k], compact_ + at + k);
+    if (has_index_) {
+      for (int k = 0; k < n; ++k) {
+        index_.Insert(at + static_cast<std::uint32_t>(k));  // room: checked by the caller
+      }
+    }
+  } else {
+    std::memcpy(static_cast<void*>(pirfs_ + at), pirfs,
+                static_cast<std::size_t>(n) * sizeof(Descriptor));
+  }
+  std::fill(scores_ + at, scores_ + at + n, std::int16_t{0});
+}
+
+void LocationMap::MovePirfs(std::uint32_t to, std::uint32_t from,
+                            std::uint32_t n) {
+  if (compact_ != nullptr) {
+    std::memmove(static_cast<void*>(compact_ + to), compact_ + from,
+                 n * sizeof(CompactDescriptor));
+  } else {
+    std::memmove(static_cast<void*>(pirfs_ + to), pirfs_ + from,
+                 n * sizeof(Descriptor));
+  }
+  std::memmove(scores_ + to, scores_ + from, n * sizeof(std::int16_t));
 }
 
 Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
@@ -80,22 +117,70 @@ Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
                          "PIRF store full (%u of %u used, %d more needed)",
                          begin, max_pirfs_, n_pirf);
   }
-  if (compact_ != nullptr) {
-    for (int k = 0; k < n_pirf; ++k) Quantise(pirfs[k], compact_ + begin + k);
-    if (has_index_) {
-      for (int k = 0; k < n_pirf; ++k) {
-        index_.Insert(begin + static_cast<std::uint32_t>(k));  // room: checked above
-      }
-    }
-  } else {
-    std::memcpy(static_cast<void*>(pirfs_ + begin), pirfs,
-                static_cast<std::size_t>(n_pirf) * sizeof(Descriptor));
-  }
-  locations_[size_] = Location{source_frame, begin,
-                               static_cast<std::uint16_t>(n_pirf)};
+  StorePirfs(begin, pirfs, n_pirf);
+  Location loc;
+  loc.source_frame = source_frame;
+  loc.first_pirf = begin;
+  loc.n_pirf = static_cast<std::uint16_t>(n_pirf);
+  loc.last_seen = source_frame;
+  locations_[size_] = loc;
+  ordinal_[size_] = next_ordinal_++;
   group_begin_[size_ + 1] = begin + static_cast<std::uint32_t>(n_pirf);
   ++size_;
   return Status::Ok();
+}
+
+std::uint32_t LocationMap::Compact(const std::uint8_t* drop_pirf,
+                                   const std::uint8_t* drop_location,
+                                   std::uint32_t* new_id) {
+  const std::uint32_t before = group_begin_[size_];
+  std::uint32_t w = 0;
+  int kept = 0;
+  for (int i = 0; i < size_; ++i) {
+    Location loc = locations_[i];
+    const bool gone = drop_location != nullptr && drop_location[i] != 0;
+    const std::uint32_t first = w;
+    const std::uint32_t end = loc.first_pirf + loc.n_pirf;
+    for (std::uint32_t id = loc.first_pirf; id < end; ++id) {
+      if (gone || (drop_pirf != nullptr && drop_pirf[id] != 0)) {
+        new_id[id] = kRemovedPirf;
+        continue;
+      }
+      new_id[id] = w;
+      if (w != id) MovePirfs(w, id, 1);  // w < id: never overwrites unread rows
+      ++w;
+    }
+    if (w == first) continue;  // forgotten, or left without PIRFs
+    loc.first_pirf = first;
+    loc.n_pirf = static_cast<std::uint16_t>(w - first);
+    locations_[kept] = loc;
+    ordinal_[kept] = ordinal_[i];
+    group_begin_[kept] = first;
+    ++kept;
+  }
+  size_ = kept;
+  group_begin_[kept] = w;
+  if (has_index_) index_.Remap(new_id, before);
+  return before - w;
+}
+
+void LocationMap::MergeInto(int i, const Descriptor* pirfs, int n) {
+  if (n <= 0) return;
+  const auto un = static_cast<std::uint32_t>(n);
+  const std::uint32_t at = group_begin_[i + 1];
+  const std::uint32_t end = group_begin_[size_];
+  MovePirfs(at + un, at, end - at);
+  if (has_index_) index_.ShiftIds(at, un);
+  for (int k = i + 1; k < size_; ++k) locations_[k].first_pirf += un;
+  for (int k = i + 1; k <= size_; ++k) group_begin_[k] += un;
+  locations_[i].n_pirf = static_cast<std::uint16_t>(locations_[i].n_pirf + n);
+  StorePirfs(at, pirfs, n);
+}
+
+void LocationMap::MarkSeen(int i, int frame) {
+  Location& loc = locations_[i];
+  if (loc.hits < 0xffff) ++loc.hits;
+  loc.last_seen = frame;
 }
 
 int LocationMap::CandidateCount(int frame, int exclusion_window) const {

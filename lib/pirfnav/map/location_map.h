@@ -5,9 +5,19 @@
 // range (group_begin). Creation order means index neighbours are time
 // neighbours, which steps 2 and 4 rely on.
 //
-// Policy when full: Add() returns ResourceExhausted and changes nothing;
-// the caller still reports a decision for the frame (forgetting is a later
-// policy, see issue "Long-term operation").
+// When full, Add() returns ResourceExhausted and changes nothing; with a
+// forgetting policy (Config::forget_policy, pirfnav/map/forgetting.h) the
+// caller first frees room with Compact(). Compact() and MergeInto() move
+// PIRFs in place, so a location stays a row range of one contiguous store.
+//
+// Each location also has a creation ordinal (how many locations were added
+// before it, forgotten ones included). Without forgetting it equals the
+// index; after forgetting, steps 2-4 measure "time neighbour" distance in
+// ordinals (see LoopDetector), so a gap left by a forgotten place stays a
+// gap instead of pulling the places either side of it together.
+//
+// Every stored PIRF carries a usefulness score (thesis 3.3.4.1, updated by
+// UpdatePirfScores in forgetting.h), moved with it by Compact/MergeInto.
 //
 // The store holds floats (pirfs()) or, with MapStoreOptions::compact, 128
 // bytes per PIRF (compact_pirfs(), see pirfnav/index/compact.h); pirf(i)
@@ -28,7 +38,12 @@ struct Location {
   int source_frame = -1;      // the input frame whose model this is
   std::uint32_t first_pirf = 0;
   std::uint16_t n_pirf = 0;
+  std::uint16_t hits = 0;     // accepted loop closures to it (saturates)
+  int last_seen = -1;         // its source frame, then its last loop closure
 };
+
+// Compact()'s new_id entry of a removed PIRF.
+inline constexpr std::uint32_t kRemovedPirf = 0xffffffffu;
 
 struct MapStoreOptions {
   bool compact = false;  // uint8 store (Config::compact_store)
@@ -42,7 +57,31 @@ class LocationMap {
             const MapStoreOptions& options);
 
   Status Add(int source_frame, const Descriptor* pirfs, int n_pirf);
+  // Whether Add() of n_pirf PIRFs would find room.
+  bool Fits(int n_pirf) const;
   void Clear();
+
+  // Removes, in place, every PIRF with drop_pirf[id] != 0 and every
+  // location with drop_location[i] != 0 (all its PIRFs with it; a location
+  // left without PIRFs goes too). What remains keeps its order. new_id
+  // (pirf_capacity() entries) receives each old id's new id, kRemovedPirf
+  // for the removed; the index follows. Returns the PIRFs removed.
+  std::uint32_t Compact(const std::uint8_t* drop_pirf,
+                        const std::uint8_t* drop_location, std::uint32_t* new_id);
+  // Appends n PIRFs to location i's model (score 0), moving the models
+  // after it up in place; ids >= the insertion point shift by n (the index
+  // follows; callers holding store ids shift them too). The caller checks
+  // room (store and per-image cap).
+  void MergeInto(int i, const Descriptor* pirfs, int n);
+  // A loop closure to location i at `frame` (hits, last_seen).
+  void MarkSeen(int i, int frame);
+
+  // Usefulness score of each stored PIRF (stored_pirfs() entries).
+  const std::int16_t* scores() const { return scores_; }
+  std::int16_t* mutable_scores() { return scores_; }
+  // Creation ordinal of each location (size() entries, increasing).
+  const std::uint32_t* ordinals() const { return ordinal_; }
+  std::uint32_t locations_added() const { return next_ordinal_; }
 
   int size() const { return size_; }
   int capacity() const { return max_locations_; }
@@ -72,7 +111,13 @@ class LocationMap {
   int CandidateCount(int frame, int exclusion_window) const;
 
  private:
+  void StorePirfs(std::uint32_t at, const Descriptor* pirfs, int n);
+  void MovePirfs(std::uint32_t to, std::uint32_t from, std::uint32_t n);
+
   Location* locations_ = nullptr;
+  std::uint32_t* ordinal_ = nullptr;
+  std::uint32_t next_ordinal_ = 0;
+  std::int16_t* scores_ = nullptr;
   std::uint32_t* group_begin_ = nullptr;
   Descriptor* pirfs_ = nullptr;
   CompactDescriptor* compact_ = nullptr;

@@ -12,9 +12,10 @@ bool VirtualLocation::Init(Arena* arena, int capacity, int samples_per_model,
   const auto n = static_cast<std::size_t>(capacity);
   pirfs_ = arena->Take<Descriptor>(n);
   source_frame_ = arena->Take<int>(n);
+  store_id_ = arena->Take<std::uint32_t>(n);
   enabled_ = arena->Take<std::uint8_t>(n);
   Reset(seed);
-  return pirfs_ && source_frame_ && enabled_;
+  return pirfs_ && source_frame_ && store_id_ && enabled_;
 }
 
 void VirtualLocation::Reset(std::uint64_t seed) {
@@ -36,9 +37,48 @@ int VirtualLocation::SampleWithoutReplacement(int n, int k) {
   return k;
 }
 
-void VirtualLocation::Put(int slot, int source_frame, const Descriptor& pirf) {
+void VirtualLocation::Put(int slot, int source_frame, std::uint32_t store_id,
+                          const Descriptor& pirf) {
   pirfs_[slot] = pirf;
   source_frame_[slot] = source_frame;
+  store_id_[slot] = store_id;
+}
+
+void VirtualLocation::Resample(int slot, const LocationMap& map, int loc) {
+  const Location& l = map.location(loc);
+  const std::uint32_t id =
+      l.first_pirf + rng_.Below(static_cast<std::uint32_t>(l.n_pirf));
+  Put(slot, l.source_frame, id, map.pirf(id));
+}
+
+int VirtualLocation::Remap(const LocationMap& map, const std::uint32_t* new_id,
+                           std::uint32_t old_ids) {
+  if (map.size() == 0) {
+    const int n = size_;
+    size_ = 0;
+    return n;
+  }
+  int replaced = 0;
+  for (int i = 0; i < size_; ++i) {
+    const std::uint32_t old = store_id_[i];
+    const std::uint32_t id = old < old_ids ? new_id[old] : old;
+    const int loc = map.FindBySourceFrame(source_frame_[i]);
+    if (loc >= 0 && (old == kNoStoreId || id != kRemovedPirf)) {
+      store_id_[i] = id;
+      continue;
+    }
+    Resample(i, map, loc >= 0 ? loc
+                              : static_cast<int>(rng_.Below(
+                                    static_cast<std::uint32_t>(map.size()))));
+    ++replaced;
+  }
+  return replaced;
+}
+
+void VirtualLocation::ShiftStoreIds(std::uint32_t from, std::uint32_t delta) {
+  for (int i = 0; i < size_; ++i) {
+    if (store_id_[i] != kNoStoreId && store_id_[i] >= from) store_id_[i] += delta;
+  }
 }
 
 int VirtualLocation::SamplesFor(int n_pirf) const {
@@ -48,18 +88,21 @@ int VirtualLocation::SamplesFor(int n_pirf) const {
   return std::min(samples_per_model_, share);
 }
 
-void VirtualLocation::AddModelSamples(int source_frame, const Descriptor* pirfs,
-                                      int n_pirf) {
+void VirtualLocation::AddModelSamples(int source_frame, std::uint32_t first_id,
+                                      const Descriptor* pirfs, int n_pirf) {
   const int k = SampleWithoutReplacement(n_pirf, SamplesFor(n_pirf));
   int replaced[256];
   int n_replaced = 0;
   for (int i = 0; i < k; ++i) {
     const Descriptor& sample = pirfs[picks_[i]];
+    const std::uint32_t id =
+        first_id == kNoStoreId ? kNoStoreId
+                               : first_id + static_cast<std::uint32_t>(picks_[i]);
     if (size_ < capacity_) {
       // Remembered too: if M_0 fills up mid-model, the remaining samples
       // must not overwrite the ones this model just appended.
       replaced[n_replaced++] = size_;
-      Put(size_++, source_frame, sample);
+      Put(size_++, source_frame, id, sample);
       continue;
     }
     // Full: replace a slot not already taken by this model's samples.
@@ -71,7 +114,7 @@ void VirtualLocation::AddModelSamples(int source_frame, const Descriptor* pirfs,
               replaced + n_replaced;
     } while (!fresh);
     replaced[n_replaced++] = slot;
-    Put(slot, source_frame, sample);
+    Put(slot, source_frame, id, sample);
     ++replacements_;
   }
 }
@@ -97,8 +140,8 @@ void VirtualLocation::Rebuild(const LocationMap& map) {
     const int k = SampleWithoutReplacement(loc.n_pirf, quota);
     for (int s = 0; s < k && size_ < capacity_; ++s) {
       // Through the map's accessor: a compact map holds no floats.
-      Put(size_++, loc.source_frame,
-          map.pirf(loc.first_pirf + static_cast<std::uint32_t>(picks_[s])));
+      const std::uint32_t id = loc.first_pirf + static_cast<std::uint32_t>(picks_[s]);
+      Put(size_++, loc.source_frame, id, map.pirf(id));
     }
   }
 }

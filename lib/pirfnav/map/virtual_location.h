@@ -18,6 +18,12 @@
 //    of locations inside the exclusion window (Config::virtual_skip_recent):
 //    those share tracked features with M_t and would make M_0 a "seen a
 //    moment ago" detector that wins true revisits.
+//  - Every sample also remembers which stored PIRF it copies (its store
+//    id), so forgetting can keep M_0 consistent with the map (Remap): a
+//    sample of a dropped PIRF is replaced by another PIRF of the same
+//    location, a sample of a forgotten location by a PIRF of a uniformly
+//    chosen remaining location (both uniform, from the same PRNG). M_0 then
+//    never holds a PIRF the map no longer has.
 // The PRNG is seeded from the config, so runs are reproducible.
 #pragma once
 
@@ -35,7 +41,23 @@ class VirtualLocation {
   bool Init(Arena* arena, int capacity, int samples_per_model,
             std::uint64_t seed);
 
-  void AddModelSamples(int source_frame, const Descriptor* pirfs, int n_pirf);
+  // The model's PIRFs are stored at ids first_id.. of the map ...
+  void AddModelSamples(int source_frame, std::uint32_t first_id,
+                       const Descriptor* pirfs, int n_pirf);
+  // ... or not in a map this M_0 follows (tools and tests).
+  void AddModelSamples(int source_frame, const Descriptor* pirfs, int n_pirf) {
+    AddModelSamples(source_frame, kNoStoreId, pirfs, n_pirf);
+  }
+  // After map->Compact(): follows new_id (old_ids entries), replacing the
+  // samples whose PIRF or location is gone (see above). Returns the
+  // samples replaced.
+  int Remap(const LocationMap& map, const std::uint32_t* new_id,
+            std::uint32_t old_ids);
+  // After map.MergeInto(): store ids >= from move up by delta.
+  void ShiftStoreIds(std::uint32_t from, std::uint32_t delta);
+  // Store id each sample copies (kNoStoreId: unknown).
+  const std::uint32_t* store_ids() const { return store_id_; }
+  static constexpr std::uint32_t kNoStoreId = 0xffffffffu;
   // 0 disables the cap (always samples_per_model).
   void set_sample_fraction(double fraction) { sample_fraction_ = fraction; }
   // Samples a model of n_pirf PIRFs contributes.
@@ -59,9 +81,13 @@ class VirtualLocation {
  private:
   // Draws k distinct indices of [0, n) into picks_ (k <= n <= 150 here).
   int SampleWithoutReplacement(int n, int k);
-  void Put(int slot, int source_frame, const Descriptor& pirf);
+  void Put(int slot, int source_frame, std::uint32_t store_id,
+           const Descriptor& pirf);
+  // Replaces slot with a uniformly chosen PIRF of map location `loc`.
+  void Resample(int slot, const LocationMap& map, int loc);
 
   Descriptor* pirfs_ = nullptr;
+  std::uint32_t* store_id_ = nullptr;
   int* source_frame_ = nullptr;
   std::uint8_t* enabled_ = nullptr;
   int picks_[256] = {};
