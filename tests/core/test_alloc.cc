@@ -248,6 +248,74 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
   CHECK(in_use_changes == 0);
 }
 
+// The same kind of route: two laps of an 80-position loop (lap 2 revisits:
+// scores, hits, merges), then 540 positions of new ground, with a store for
+// about 90 places and every forgetting policy (and model update): on the
+// new ground every new place needs room, forgetting events compact the
+// store and M_0 in place, and nothing touches the heap.
+TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations") {
+  constexpr int kLoop = 80, kNew = 540, kPerFrame = 360, kShift = 85;
+  constexpr int kPool = (kLoop + kNew) * kShift + kPerFrame;
+  constexpr int kFrames = 2 * kLoop + kNew;
+  auto position = [](int t) { return t < 2 * kLoop ? t % kLoop : t - kLoop; };
+  std::vector<Descriptor> world(kPool);
+  for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
+  std::vector<Descriptor> frame(kPerFrame);
+  for (int policy = 1; policy <= 3; ++policy) {
+    for (int variant = 0; variant < 2; ++variant) {
+      CAPTURE(policy);
+      CAPTURE(variant);
+      Config config;
+      config.forget_policy = policy;
+      config.max_locations = 400;
+      config.max_stored_pirfs = 1800;  // ~90 locations of 20 PIRFs
+      config.model_update = variant == 1;
+      // The compact store and the index need non-negative descriptors
+      // (index/compact.h); these are signed. Their allocation-free
+      // forgetting is covered by tests/forgetting (index consistency) and
+      // the soak (pirfnav-soak runs them on the generated camera).
+      config.forget_fraction = variant == 1 ? 0.02 : 0.05;
+      // M_0 rebuilds refill it to capacity from the few places the store
+      // keeps, which then out-scores every revisit (see README); off here
+      // so that lap 2 has loop closures to score and merge.
+      config.virtual_rebuild_period = 0;
+      PirfNav nav;
+      REQUIRE(nav.Init(config).ok());
+      long allocating_calls = 0, in_use_changes = 0;
+      int accepted = 0, full = 0, merged = 0;
+      for (int t = 0; t < kFrames; ++t) {
+        const int pos = position(t);
+        Rng noise(900000u + static_cast<std::uint64_t>(t));
+        for (int i = 0; i < kPerFrame; ++i) {
+          // The loop closes on itself (features wrap within it).
+          const int f = t < 2 * kLoop ? (pos * kShift + i) % (kLoop * kShift) : pos * kShift + i;
+          frame[i] = test::Observe(world[f], 0.02f, &noise);
+        }
+        FrameResult r;
+        const Snapshot a = Take();
+        const Status s = nav.ProcessFrame(t, frame.data(), kPerFrame, &r);
+        const Snapshot b = Take();
+        REQUIRE(s.ok());
+        if (b.mallocs != a.mallocs || b.news != a.news) ++allocating_calls;
+        if (b.in_use != a.in_use) ++in_use_changes;
+        accepted += r.decision == Decision::kLoopClosure;
+        full += r.store == StoreOutcome::kStoreFull;
+        merged += r.merged_pirfs;
+      }
+      MESSAGE("policy " << policy << " variant " << variant << ": forgetting events "
+                        << nav.forgetting().events() << ", locations forgotten "
+                        << nav.forgetting().forgotten_locations() << ", PIRFs removed "
+                        << nav.forgetting().removed_pirfs() << ", accepted " << accepted
+                        << ", merged " << merged);
+      CHECK(nav.forgetting().events() > 0);
+      CHECK(accepted > 0);
+      CHECK(full == 0);
+      CHECK(allocating_calls == 0);
+      CHECK(in_use_changes == 0);
+    }
+  }
+}
+
 // --------------------------------------------------------- the SIFT edge
 
 // A 320x240 textured scene (smooth blobs plus a checker of varying cell

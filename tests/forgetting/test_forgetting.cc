@@ -279,7 +279,7 @@ TEST_CASE("policy pirfs falls back to forgetting when every place is down to one
   CHECK(a.frames == std::vector<int>{10, 20, 30});
 }
 
-TEST_CASE("M_0 after forgetting: samples of removed PIRFs and places are replaced, never kept") {
+TEST_CASE("M_0 after forgetting: samples of forgotten places removed, of dropped PIRFs replaced") {
   // 6 locations x 4 PIRFs, M_0 of 12 = 2 samples each; forget many.
   Config c = SmallConfig(2, 8, 24);
   c.forget_fraction = 0.5;  // 12 PIRFs: three locations
@@ -289,9 +289,20 @@ TEST_CASE("M_0 after forgetting: samples of removed PIRFs and places are replace
   CHECK(out.locations == 3);
   CHECK(f.Frames() == std::vector<int>{30, 40, 50});
   CHECK(out.virtual_replaced == 6);  // the 2 samples of each forgotten place
-  CHECK(f.v.size() == 12);
+  CHECK(f.v.size() == 6);            // removed, not refilled
   CheckVirtualConsistent(f.map, f.v);
-  for (int s = 0; s < f.v.size(); ++s) CHECK(f.v.source_frames()[s] >= 30);
+  CHECK(std::vector<int>(f.v.source_frames(), f.v.source_frames() + 6) ==
+        std::vector<int>{30, 30, 40, 40, 50, 50});
+  // Policy pirfs: a dropped PIRF's sample becomes another PIRF of its place.
+  Config p = SmallConfig(1, 8, 24);
+  p.forget_fraction = 0.5;  // 12 of 24: every place keeps 2 of 4
+  Fixture g(p, {4, 4, 4, 4, 4, 4});
+  const ForgetOutcome o2 = g.forgetting.MakeRoom(4, &g.map, &g.v);
+  CHECK(o2.locations == 0);
+  CHECK(o2.pirfs == 12u);
+  CHECK(g.v.size() == 12);
+  CHECK(o2.virtual_replaced > 0);
+  CheckVirtualConsistent(g.map, g.v);
 }
 
 TEST_CASE("steps 2-4 over ordinals: a forgotten location is a hole, not a closer neighbour") {

@@ -53,26 +53,26 @@ void VirtualLocation::Resample(int slot, const LocationMap& map, int loc) {
 
 int VirtualLocation::Remap(const LocationMap& map, const std::uint32_t* new_id,
                            std::uint32_t old_ids) {
-  if (map.size() == 0) {
-    const int n = size_;
-    size_ = 0;
-    return n;
-  }
-  int replaced = 0;
+  int changed = 0, kept = 0;
   for (int i = 0; i < size_; ++i) {
     const std::uint32_t old = store_id_[i];
     const std::uint32_t id = old < old_ids ? new_id[old] : old;
     const int loc = map.FindBySourceFrame(source_frame_[i]);
-    if (loc >= 0 && (old == kNoStoreId || id != kRemovedPirf)) {
-      store_id_[i] = id;
+    if (loc < 0) {  // a forgotten place: its samples go
+      ++changed;
       continue;
     }
-    Resample(i, map, loc >= 0 ? loc
-                              : static_cast<int>(rng_.Below(
-                                    static_cast<std::uint32_t>(map.size()))));
-    ++replaced;
+    pirfs_[kept] = pirfs_[i];
+    source_frame_[kept] = source_frame_[i];
+    store_id_[kept] = id;
+    if (old != kNoStoreId && id == kRemovedPirf) {  // its PIRF was dropped
+      Resample(kept, map, loc);
+      ++changed;
+    }
+    ++kept;
   }
-  return replaced;
+  size_ = kept;
+  return changed;
 }
 
 void VirtualLocation::ShiftStoreIds(std::uint32_t from, std::uint32_t delta) {

@@ -20,10 +20,13 @@
 //    moment ago" detector that wins true revisits.
 //  - Every sample also remembers which stored PIRF it copies (its store
 //    id), so forgetting can keep M_0 consistent with the map (Remap): a
-//    sample of a dropped PIRF is replaced by another PIRF of the same
-//    location, a sample of a forgotten location by a PIRF of a uniformly
-//    chosen remaining location (both uniform, from the same PRNG). M_0 then
-//    never holds a PIRF the map no longer has.
+//    sample of a dropped PIRF is replaced by a uniformly chosen remaining
+//    PIRF of the same location (the PRNG's next draw); the samples of a
+//    forgotten location are removed (M_0 shrinks, the order of the rest is
+//    kept, and new locations append again). Replacing them instead would
+//    refill M_0 from the few places a small store keeps until it copies
+//    them whole and wins every revisit. M_0 never holds a PIRF the map no
+//    longer has.
 // The PRNG is seeded from the config, so runs are reproducible.
 #pragma once
 
@@ -49,8 +52,8 @@ class VirtualLocation {
     AddModelSamples(source_frame, kNoStoreId, pirfs, n_pirf);
   }
   // After map->Compact(): follows new_id (old_ids entries), replacing the
-  // samples whose PIRF or location is gone (see above). Returns the
-  // samples replaced.
+  // samples whose PIRF is gone and removing those whose location is gone
+  // (see above). Returns the samples replaced or removed.
   int Remap(const LocationMap& map, const std::uint32_t* new_id,
             std::uint32_t old_ids);
   // After map.MergeInto(): store ids >= from move up by delta.
