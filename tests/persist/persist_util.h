@@ -91,13 +91,14 @@ inline Status Run(PirfNav* nav, const Sequence& seq, int begin, int end,
 
 // What a frame decided, timing aside; equal means the same decision.
 inline std::string DecisionLine(const FrameResult& r) {
-  char line[320];
+  char line[360];
   std::snprintf(line, sizeof line,
-                "%d %s %s %s m%d c%d s%.17g b%.17g v%.17g bm%d p%d w%d n%d l%d %u", r.frame,
-                DecisionName(r.decision), ReasonName(r.reason), StoreOutcomeName(r.store),
-                r.matched_frame, r.candidate_frame, r.score, r.best_step1_score,
-                r.virtual_step1_score, r.best_step1_matches, r.n_pirf, r.window,
-                r.n_candidates, r.n_locations, r.n_stored_pirfs);
+                "%d %s %s %s m%d c%d s%.17g b%.17g v%.17g bm%d p%d w%d n%d l%d %u f%d r%u g%d",
+                r.frame, DecisionName(r.decision), ReasonName(r.reason),
+                StoreOutcomeName(r.store), r.matched_frame, r.candidate_frame, r.score,
+                r.best_step1_score, r.virtual_step1_score, r.best_step1_matches, r.n_pirf,
+                r.window, r.n_candidates, r.n_locations, r.n_stored_pirfs,
+                r.forgotten_locations, static_cast<unsigned>(r.removed_pirfs), r.merged_pirfs);
   return line;
 }
 

@@ -109,7 +109,7 @@ TEST_CASE("map file: header, sections in order, little-endian fields") {
   CHECK(LoadLe64(f.data() + 24) == f.size());
   std::string tags;
   for (const SectionAt& s : Sections(f)) tags += s.tag + " ";
-  CHECK(tags == "CONF STAT LOCS PIRF VLOC WIND ");
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR VLOC VSID WIND FGST ");
   // STAT: last frame 79, 80 frames processed.
   const SectionAt stat = Sections(f)[1];
   CHECK(static_cast<std::int32_t>(LoadLe32(f.data() + stat.payload)) == 79);
@@ -196,7 +196,7 @@ TEST_CASE("map file: wrong magic, foreign versions, wrong endianness") {
   {
     // A required section this build does not know ...
     std::vector<std::uint8_t> bad = fx.map;
-    const SectionAt wind = Sections(bad)[5];
+    const SectionAt wind = Sections(bad)[8];
     bad[wind.header + 3] = 'X';
     FixSectionCrcs(&bad, wind);
     fx.Refused(bad, MapError::kVersion);
@@ -259,14 +259,18 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
   fx.Refused(patched(1, 8, 40), MapError::kMalformed);          // STAT: window 40
   fx.Refused(patched(2, 0, 1u << 30), MapError::kMalformed);    // LOCS: count
   fx.Refused(patched(2, 4, 5000), MapError::kMalformed);        // LOCS: frame after the last
-  fx.Refused(patched(3, 4, 7), MapError::kMalformed);           // PIRF: count
-  fx.Refused(patched(4, 0, 61), MapError::kMalformed);          // VLOC: above capacity
-  fx.Refused(patched(5, 4, 9), MapError::kMalformed);           // WIND: more than window_max
+  fx.Refused(patched(3, 0, 3), MapError::kMalformed);           // LSTA: record count
+  fx.Refused(patched(3, 4, 0), MapError::kMalformed);           // LSTA: next ordinal
+  fx.Refused(patched(4, 4, 7), MapError::kMalformed);           // PIRF: count
+  fx.Refused(patched(5, 0, 7), MapError::kMalformed);           // PSCR: count
+  fx.Refused(patched(6, 0, 61), MapError::kMalformed);          // VLOC: above capacity
+  fx.Refused(patched(7, 4, 1u << 31), MapError::kMalformed);    // VSID: id past the store
+  fx.Refused(patched(8, 4, 9), MapError::kMalformed);           // WIND: more than window_max
   {
     // WIND: the newest frame's first link points past the frame before it.
     const std::vector<std::uint8_t>& f = fx.map;
-    std::size_t pos = sec[5].payload + 8;
-    const std::uint32_t frames = LoadLe32(f.data() + sec[5].payload + 4);
+    std::size_t pos = sec[8].payload + 8;
+    const std::uint32_t frames = LoadLe32(f.data() + sec[8].payload + 4);
     REQUIRE(frames >= 2);
     std::uint32_t count = 0;
     for (std::uint32_t k = 0; k < frames; ++k) {
@@ -275,8 +279,8 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
       pos += 8 + count * (512 + 4 + 4) + (k == 0 ? count : 0);
     }
     REQUIRE(count > 0);
-    const std::size_t link = pos + 8 + count * 512 - sec[5].payload;
-    fx.Refused(patched(5, link, 100000), MapError::kMalformed);
+    const std::size_t link = pos + 8 + count * 512 - sec[8].payload;
+    fx.Refused(patched(8, link, 100000), MapError::kMalformed);
   }
   {
     // Bytes after the end the header gives.
@@ -292,7 +296,7 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
     std::vector<FrameResult> results;
     REQUIRE(Run(&nav, RouteSequence(), 0, 30, &results).ok());
     std::vector<std::uint8_t> bad = StateBytes(nav, fx.dir);
-    const SectionAt pirf = Sections(bad)[3];
+    const SectionAt pirf = Sections(bad)[4];
     StoreLe32(bad.data() + pirf.payload + 8 + 4 * 77, 0x7fc00000u);
     FixSectionCrcs(&bad, pirf);
     fx.Refused(bad, MapError::kMalformed);

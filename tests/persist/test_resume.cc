@@ -121,6 +121,29 @@ TEST_CASE("resume: synthetic route, window persisted, featureless frames skipped
   CheckResume(c, seq, {20, 21, 62, 65, 66});
 }
 
+TEST_CASE("resume: synthetic route with forgetting and model update (float and compact)") {
+  // A store of 2,500 PIRFs (about 40 locations): every policy forgets
+  // during the run; model update merges on loop closures.
+  for (int policy = 1; policy <= 3; ++policy) {
+    for (bool compact : {false, true}) {
+      CAPTURE(policy);
+      CAPTURE(compact);
+      Config c = SmallVirtual(Config{});
+      c.max_stored_pirfs = 2500;
+      c.forget_policy = policy;
+      c.model_update = policy != 2;
+      c.compact_store = compact;
+      const Sequence seq = RouteSequence(compact);
+      PirfNav probe;
+      REQUIRE(probe.Init(c).ok());
+      std::vector<FrameResult> results;
+      REQUIRE(Run(&probe, seq, 0, static_cast<int>(seq.size()), &results).ok());
+      CHECK(probe.forgetting().events() > 0);
+      CheckResume(c, seq, {45, 90, 121});
+    }
+  }
+}
+
 TEST_CASE("resume: generated image sequence (SIFT once, default config)") {
   GeneratedSource source;
   REQUIRE(source.Open(GeneratedSequenceOptions{}).ok());

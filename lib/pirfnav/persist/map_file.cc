@@ -32,15 +32,21 @@ constexpr std::uint32_t Tag(const char (&s)[5]) {
 // The sections, in file order. A new kind of state is a new entry here
 // (a new tag; kSectionOptional if older readers may ignore it), a change
 // of an existing payload a new version of its section.
-enum Section { kConf, kStat, kLocs, kPirf, kVloc, kWind, kSectionCount };
+enum Section { kConf, kStat, kLocs, kLsta, kPirf, kPscr, kVloc, kVsid, kWind, kFgst, kSectionCount };
+// Forgetting (map/forgetting.h) added LSTA, PSCR, VSID (needed to resume
+// exactly: required) and FGST (counters for reports only: optional).
 struct SectionSpec {
   std::uint32_t tag;
   std::uint16_t version;  // the version this build writes and the highest it reads
+  std::uint16_t flags;    // as written (kSectionOptional)
   const char* name;
 };
 constexpr SectionSpec kSections[kSectionCount] = {
-    {Tag("CONF"), 1, "CONF"}, {Tag("STAT"), 1, "STAT"}, {Tag("LOCS"), 1, "LOCS"},
-    {Tag("PIRF"), 1, "PIRF"}, {Tag("VLOC"), 1, "VLOC"}, {Tag("WIND"), 1, "WIND"},
+    {Tag("CONF"), 1, 0, "CONF"}, {Tag("STAT"), 1, 0, "STAT"},
+    {Tag("LOCS"), 1, 0, "LOCS"}, {Tag("LSTA"), 1, 0, "LSTA"},
+    {Tag("PIRF"), 1, 0, "PIRF"}, {Tag("PSCR"), 1, 0, "PSCR"},
+    {Tag("VLOC"), 1, 0, "VLOC"}, {Tag("VSID"), 1, 0, "VSID"},
+    {Tag("WIND"), 1, 0, "WIND"}, {Tag("FGST"), 1, kSectionOptional, "FGST"},
 };
 
 // ---- the config, field by field ----
@@ -159,6 +165,10 @@ struct Loader {
   int last_frame = -1;
   int n_locations = 0;
   std::uint32_t total_pirfs = 0;
+  int virtual_size = 0;
+  // The optional FGST, applied by the caller after a commit.
+  bool have_counters = false;
+  std::uint64_t counters[3] = {};
 
   Status Scan();
   Status Parse();
@@ -166,9 +176,13 @@ struct Loader {
   Status ParseConf(RangeReader* r);
   Status ParseStat(RangeReader* r);
   Status ParseLocs(RangeReader* r);
+  Status ParseLsta(RangeReader* r);
   Status ParsePirf(RangeReader* r);
+  Status ParsePscr(RangeReader* r);
   Status ParseVloc(RangeReader* r);
+  Status ParseVsid(RangeReader* r);
   Status ParseWind(RangeReader* r);
+  Status ParseFgst(RangeReader* r);
   // n floats into dst when committing, else through the scratch buffer;
   // *in_range stays true while all are within [-bound, bound].
   bool Floats(RangeReader* r, float* dst, std::size_t n, bool* in_range,
@@ -304,7 +318,7 @@ Status Loader::Scan() {
                 static_cast<unsigned long long>(file_bytes - pos));
   }
   for (int s = 0; s < kSectionCount; ++s) {
-    if (!found[s].present) {
+    if (!found[s].present && (kSections[s].flags & kSectionOptional) == 0) {
       return Fail(error, MapError::kMalformed, "section %s missing", kSections[s].name);
     }
   }
@@ -313,6 +327,7 @@ Status Loader::Scan() {
 
 Status Loader::Parse() {
   for (int s = 0; s < kSectionCount; ++s) {
+    if (!found[s].present) continue;  // an optional one (Scan checked)
     RangeReader r(source, found[s].payload_at, found[s].payload_at + found[s].bytes,
                   read_buffer, read_capacity);
     PIRFNAV_TRY(ParseSection(s, &r));
@@ -330,9 +345,13 @@ Status Loader::ParseSection(int s, RangeReader* r) {
     case kConf: return ParseConf(r);
     case kStat: return ParseStat(r);
     case kLocs: return ParseLocs(r);
+    case kLsta: return ParseLsta(r);
     case kPirf: return ParsePirf(r);
+    case kPscr: return ParsePscr(r);
     case kVloc: return ParseVloc(r);
+    case kVsid: return ParseVsid(r);
     case kWind: return ParseWind(r);
+    case kFgst: return ParseFgst(r);
     default: return Bad(s, "no parser");
   }
 }
@@ -519,6 +538,80 @@ Status Loader::ParseVloc(RangeReader* r) {
   }
   if (!in_range) return Bad(kVloc, "a sample component is outside [-1, 1]");
   if (commit) v.Restore(static_cast<int>(size), replacements, rebuilds, rng);
+  virtual_size = static_cast<int>(size);
+  return Status::Ok();
+}
+
+Status Loader::ParseLsta(RangeReader* r) {
+  std::uint32_t n = 0, next = 0;
+  if (!r->U32(&n) || !r->U32(&next)) return Status::Ok();
+  if (n != static_cast<std::uint32_t>(n_locations)) {
+    return Bad(kLsta, "%u records for %d locations", n, n_locations);
+  }
+  // Ordinals strictly increase (steps 2-4 rely on it) and stay below the
+  // next one to give.
+  std::int64_t previous = -1;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    std::uint16_t hits = 0;
+    std::int32_t last_seen = 0;
+    std::uint32_t ordinal = 0;
+    if (!r->U16(&hits) || !r->I32(&last_seen) || !r->U32(&ordinal)) return Status::Ok();
+    if (last_seen < 0 || last_seen > last_frame) {
+      return Bad(kLsta, "location %u last seen at frame %d", i, last_seen);
+    }
+    if (ordinal <= previous || ordinal >= next) {
+      return Bad(kLsta, "location %u: ordinal %u (previous %lld, next %u)", i, ordinal,
+                 static_cast<long long>(previous), next);
+    }
+    previous = ordinal;
+    if (commit) map->RestoreSeen(static_cast<int>(i), hits, last_seen, ordinal);
+  }
+  if (commit) map->RestoreNextOrdinal(next);
+  return Status::Ok();
+}
+
+Status Loader::ParsePscr(RangeReader* r) {
+  std::uint32_t n = 0;
+  if (!r->U32(&n)) return Status::Ok();
+  if (n != total_pirfs) return Bad(kPscr, "%u scores for %u PIRFs", n, total_pirfs);
+  // Scores are int16, any value; little-endian pairs of bytes.
+  std::uint8_t* bytes = scratch;
+  std::int16_t* dst = commit ? map->mutable_scores() : nullptr;
+  const std::size_t chunk = scratch_capacity / 2;
+  for (std::uint32_t done = 0; done < n;) {
+    const std::uint32_t k = static_cast<std::uint32_t>(n - done < chunk ? n - done : chunk);
+    if (!r->Read(bytes, static_cast<std::size_t>(k) * 2)) return Status::Ok();
+    for (std::uint32_t i = 0; dst != nullptr && i < k; ++i) {
+      dst[done + i] = static_cast<std::int16_t>(LoadLe16(bytes + 2 * i));
+    }
+    done += k;
+  }
+  return Status::Ok();
+}
+
+Status Loader::ParseVsid(RangeReader* r) {
+  std::uint32_t n = 0;
+  if (!r->U32(&n)) return Status::Ok();
+  if (n != static_cast<std::uint32_t>(virtual_size)) {
+    return Bad(kVsid, "%u store ids for %d samples", n, virtual_size);
+  }
+  std::uint32_t* dst = commit ? virtual_location->mutable_store_ids() : nullptr;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    std::uint32_t id = 0;
+    if (!r->U32(&id)) return Status::Ok();
+    if (id != VirtualLocation::kNoStoreId && id >= total_pirfs) {
+      return Bad(kVsid, "sample %u copies PIRF %u of %u", i, id, total_pirfs);
+    }
+    if (dst) dst[i] = id;
+  }
+  return Status::Ok();
+}
+
+Status Loader::ParseFgst(RangeReader* r) {
+  for (std::uint64_t& c : counters) {
+    if (!r->U64(&c)) return Status::Ok();
+  }
+  have_counters = true;
   return Status::Ok();
 }
 
@@ -675,6 +768,16 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   }
   w.EndSection();
 
+  w.BeginSection(kSections[kLsta].tag, kSections[kLsta].version, 0);
+  w.U32(static_cast<std::uint32_t>(map.size()));
+  w.U32(map.locations_added());
+  for (int i = 0; i < map.size(); ++i) {
+    w.U16(map.location(i).hits);
+    w.I32(map.location(i).last_seen);
+    w.U32(map.ordinals()[i]);
+  }
+  w.EndSection();
+
   w.BeginSection(kSections[kPirf].tag, kSections[kPirf].version, 0);
   const std::uint32_t count = map.stored_pirfs();
   w.U8(map.compact() ? 1 : 0);
@@ -688,6 +791,11 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   }
   w.EndSection();
 
+  w.BeginSection(kSections[kPscr].tag, kSections[kPscr].version, 0);
+  w.U32(count);
+  for (std::uint32_t i = 0; i < count; ++i) w.U16(static_cast<std::uint16_t>(map.scores()[i]));
+  w.EndSection();
+
   const VirtualLocation& v = nav.virtual_;
   w.BeginSection(kSections[kVloc].tag, kSections[kVloc].version, 0);
   w.U32(static_cast<std::uint32_t>(v.size()));
@@ -696,6 +804,11 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   w.U64(v.rebuilds());
   w.I32s(v.source_frames(), static_cast<std::size_t>(v.size()));
   if (v.size() > 0) w.F32s(v.pirfs()->v, static_cast<std::size_t>(v.size()) * kDescriptorLength);
+  w.EndSection();
+
+  w.BeginSection(kSections[kVsid].tag, kSections[kVsid].version, 0);
+  w.U32(static_cast<std::uint32_t>(v.size()));
+  for (int i = 0; i < v.size(); ++i) w.U32(v.store_ids()[i]);
   w.EndSection();
 
   const FrameWindow& window = nav.window_;
@@ -712,6 +825,12 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
     w.F32s(f.match_cos, n);
     if (k == window.size() - 1) w.Put(f.chain_len, n);
   }
+  w.EndSection();
+
+  w.BeginSection(kSections[kFgst].tag, kSections[kFgst].version, kSectionOptional);
+  w.U64(nav.forgetting_.events());
+  w.U64(nav.forgetting_.forgotten_locations());
+  w.U64(nav.forgetting_.removed_pirfs());
   w.EndSection();
 
   const std::uint64_t total = w.offset();
@@ -791,6 +910,11 @@ Status MapFile::LoadFrom(const ByteSource& source, PirfNav* nav) {
   nav->frames_processed_ = loader.frames_processed;
   nav->last_window_ = loader.last_window;
   // Derived caches start over; they rebuild to the same state.
+  if (loader.have_counters) {
+    nav->forgetting_.RestoreCounters(loader.counters[0], loader.counters[1], loader.counters[2]);
+  } else {
+    nav->forgetting_.ResetCounters();
+  }
   nav->detector_.InvalidateVirtualCache();
   nav->compact_matcher_.Reset();
   stats_.bytes = source.size();
