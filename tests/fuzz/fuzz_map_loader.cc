@@ -41,16 +41,20 @@ namespace {
 
 using namespace pirfnav;
 
-// Small capacities: Init once, seeds of a few tens of KiB.
+// Small capacities (Init once, seeds of tens of KiB) and a store small
+// enough that the seeds' runs and the frames after a load forget (float:
+// both policies and model update; indexed: lowest-scored PIRFs).
 Config FuzzConfig(bool indexed) {
   Config c;
   c.max_keypoints = 24;
   c.max_locations = 64;
-  c.max_stored_pirfs = 3000;
+  c.max_stored_pirfs = indexed ? 400 : 300;
   c.virtual_capacity = 30;
   c.virtual_rebuild_period = 7;
   c.exclusion_window = 3;
   c.pirf_index = indexed;
+  c.forget_policy = indexed ? 1 : 3;
+  c.model_update = !indexed;
   return c;
 }
 

@@ -118,6 +118,12 @@ Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
                          begin, max_pirfs_, n_pirf);
   }
   StorePirfs(begin, pirfs, n_pirf);
+  AppendRecord(source_frame, n_pirf);
+  return Status::Ok();
+}
+
+void LocationMap::AppendRecord(int source_frame, int n_pirf) {
+  const std::uint32_t begin = group_begin_[size_];
   Location loc;
   loc.source_frame = source_frame;
   loc.first_pirf = begin;
@@ -127,21 +133,10 @@ Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
   ordinal_[size_] = next_ordinal_++;
   group_begin_[size_ + 1] = begin + static_cast<std::uint32_t>(n_pirf);
   ++size_;
-  return Status::Ok();
 }
 
 void LocationMap::RestoreLocation(int source_frame, int n_pirf) {
-  const std::uint32_t begin = group_begin_[size_];
-  Location loc;
-  loc.source_frame = source_frame;
-  loc.first_pirf = begin;
-  loc.n_pirf = static_cast<std::uint16_t>(n_pirf);
-  loc.last_seen = source_frame;
-  locations_[size_] = loc;
-  ordinal_[size_] = static_cast<std::uint32_t>(size_);
-  group_begin_[size_ + 1] = begin + static_cast<std::uint32_t>(n_pirf);
-  ++size_;
-  next_ordinal_ = static_cast<std::uint32_t>(size_);
+  AppendRecord(source_frame, n_pirf);
 }
 
 void LocationMap::RebuildIndex() {

@@ -128,6 +128,8 @@ class LocationMap {
 
  private:
   void StorePirfs(std::uint32_t at, const Descriptor* pirfs, int n);
+  // The record of a new last location whose PIRFs are in the store.
+  void AppendRecord(int source_frame, int n_pirf);
   void MovePirfs(std::uint32_t to, std::uint32_t from, std::uint32_t n);
 
   Location* locations_ = nullptr;
