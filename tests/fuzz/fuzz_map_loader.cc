@@ -71,6 +71,24 @@ void RouteFrame(int f, Descriptor* out) {
   }
 }
 
+struct Harness {
+  PirfNav nav[2];
+  MapFile file;
+  Descriptor frame[24];
+  Harness() {
+    for (int k = 0; k < 2; ++k) {
+      if (!nav[k].Init(FuzzConfig(k == 1)).ok()) std::abort();
+    }
+    RouteFrame(3, frame);
+  }
+};
+
+}  // namespace
+
+#ifndef PIRFNAV_MAP_SEEDS
+
+namespace {
+
 void FixCrcs(std::vector<std::uint8_t>* bytes) {
   using namespace persist;
   std::uint8_t* f = bytes->data();
@@ -90,21 +108,7 @@ void FixCrcs(std::vector<std::uint8_t>* bytes) {
   StoreLe32(f + 36, Crc32(0, f, 36));
 }
 
-struct Harness {
-  PirfNav nav[2];
-  MapFile file;
-  Descriptor frame[24];
-  Harness() {
-    for (int k = 0; k < 2; ++k) {
-      if (!nav[k].Init(FuzzConfig(k == 1)).ok()) std::abort();
-    }
-    RouteFrame(3, frame);
-  }
-};
-
 }  // namespace
-
-#ifndef PIRFNAV_MAP_SEEDS
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static Harness* h = new Harness;  // once; never freed
@@ -165,7 +169,7 @@ int main(int argc, char** argv) {
       for (int c; in && (c = std::fgetc(in)) != EOF;) bytes.push_back(static_cast<std::uint8_t>(c));
       if (in) std::fclose(in);
       std::remove(map.c_str());
-      for (std::uint8_t fix : {0, 1}) {
+      for (int fix = 0; fix < 2; ++fix) {
         char name[64];
         std::snprintf(name, sizeof name, "/seed-%s-%d-%s", k ? "index" : "float", frames,
                       fix ? "fixcrc" : "raw");

@@ -289,17 +289,27 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
     fx.Refused(bad, MapError::kMalformed);
   }
   {
-    // A NaN in the stored PIRFs is refused, not searched.
-    Config floats = fx.config;
-    PirfNav nav;
-    REQUIRE(nav.Init(floats).ok());
-    std::vector<FrameResult> results;
-    REQUIRE(Run(&nav, RouteSequence(), 0, 30, &results).ok());
-    std::vector<std::uint8_t> bad = StateBytes(nav, fx.dir);
-    const SectionAt pirf = Sections(bad)[4];
-    StoreLe32(bad.data() + pirf.payload + 8 + 4 * 77, 0x7fc00000u);
-    FixSectionCrcs(&bad, pirf);
-    fx.Refused(bad, MapError::kMalformed);
+    // A NaN or a component outside [-1, 1] (the fuzzer's 9.23e30 overflowed
+    // Quantise's int conversion) in the stored PIRFs, in M_0 or in the
+    // window is refused, not searched.
+    // NaN, ~9.2e30, 1.5:
+    for (const std::uint32_t bits : {0x7fc00000u, 0x72e90000u, 0x3fc00000u}) {
+      CAPTURE(bits);
+      for (std::size_t section : {4u, 6u, 8u}) {  // PIRF, VLOC, WIND
+        CAPTURE(section);
+        std::vector<std::uint8_t> bad = fx.map;
+        const SectionAt at = Sections(bad)[section];
+        // Past the section's counts (VLOC: and its frames), in its first
+        // descriptor.
+        const std::size_t offset =
+            section == 4   ? 8
+            : section == 6 ? 28 + 4 * LoadLe32(bad.data() + at.payload)
+                           : 16;
+        StoreLe32(bad.data() + at.payload + offset + 4 * 77, bits);
+        FixSectionCrcs(&bad, at);
+        fx.Refused(bad, MapError::kMalformed);
+      }
+    }
   }
 }
 
