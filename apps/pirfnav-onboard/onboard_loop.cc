@@ -145,6 +145,7 @@ void OnboardLoop::OnFrame(const Frame& frame) {
     Write(j);
   } else {
     ++totals_.new_places;
+    totals_.store_full += r.store == StoreOutcome::kStoreFull;
     JsonLine j("new_place");
     j.Num("t", now, 3).Int("frame", frame.index);
     j.Int("location", r.store == StoreOutcome::kAdded ? r.n_locations - 1 : -1);
@@ -238,6 +239,8 @@ void OnboardLoop::Summary(double now, int exit_code) {
   j.Num("cpu_ms_p50", cpu_latency_.Percentile(50), 2).Num("cpu_ms_p99", cpu_latency_.Percentile(99), 2);
   j.Int("locations", fill.locations).Int("locations_capacity", fill.locations_capacity);
   j.UInt("pirfs", fill.pirfs).UInt("pirfs_capacity", fill.pirfs_capacity);
+  j.Int("store_full", totals_.store_full).UInt("forget_events", fill.forget_events);
+  j.UInt("forgotten_locations", fill.forgotten_locations).UInt("removed_pirfs", fill.removed_pirfs);
   j.Int("rss_kb", ResidentKb());
   Write(j);
 }

@@ -55,6 +55,11 @@ struct StoreFill {
   int locations_capacity = 0;
   std::uint64_t pirfs = 0;
   std::uint64_t pirfs_capacity = 0;
+  // Forgetting (Config::forget_policy): events, locations forgotten and
+  // PIRFs removed since start.
+  std::uint64_t forget_events = 0;
+  std::uint64_t forgotten_locations = 0;
+  std::uint64_t removed_pirfs = 0;
 };
 
 // What the loop runs frames through: the Pipeline in the app, a script in
@@ -74,7 +79,9 @@ class PipelineProcessor final : public FrameProcessor {
   }
   StoreFill fill() const override {
     const LocationMap& map = pipeline_->core().map();
-    return {map.size(), map.capacity(), map.stored_pirfs(), map.pirf_capacity()};
+    const Forgetting& f = pipeline_->core().forgetting();
+    return {map.size(), map.capacity(), map.stored_pirfs(), map.pirf_capacity(),
+            f.events(), f.forgotten_locations(), f.removed_pirfs()};
   }
 
  private:
@@ -125,6 +132,7 @@ struct LoopTotals {
   long long new_places = 0;
   long long loop_closures = 0;
   long long bad_frames = 0;  // bad images, feature errors, bad source frames
+  long long store_full = 0;  // new places not stored (forget_policy 0)
   long long camera_lost = 0;
   long long camera_back = 0;
 };

@@ -45,4 +45,15 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME onboard.rss_flat
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rss_flat.sh $<TARGET_FILE:pirfnav-onboard> 2000)
   set_tests_properties(onboard.rss_flat PROPERTIES TIMEOUT 300 ENVIRONMENT "STEP=500")
+
+  # The soak of issue 4, short: a store for 60 places (a generated lap has
+  # ~120) with forget_policy 3 and the index; every new place must be
+  # stored (forgetting makes room) and RSS stay within 1 % of its value at
+  # frame 1,000. The 100,000-frame run is the same script (README,
+  # "Long-term operation: forgetting").
+  add_test(NAME onboard.soak_forgetting
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rss_flat.sh $<TARGET_FILE:pirfnav-onboard> 3000 160 120
+            --forget_policy 3 --pirf_index true --max_locations 60 --max_stored_pirfs 3000)
+  set_tests_properties(onboard.soak_forgetting PROPERTIES TIMEOUT 600
+    ENVIRONMENT "STEP=500;PCT_LIMIT=1;REQUIRE_ROOM=1")
 endif()

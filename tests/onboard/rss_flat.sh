@@ -3,7 +3,13 @@
 # /proc/PID/status after 1,000 frames and after FRAMES frames (and every
 # STEP frames between, to show the curve), while the app runs.
 #
-#   rss_flat.sh APP [FRAMES [WIDTH HEIGHT]]
+#   rss_flat.sh APP [FRAMES [WIDTH HEIGHT [--PARAM VALUE ...]]]
+#
+# Arguments after the size go to the app (e.g. a small store with
+# --forget_policy 2: the soak of issue 4, see README "Long-term operation").
+# PCT_LIMIT (e.g. 1) also fails the run if RSS grows by more than that
+# percentage of the RSS at 1,000 frames; REQUIRE_ROOM=1 fails it if any
+# new place was not stored (store_full in the summary).
 #
 # Defaults: 20,000 frames at 160x120 (generated:LAPS with enough laps);
 # CTest (onboard.rss_flat) runs 2,000. Prints one "rss" line per sample and
@@ -16,7 +22,11 @@ app=${1:?usage: rss_flat.sh APP [FRAMES [WIDTH HEIGHT]]}
 frames=${2:-20000}
 width=${3:-160}
 height=${4:-120}
+shift $(( $# < 4 ? $# : 4 ))
+extra=("$@")
 limit_kb=${LIMIT_KB:-4096}
+pct_limit=${PCT_LIMIT:-}
+require_room=${REQUIRE_ROOM:-0}
 step=${STEP:-1000}
 laps=$(( (frames + 119) / 120 + 10 ))  # more than enough: stopped by signal
 
@@ -27,14 +37,15 @@ mkfifo "$tmp/out"
 # read (the reader trails the app by a pipe's worth of lines); it is
 # stopped with SIGTERM after that sample, as a user would stop it.
 "$app" --source "generated:$laps" --width "$width" --height "$height" \
-       --health-seconds 0 >"$tmp/out" 2>"$tmp/err" &
+       --health-seconds 0 "${extra[@]}" >"$tmp/out" 2>"$tmp/err" &
 pid=$!
 exec 3<"$tmp/out"
 
 rss_kb() { awk '/^VmRSS:/ { print $2 }' "/proc/$pid/status" 2>/dev/null; }
 
-echo "command: $app --source generated:$laps --width $width --height $height --health-seconds 0  (SIGTERM after $frames frames)"
+echo "command: $app --source generated:$laps --width $width --height $height --health-seconds 0 ${extra[*]}  (SIGTERM after $frames frames)"
 n=0
+summary=""
 rss_1000=""
 rss_end=""
 start=$SECONDS
@@ -53,7 +64,7 @@ while IFS= read -r line <&3; do
         fi
       fi
       ;;
-    *'"event":"summary"'*) echo "summary: $line" ;;
+    *'"event":"summary"'*) echo "summary: $line"; summary=$line ;;
   esac
 done
 wait "$pid"; code=$?
@@ -64,4 +75,15 @@ fi
 growth=$((rss_end - rss_1000))
 echo "result: VmRSS ${rss_1000} kB at 1000 frames, ${rss_end} kB at $frames frames, growth ${growth} kB (limit ${limit_kb} kB)"
 [ "$growth" -le "$limit_kb" ] || { echo "FAIL: resident memory grew"; exit 1; }
+if [ -n "$pct_limit" ]; then
+  pct=$(awk -v g="$growth" -v r="$rss_1000" 'BEGIN { printf "%.3f", 100 * g / r }')
+  echo "growth ${pct} % of the RSS at 1000 frames (limit ${pct_limit} %)"
+  awk -v p="$pct" -v l="$pct_limit" 'BEGIN { exit !(p <= l) }' || { echo "FAIL: RSS grew by more than ${pct_limit} %"; exit 1; }
+fi
+if [ "$require_room" = 1 ]; then
+  case "${summary:-}" in
+    *'"store_full":0,'*) ;;
+    *) echo "FAIL: new places were not stored (or no summary)"; exit 1 ;;
+  esac
+fi
 echo PASS
