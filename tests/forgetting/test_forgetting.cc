@@ -208,19 +208,17 @@ After Forget(const Config& c, const std::vector<int>& sizes, int n_new,
 
 TEST_CASE("policy pirfs: a full PIRF store drops the lowest-scored PIRFs, each place keeps its best") {
   // 4 locations x 5 PIRFs = 20 of 20; a new one of 5. Target: max(5, 0.1 x
-  // 20 = 2) = 5. Scores: id 0: -3, id 6: -1, id 12: +2 (best of loc 2),
-  // others 0. Candidates by (score, id): 0, 6, then the zeros 1, 2, 3, 4,
-  // ... but each location's best stays (loc 0: id 1, the first of its
-  // zeros, since id 0 is -3; loc 1: id 5; loc 2: id 12; loc 3: id 15).
-  // Lowest five: 0 (-3), 6 (-1), 2, 3, 4 (0, lowest ids, 1 kept).
+  // 20 = 2) = 5. Scores: id 0: -3, id 6: -1, id 12: +2, others 0. Each
+  // place keeps its most useful PIRF (score, earlier in the model): ids 1,
+  // 5, 12, 15. Candidates by (score, later first, id): 0 (-3), 6 (-1), then
+  // the zeros of rank 4 (ids 4, 9, 14, 19) by id: 4, 9, 14.
   const Config c = SmallConfig(1, 8, 20);
   const std::vector<std::pair<std::uint32_t, int>> scores = {{0, -3}, {6, -1}, {12, 2}};
   const After a = Forget(c, {5, 5, 5, 5}, 5, scores);
   CHECK(a.out.pirfs == 5u);
   CHECK(a.out.locations == 0);
   CHECK(a.frames == std::vector<int>{0, 10, 20, 30});
-  // Location 0 keeps axis 1; location 1 (axes 8-12) loses axis 9 (id 6).
-  CHECK(a.axes == std::vector<int>{1, 8, 10, 11, 12, 16, 17, 18, 19, 20, 24, 25, 26, 27, 28});
+  CHECK(a.axes == std::vector<int>{1, 2, 3, 8, 10, 11, 16, 17, 18, 19, 24, 25, 26, 27, 28});
   CHECK(a == Forget(c, {5, 5, 5, 5}, 5, scores));  // deterministic
   // The same with the compact store and the index.
   MapStoreOptions o;
@@ -254,19 +252,32 @@ TEST_CASE("policy locations: the least useful locations go (last_seen + hits x f
   CHECK(Forget(c8, {5, 5, 5, 5}, 13, {}).frames == std::vector<int>{10});
 }
 
-TEST_CASE("policy both: negative-scored PIRFs first, then locations for the rest") {
-  // Target max(5, 2) = 5; negative: id 0 (-3), id 6 (-1), id 16 (-2) -> 3
-  // dropped; 2 more from forgetting: location 0 (key 0) frees its 4 left.
-  const Config c = SmallConfig(3, 8, 20);
+TEST_CASE("policy both: PIRFs down to n_pirf_min per place, then locations for the rest") {
+  // n_pirf_min 4: each place of 5 offers its least useful PIRF, by
+  // (score, later first, id): loc 0 (scores -3 0 0 0 0): id 0; loc 1 (0 -1
+  // 0 0 0): id 6; loc 2 (0 0 +2 0 0): id 14; loc 3 (0 -2 0 0 0): id 16.
+  // Target max(5, 2) = 5: those 4, then location 0 (key 0) for the rest
+  // frees its other 4. Removed 8.
+  Config c = SmallConfig(3, 8, 20);
+  c.n_pirf_min = 4;
   const std::vector<std::pair<std::uint32_t, int>> scores = {{0, -3}, {6, -1}, {16, -2}, {12, 2}};
   const After a = Forget(c, {5, 5, 5, 5}, 5, scores);
   CHECK(a.out.locations == 1);
-  CHECK(a.out.pirfs == 7u);  // ids 0, 6, 16 and location 0's 1-4
+  CHECK(a.out.pirfs == 8u);
   CHECK(a.frames == std::vector<int>{10, 20, 30});
-  CHECK(a.axes == std::vector<int>{8, 10, 11, 12, 16, 17, 18, 19, 20, 24, 26, 27, 28});
+  CHECK(a.axes == std::vector<int>{8, 10, 11, 12, 16, 17, 18, 19, 24, 26, 27, 28});
   CHECK(a == Forget(c, {5, 5, 5, 5}, 5, scores));
-  // Without negative scores it is policy locations.
-  CHECK(Forget(c, {5, 5, 5, 5}, 5, {}).frames == std::vector<int>{10, 20, 30});
+  // Unscored: each place's last PIRF (ids 4, 9, 14, 19), then location 0.
+  const After u = Forget(c, {5, 5, 5, 5}, 5, {});
+  CHECK(u.frames == std::vector<int>{10, 20, 30});
+  CHECK(u.axes == std::vector<int>{8, 9, 10, 11, 16, 17, 18, 19, 24, 25, 26, 27});
+}
+
+TEST_CASE("policy pirfs thins an unscored store evenly (later PIRFs of each place first)") {
+  // 4 x 5, target 5: ranks 4 of every place (ids 4, 9, 14, 19), then rank 3
+  // of the oldest (id 3).
+  const After a = Forget(SmallConfig(1, 8, 20), {5, 5, 5, 5}, 5, {});
+  CHECK(a.axes == std::vector<int>{0, 1, 2, 8, 9, 10, 11, 16, 17, 18, 19, 24, 25, 26, 27});
 }
 
 TEST_CASE("policy pirfs falls back to forgetting when every place is down to one PIRF") {

@@ -27,6 +27,7 @@ bool Forgetting::Init(Arena* arena, const Config& config) {
   policy_ = static_cast<ForgetPolicy>(config.forget_policy);
   fraction_ = config.forget_fraction;
   hit_frames_ = config.forget_hit_frames;
+  keep_floor_ = config.n_pirf_min;
   ResetCounters();
   drop_pirf_ = nullptr;
   drop_location_ = nullptr;
@@ -43,26 +44,34 @@ bool Forgetting::Init(Arena* arena, const Config& config) {
 }
 
 std::uint32_t Forgetting::MarkPirfs(const LocationMap& map,
-                                    std::uint32_t target, bool negative_only) {
+                                    std::uint32_t target, int keep) {
   const std::int16_t* score = map.scores();
+  // drop_pirf_ holds each PIRF's rank in its model during the selection
+  // (< kMaxPirfsPerImageCap, fits a byte), the marks after it.
+  std::uint8_t* rank = drop_pirf_;
+  // Less useful first: (score, later in its model first, id), a total
+  // order, so every choice below is unique.
+  auto lower = [score, rank](std::uint32_t a, std::uint32_t b) {
+    if (score[a] != score[b]) return score[a] < score[b];
+    if (rank[a] != rank[b]) return rank[a] > rank[b];
+    return a < b;
+  };
   std::uint32_t m = 0;
   for (int i = 0; i < map.size(); ++i) {
     const Location& loc = map.location(i);
-    const std::uint32_t end = loc.first_pirf + loc.n_pirf;
-    std::uint32_t best = loc.first_pirf;  // kept: a place keeps its best PIRF
-    for (std::uint32_t id = loc.first_pirf + 1; id < end; ++id) {
-      if (score[id] > score[best]) best = id;
+    const std::uint32_t n = loc.n_pirf;
+    const std::uint32_t k = std::min<std::uint32_t>(n, static_cast<std::uint32_t>(keep));
+    for (std::uint32_t r = 0; r < n; ++r) {
+      rank[loc.first_pirf + r] = static_cast<std::uint8_t>(r);
+      ids_[m + r] = loc.first_pirf + r;
     }
-    for (std::uint32_t id = loc.first_pirf; id < end; ++id) {
-      if (id != best && (!negative_only || score[id] < 0)) ids_[m++] = id;
-    }
+    // The place's n - k least useful PIRFs become candidates.
+    if (k > 0 && k < n) std::nth_element(ids_ + m, ids_ + m + (n - k), ids_ + m + n, lower);
+    m += n - k;
   }
   const std::uint32_t d = std::min(target, m);
-  // The d lowest by (score, id): a total order, so the choice is unique.
-  auto lower = [score](std::uint32_t a, std::uint32_t b) {
-    return score[a] != score[b] ? score[a] < score[b] : a < b;
-  };
   if (d < m) std::nth_element(ids_, ids_ + d, ids_ + m, lower);
+  std::memset(drop_pirf_, 0, map.stored_pirfs());
   for (std::uint32_t k = 0; k < d; ++k) drop_pirf_[ids_[k]] = 1;
   return d;
 }
@@ -118,7 +127,8 @@ ForgetOutcome Forgetting::MakeRoom(int n_pirf, LocationMap* map,
 
   std::uint32_t dropped = 0;
   if (pirfs_full && (policy_ == ForgetPolicy::kPirfs || policy_ == ForgetPolicy::kBoth)) {
-    dropped = MarkPirfs(*map, pirf_target, policy_ == ForgetPolicy::kBoth);
+    dropped = MarkPirfs(*map, pirf_target,
+                        policy_ == ForgetPolicy::kBoth ? keep_floor_ : 1);
   }
   // What forgetting locations must still free, in PIRFs.
   std::uint32_t rest = 0;

@@ -24,15 +24,20 @@
 //
 // Policies (Config::forget_policy) when Add() would not fit:
 //  0 none       today's behaviour: the frame is reported kStoreFull;
-//  1 pirfs      PIRF store full: drop the lowest-scored PIRFs (score, then
-//               store id: oldest first) but never a location's best one, so
-//               no place is lost; if that cannot free enough, locations are
-//               forgotten for the rest;
+//  1 pirfs      PIRF store full: drop the lowest-scored PIRFs but never a
+//               location's best one, so no place is lost; ties go to the
+//               PIRFs later in their model (M_t lists PIRFs in keypoint
+//               order, strongest SIFT response first), then the oldest: an
+//               unscored store is thinned evenly over all places rather
+//               than emptying the oldest ones. If that cannot free enough,
+//               locations are forgotten for the rest;
 //  2 locations  forget the least useful locations (below);
-//  3 both       PIRF store full: drop the negative-scored PIRFs (those that
-//               matched in wrong places more than in right ones: the
-//               thesis's "Tokyo Tower" PIRFs), lowest first, then forget
-//               locations for what that left short.
+//  3 both       PIRF store full: drop PIRFs as policy 1 but keep at least
+//               n_pirf_min per place (the smallest model a frame may make;
+//               a place thinned below it can hardly reach tau1), then
+//               forget locations for what that left short: the thesis's
+//               two remedies in its order, reduction first, forgetting
+//               when reduction has done what it can.
 // A full location store can only be relieved by forgetting locations, so
 // all three policies forget locations then.
 //
@@ -64,6 +69,9 @@
 
 namespace pirfnav {
 
+// Less useful PIRF: lower score; ties to the one later in its model, then
+// the older. Negative scores (matched in wrong places more than in right
+// ones: the thesis's "Tokyo Tower" PIRFs) go first.
 enum class ForgetPolicy : int { kNone = 0, kPirfs = 1, kLocations = 2, kBoth = 3 };
 
 // Thesis 3.3.4.1 for one accepted loop closure to location `winner`: +1 to
@@ -95,10 +103,9 @@ class Forgetting {
   void ResetCounters() { events_ = forgotten_locations_ = removed_pirfs_ = 0; }
 
  private:
-  // Marks up to `target` PIRFs to drop (lowest score first, each location
-  // keeping its best; only negative scores when negative_only).
-  std::uint32_t MarkPirfs(const LocationMap& map, std::uint32_t target,
-                          bool negative_only);
+  // Marks up to `target` PIRFs to drop (least useful first), each location
+  // keeping its `keep` most useful ones.
+  std::uint32_t MarkPirfs(const LocationMap& map, std::uint32_t target, int keep);
   // Marks least useful locations until at least min_locations are marked
   // and at least min_pirfs PIRFs not already marked are freed.
   int MarkLocations(const LocationMap& map, int min_locations,
@@ -107,6 +114,7 @@ class Forgetting {
   ForgetPolicy policy_ = ForgetPolicy::kNone;
   double fraction_ = 0.0;
   std::int64_t hit_frames_ = 0;
+  int keep_floor_ = 1;  // policy both: PIRFs a place keeps (n_pirf_min)
   std::uint8_t* drop_pirf_ = nullptr;      // pirf capacity
   std::uint8_t* drop_location_ = nullptr;  // location capacity
   std::uint32_t* ids_ = nullptr;           // pirf capacity: sort buffer, then new ids
