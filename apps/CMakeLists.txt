@@ -38,3 +38,7 @@ target_compile_options(pirfnav_place_labels PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNA
 add_executable(pirfnav-places pirfnav-places/main.cc)
 target_link_libraries(pirfnav-places PRIVATE pirfnav pirfnav_place_labels pirfnav_port_file)
 target_compile_options(pirfnav-places PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+# Map files: size and save/load time at a given map size (lib/pirfnav/persist).
+add_executable(pirfnav-map-bench pirfnav-map-bench/main.cc)
+target_link_libraries(pirfnav-map-bench PRIVATE pirfnav_core)
+target_compile_options(pirfnav-map-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})

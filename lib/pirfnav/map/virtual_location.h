@@ -18,6 +18,15 @@
 //    of locations inside the exclusion window (Config::virtual_skip_recent):
 //    those share tracked features with M_t and would make M_0 a "seen a
 //    moment ago" detector that wins true revisits.
+//  - Every sample also remembers which stored PIRF it copies (its store
+//    id), so forgetting can keep M_0 consistent with the map (Remap): a
+//    sample of a dropped PIRF is replaced by a uniformly chosen remaining
+//    PIRF of the same location (the PRNG's next draw); the samples of a
+//    forgotten location are removed (M_0 shrinks, the order of the rest is
+//    kept, and new locations append again). Replacing them instead would
+//    refill M_0 from the few places a small store keeps until it copies
+//    them whole and wins every revisit. M_0 never holds a PIRF the map no
+//    longer has.
 // The PRNG is seeded from the config, so runs are reproducible.
 #pragma once
 
@@ -35,7 +44,23 @@ class VirtualLocation {
   bool Init(Arena* arena, int capacity, int samples_per_model,
             std::uint64_t seed);
 
-  void AddModelSamples(int source_frame, const Descriptor* pirfs, int n_pirf);
+  // The model's PIRFs are stored at ids first_id.. of the map ...
+  void AddModelSamples(int source_frame, std::uint32_t first_id,
+                       const Descriptor* pirfs, int n_pirf);
+  // ... or not in a map this M_0 follows (tools and tests).
+  void AddModelSamples(int source_frame, const Descriptor* pirfs, int n_pirf) {
+    AddModelSamples(source_frame, kNoStoreId, pirfs, n_pirf);
+  }
+  // After map->Compact(): follows new_id (old_ids entries), replacing the
+  // samples whose PIRF is gone and removing those whose location is gone
+  // (see above). Returns the samples replaced or removed.
+  int Remap(const LocationMap& map, const std::uint32_t* new_id,
+            std::uint32_t old_ids);
+  // After map.MergeInto(): store ids >= from move up by delta.
+  void ShiftStoreIds(std::uint32_t from, std::uint32_t delta);
+  // Store id each sample copies (kNoStoreId: unknown).
+  const std::uint32_t* store_ids() const { return store_id_; }
+  static constexpr std::uint32_t kNoStoreId = 0xffffffffu;
   // 0 disables the cap (always samples_per_model).
   void set_sample_fraction(double fraction) { sample_fraction_ = fraction; }
   // Samples a model of n_pirf PIRFs contributes.
@@ -56,12 +81,30 @@ class VirtualLocation {
   std::uint64_t rebuilds() const { return rebuilds_; }
   const Rng& rng() const { return rng_; }
 
+  // Persistence hooks (lib/pirfnav/persist): the loader writes size
+  // validated samples into the storage, then restores the counters and the
+  // PRNG state.
+  Descriptor* mutable_pirfs() { return pirfs_; }
+  int* mutable_source_frames() { return source_frame_; }
+  std::uint32_t* mutable_store_ids() { return store_id_; }
+  void Restore(int size, std::uint64_t replacements, std::uint64_t rebuilds,
+               std::uint64_t rng_state) {
+    size_ = size;
+    replacements_ = replacements;
+    rebuilds_ = rebuilds;
+    rng_.set_state(rng_state);
+  }
+
  private:
   // Draws k distinct indices of [0, n) into picks_ (k <= n <= 150 here).
   int SampleWithoutReplacement(int n, int k);
-  void Put(int slot, int source_frame, const Descriptor& pirf);
+  void Put(int slot, int source_frame, std::uint32_t store_id,
+           const Descriptor& pirf);
+  // Replaces slot with a uniformly chosen PIRF of map location `loc`.
+  void Resample(int slot, const LocationMap& map, int loc);
 
   Descriptor* pirfs_ = nullptr;
+  std::uint32_t* store_id_ = nullptr;
   int* source_frame_ = nullptr;
   std::uint8_t* enabled_ = nullptr;
   int picks_[256] = {};
