@@ -65,7 +65,8 @@ class PirfNav {
   // place (M_0 samples included): for loading a map built elsewhere or for
   // benchmarking at a given map size. source_frame must exceed every frame
   // seen so far, later ProcessFrame() indices must exceed it, and n_pirf is
-  // in [1, max_pirfs_per_image]. ResourceExhausted when the map is full.
+  // in [1, max_pirfs_per_image]. ResourceExhausted when the map is full
+  // (with a forget_policy, forgetting makes room first, as for a frame).
   Status AddLocation(int source_frame, const Descriptor* pirfs, int n_pirf);
 
   // Forgets everything learnt (map, M_0, window, PRNG reset to the seed);
