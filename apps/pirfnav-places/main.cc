@@ -50,6 +50,7 @@ void PrintHelp() {
       "  --quiet-images      no per-image and per-step lines\n"
       "  --timing-repeats K  time each single-image recognition K times after\n"
       "                      an untimed one; the median is over all (default 5)\n"
+      "  --profile NAME      starting parameters: thesis (default) or realtime\n"
       "  --config FILE       'name = value' lines for any parameter\n"
       "  --scale S           resize frames by S in (0,1] (default 1)\n"
       "  --threads N         OpenCV threads (default 1)\n"
@@ -107,13 +108,12 @@ bool ParseRates(const char* s, std::vector<double>* out) {
 }
 
 int ParseArgs(int argc, char** argv, Options* o, Config* config) {
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (!std::strcmp(argv[i], "--config")) {
-      Status s = LoadConfigFile(config, argv[i + 1]);
-      if (!s.ok()) {
-        std::fprintf(stderr, "pirfnav-places: %s\n", s.message());
-        return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
-      }
+  // Same precedence as the other apps: --profile, --config, then --PARAM.
+  {
+    Status s = ReadConfigArgs(config, argc, argv, "thesis");
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-places: %s\n", s.message());
+      return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
     }
   }
   for (int i = 1; i < argc; ++i) {
@@ -141,7 +141,7 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--test")) o->test = v;
     else if (!std::strcmp(a, "--make-labels")) o->make_labels = v;
     else if (!std::strcmp(a, "--out-dir")) o->out_dir = v;
-    else if (!std::strcmp(a, "--config")) continue;
+    else if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) continue;  // already read
     else if (!std::strcmp(a, "--train-frames")) ok = ParseInt(v, &o->train_frames);
     else if (!std::strcmp(a, "--frames-per-place")) ok = ParseInt(v, &o->frames_per_place);
     else if (!std::strcmp(a, "--step")) ok = ParseInt(v, &o->step) && o->step >= 2;
