@@ -357,7 +357,7 @@ TEST_CASE("steps 2-4 over ordinals: a forgotten location is a hole, not a closer
   CHECK(n2.mean == doctest::Approx(6.0));  // index 2 is 7 ordinals away
 }
 
-TEST_CASE("MergeInto grows a model in the middle of the store; the index and M_0 follow") {
+TEST_CASE("MergeInto grows a model in the middle of the store, the index and M_0 follow") {
   Config c = SmallConfig(0, 8, 40);
   MapStoreOptions o;
   o.compact = o.index = true;
@@ -478,7 +478,7 @@ TEST_CASE("pipeline with a small store: every policy keeps storing, M_0 and inde
   CHECK(none.events == 0);
 }
 
-TEST_CASE("model_update off changes nothing; on, loop closures merge new PIRFs") {
+TEST_CASE("model_update: off changes nothing, on merges new PIRFs at loop closures") {
   Config c;
   c.max_keypoints = 256;
   c.max_locations = 500;

@@ -54,7 +54,7 @@ while IFS= read -r line <&3; do
     *'"event":"memory"'*) echo "memory line: $line"; echo "rss at start (after init): $(rss_kb) kB" ;;
     *'"event":"new_place"'*|*'"event":"loop_closure"'*|*'"event":"bad_frame"'*)
       n=$((n + 1))
-      if [ $((n % step)) -eq 0 ] || [ "$n" -eq "$frames" ]; then
+      if [ $((n % step)) -eq 0 ] || [ "$n" -eq 1000 ] || [ "$n" -eq "$frames" ]; then
         r=$(rss_kb)
         echo "rss frame=$n kB=$r elapsed_s=$((SECONDS - start))"
         [ "$n" -eq 1000 ] && rss_1000=$r
