@@ -20,8 +20,9 @@
 //   summary       reason (signal | max_frames | end_of_source | error),
 //                 exit_code, frames, processed, new_places, loop_closures,
 //                 bad_frames, dropped, camera_lost, seconds, fps, ms_p50,
-//                 ms_p99, ms_window, cpu_ms_p50/p99, store fill and rss_kb
-//                 as in health
+//                 ms_p99, ms_window, cpu_ms_p50/p99, store fill as in
+//                 health, store_full, forget_events, forgotten_locations,
+//                 removed_pirfs, rss_kb
 //
 // "frames" counts what the source delivered (processed + bad source
 // frames); --max-frames counts the same. ms/frame is decode + features +
