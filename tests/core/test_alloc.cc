@@ -181,13 +181,16 @@ TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
 // from frame 4 on, the window grows 3 -> 4 -> 5 (190 and 105 chains exceed
 // n_pirf_max = 100) and a frame's PIRFs are the 20 features [85p, 85p + 20)
 // of its position p. Lap 1 (frames 0..319) is new ground; lap 2 (frames
-// 320..999) revisits it. With the default config M_0 is rebuilt at frames
-// 300, 600, 900 (the first rebuild fills it to its 3000 capacity from 299
-// locations: 10 each + 10 extra) and the locations added after it (frames
-// 301..319) replace M_0 samples. Sequential matching of 360 x 360
-// descriptors runs full 160 x 256 search blocks.
+// 320..999) revisits it. The defaults, but M_0 holds 500 (not 3000): a
+// 20-PIRF model gives 2 samples (virtual_sample_fraction 0.1), so M_0 fills
+// by frame ~250 and new locations replace samples; it is rebuilt at frames
+// 300, 600, 900 (from 299 locations: 1 each + 201 extra, back to 500) and
+// the locations added after the first rebuild (frames 301..319) replace
+// samples again. Sequential matching of 360 x 360 descriptors runs full
+// 160 x 256 search blocks.
 TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
-  const Config config;  // the defaults
+  Config config;  // the defaults but for:
+  config.virtual_capacity = 500;
   REQUIRE(Validate(config).ok());
   constexpr int kPositions = 320, kPerFrame = 360, kShift = 85;
   constexpr int kPool = kPositions * kShift;  // 27200 world features

@@ -268,6 +268,21 @@ TEST_CASE("M_0 Rebuild: refills evenly from all models") {
     CHECK(r.v.v.size() == 10);
     CHECK(PerModel(r.v, 4) == (std::vector<int>{3, 3, 1, 3}));
   }
+  SUBCASE("with sample_fraction a model gives at most that share of its PIRFs") {
+    // Capacity 12 / 4 models = 3 each, but fraction 0.25 of 5 PIRFs caps a
+    // model at 1 (floor(1.25)), and of 8 PIRFs at 2: M_0 stays a sample of
+    // the map instead of a copy of it.
+    MapAndVirtual r(12, 3);
+    r.v.v.set_sample_fraction(0.25);
+    const int sizes[4] = {5, 8, 5, 20};
+    for (int m = 0; m < 4; ++m) {
+      const auto model = Model(m, sizes[m]);
+      REQUIRE(r.map.map.Add(10 * m, model.data(), sizes[m]).ok());
+    }
+    r.v.v.Rebuild(r.map.map);
+    CHECK(PerModel(r.v, 4) == (std::vector<int>{1, 2, 1, 3}));
+    CHECK(r.v.v.size() == 7);
+  }
   SUBCASE("rebuild empties the previous content and an empty map leaves M_0 empty") {
     MapAndVirtual r(12, 3);
     const auto junk = Model(9, 5);

@@ -137,6 +137,9 @@ void VirtualLocation::Rebuild(const LocationMap& map) {
       --extra_left;
     }
     const Location& loc = map.location(i);
+    if (sample_fraction_ > 0.0) {
+      quota = std::min(quota, std::max(1, static_cast<int>(sample_fraction_ * loc.n_pirf)));
+    }
     const int k = SampleWithoutReplacement(loc.n_pirf, quota);
     for (int s = 0; s < k && size_ < capacity_; ++s) {
       // Through the map's accessor: a compact map holds no floats.

@@ -13,7 +13,12 @@
 //  - Rebuild() empties M_0 and refills it evenly from all current models:
 //    capacity / n each, the remainder given to randomly chosen models; a
 //    model with fewer PIRFs than its share gives all it has (the shortfall
-//    is not redistributed, so M_0 may hold fewer than capacity).
+//    is not redistributed, so M_0 may hold fewer than capacity). A model
+//    gives no more than sample_fraction of its PIRFs (at least 1), as when
+//    it was added: in the thesis's regime (thousands of models) the share
+//    is ~1 and the cap never bites, but a small map (early on, or kept
+//    small by forgetting) would otherwise be copied into M_0 whole, and an
+//    M_0 that holds every place wins every revisit.
 //  - Every sample remembers its source frame, so step 1 can ignore samples
 //    of locations inside the exclusion window (Config::virtual_skip_recent):
 //    those share tracked features with M_t and would make M_0 a "seen a
