@@ -13,6 +13,8 @@ option(PIRFNAV_EIGEN_NO_MALLOC "Debug: build the core with EIGEN_RUNTIME_NO_MALL
 option(PIRFNAV_NATIVE "Tune for this CPU (-march=native); off for portable and cross builds" OFF)
 option(PIRFNAV_WITH_V4L2 "V4L2 camera backend" ON)
 option(PIRFNAV_WITH_LIBCAMERA "libcamera camera backend (off by itself when pkg-config finds no libcamera)" ON)
+option(PIRFNAV_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer on everything built (GCC or clang); any finding aborts" OFF)
+option(PIRFNAV_FUZZ "libFuzzer harnesses in tests/fuzz (clang only; implies PIRFNAV_SANITIZE)" OFF)
 set(PIRFNAV_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder holding rtabmap-samples/ (used by the end-to-end test; skipped when absent)")
 
@@ -22,6 +24,27 @@ set(PIRFNAV_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion)
 set(PIRFNAV_NO_EXCEPTIONS -fno-exceptions)
 if(PIRFNAV_NATIVE)
   add_compile_options(-march=native)
+endif()
+
+# Sanitizers apply to every target, libraries included, so a bad access in
+# the code under test is caught where it happens, not only in the tests.
+# -fno-sanitize-recover: undefined behaviour fails the run instead of
+# printing and carrying on. Uninstrumented system libraries (OpenCV,
+# libjpeg, libpng) are still checked at their interceptors (memcpy & co).
+if(PIRFNAV_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PIRFNAV_FUZZ needs clang (libFuzzer): "
+                        "-DCMAKE_CXX_COMPILER=clang++ in a fresh build folder")
+  endif()
+  set(PIRFNAV_SANITIZE ON)
+  # Coverage instrumentation for the mutator in the code under test; only
+  # the harness executables link libFuzzer itself (-fsanitize=fuzzer).
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(PIRFNAV_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -42,4 +65,7 @@ add_subdirectory(apps)
 if(PIRFNAV_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(PIRFNAV_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
