@@ -45,6 +45,9 @@ if(PIRFNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+  # The allocation-counting tests forward to ASan's allocator, not glibc's
+  # (tests/libc_alloc.h).
+  add_compile_definitions(PIRFNAV_SANITIZE)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

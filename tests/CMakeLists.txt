@@ -1,6 +1,17 @@
 find_package(doctest REQUIRED)
 include(${doctest_DIR}/doctest.cmake)
 
+# For test executables that replace malloc & co to count allocations: under
+# ASan their replacements run before the sanitizer has mapped its shadow
+# memory (the dynamic loader mallocs during ASan's own start-up), so their
+# own code is left uninstrumented; the libraries they test keep ASan, and
+# UBSan stays on everywhere. See tests/libc_alloc.h for where they forward.
+function(pirfnav_counting_allocator target)
+  if(PIRFNAV_SANITIZE)
+    target_compile_options(${target} PRIVATE -fno-sanitize=address)
+  endif()
+endfunction()
+
 # Each area has its own test folder and CMakeLists (owned separately).
 add_subdirectory(port_file)
 add_subdirectory(port_generated)

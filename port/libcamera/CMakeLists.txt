@@ -15,3 +15,9 @@ target_link_libraries(pirfnav_port_libcamera
   PRIVATE PkgConfig::LIBCAMERA)
 target_compile_options(pirfnav_port_libcamera PRIVATE
   ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS} -fno-rtti)
+if(PIRFNAV_SANITIZE)
+  # UBSan's vptr check needs the type info of every polymorphic class it
+  # meets, and -fno-rtti emits none for LibcameraSource: users of this
+  # backend (the onboard app, its tests) go without that one check.
+  target_compile_options(pirfnav_port_libcamera PUBLIC -fno-sanitize=vptr)
+endif()

@@ -23,4 +23,5 @@ doctest_discover_tests(test_core TEST_PREFIX "core.")
 add_executable(test_alloc test_alloc.cc)
 target_link_libraries(test_alloc PRIVATE pirfnav_core pirfnav_features doctest::doctest)
 target_compile_options(test_alloc PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(test_alloc)  # tests/CMakeLists.txt
 doctest_discover_tests(test_alloc TEST_PREFIX "alloc.")

@@ -40,6 +40,8 @@ inline void CountMalloc() { g_mallocs.fetch_add(1, std::memory_order_relaxed); }
 inline void CountNew() { g_news.fetch_add(1, std::memory_order_relaxed); }
 }  // namespace
 
+#include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE
+
 extern "C" {
 void* __libc_malloc(std::size_t);
 void __libc_free(void*);

@@ -8,8 +8,8 @@
 // with three bytes appended, which every decoder ignores after its end
 // marker):
 //   [0, size-3)  the file
-//   size-3       max_width  = 1 + 2*b  (1..511)
-//   size-2       max_height = 1 + 2*b
+//   size-3       max_width  = 1 + b  (1..256: small buffers keep ASan's
+//   size-2       max_height = 1 + b   allocator off mmap, ~3x the exec/s)
 //   size-1       bits 0-2 scale (kScales), bit 3 paired (the file is its
 //                own right image), bits 5-6 capacity shift for the direct
 //                decode (max_width*max_height >> shift)
@@ -50,8 +50,8 @@ constexpr double kScales[8] = {1.0, 0.5, 0.25, 0.75, 1.0 / 3.0, 0.1, 0.9, 0.01};
 
 inline HarnessOptions ParseOptions(const std::uint8_t* tail) {
   HarnessOptions o;
-  o.max_width = 1 + 2 * tail[0];
-  o.max_height = 1 + 2 * tail[1];
+  o.max_width = 1 + tail[0];
+  o.max_height = 1 + tail[1];
   o.scale = kScales[tail[2] & 7];
   o.paired = (tail[2] & 8) != 0;
   o.capacity_shift = (tail[2] >> 5) & 3;

@@ -39,7 +39,7 @@ Bytes Pattern(int width, int height, int channels, int bytes_per_sample = 1) {
   return out;
 }
 
-// Option bytes (image_file_harness.h): limits 511x511, or the image's own
+// Option bytes (image_file_harness.h): limits 256x256, or at the image's
 // size; scale index; paired bit; capacity shift.
 struct Tail {
   std::uint8_t max_w = 255, max_h = 255, flags = 0;
@@ -63,16 +63,18 @@ void Write(const std::string& dir, const std::string& stem, Bytes file,
 }
 
 // The same file under a few option sets: plain, scaled and paired, and
-// limits at the boundary of the size check (limit = 1 + 2b: the image's own
-// size for an odd side, one pixel short for an even one).
+// limits on both sides of the size check (the image's own size, and one
+// pixel short).
 void WriteVariants(const std::string& dir, const std::string& stem,
                    const Bytes& file, int width, int height) {
   Write(dir, stem + "_plain", file, Tail{});
   Write(dir, stem + "_half_paired", file, Tail{255, 255, 1 | 8});
   Write(dir, stem + "_third", file, Tail{255, 255, 4 | (2 << 5)});
-  Tail exact{static_cast<std::uint8_t>((width - 1) / 2),
-             static_cast<std::uint8_t>((height - 1) / 2), 3};
-  Write(dir, stem + "_exact_limits", file, exact);
+  const auto w = static_cast<std::uint8_t>(width - 1);  // limit = 1 + b
+  const auto h = static_cast<std::uint8_t>(height - 1);
+  Write(dir, stem + "_exact_limits", file, Tail{w, h, 3});
+  Write(dir, stem + "_width_over", file,
+        Tail{static_cast<std::uint8_t>(w - 1), h, 0});
 }
 
 Bytes Pnm(char kind, int width, int height, int maxval, bool comment) {

@@ -3,4 +3,5 @@
 add_executable(test_index test_index.cc)
 target_link_libraries(test_index PRIVATE pirfnav pirfnav_port_generated doctest::doctest)
 target_compile_options(test_index PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(test_index)  # tests/CMakeLists.txt
 doctest_discover_tests(test_index TEST_PREFIX "index.")

@@ -34,6 +34,8 @@ namespace {
 std::atomic<long> g_allocs{0};
 }
 
+#include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE
+
 extern "C" {
 void* __libc_malloc(std::size_t);
 void __libc_free(void*);

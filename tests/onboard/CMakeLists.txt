@@ -25,6 +25,7 @@ target_include_directories(test_onboard_heap PRIVATE ${CMAKE_SOURCE_DIR}/tests/p
 target_link_libraries(test_onboard_heap PRIVATE
   pirfnav_onboard pirfnav_port_generated doctest::doctest Threads::Threads)
 target_compile_options(test_onboard_heap PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(test_onboard_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_onboard_heap TEST_PREFIX "onboard.heap.")
 
 # The app runs real SIFT: ~50x slower under qemu-user, and a cross-built

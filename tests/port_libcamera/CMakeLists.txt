@@ -22,6 +22,7 @@ add_executable(test_port_libcamera_heap test_handoff_heap.cc)
 target_link_libraries(test_port_libcamera_heap PRIVATE
   pirfnav_port_handoff doctest::doctest Threads::Threads)
 target_compile_options(test_port_libcamera_heap PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(test_port_libcamera_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_port_libcamera_heap TEST_PREFIX "port_libcamera.heap.")
 
 add_executable(test_port_libcamera_camera test_libcamera_camera.cc)

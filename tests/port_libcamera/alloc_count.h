@@ -20,6 +20,8 @@ inline long Allocations() { return g_allocations.load(std::memory_order_relaxed)
 inline void Count() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
 }  // namespace pirfnav_test
 
+#include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE
+
 extern "C" {
 void* __libc_malloc(std::size_t);
 void __libc_free(void*);

@@ -23,5 +23,6 @@ add_executable(test_port_v4l2_heap test_v4l2_heap.cc)
 target_link_libraries(test_port_v4l2_heap PRIVATE
   pirfnav_fake_v4l2 doctest::doctest PkgConfig::TURBOJPEG)
 target_compile_options(test_port_v4l2_heap PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(test_port_v4l2_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_port_v4l2_heap TEST_PREFIX "port_v4l2.")
 add_subdirectory(vivid)

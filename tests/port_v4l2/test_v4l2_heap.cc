@@ -31,6 +31,8 @@ std::atomic<long> g_frees{0};
 
 // glibc's real allocator under its internal names, so malloc & co can be
 // replaced here and still allocate.
+#include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE
+
 extern "C" {
 void* __libc_malloc(std::size_t size);
 void* __libc_calloc(std::size_t n, std::size_t size);

@@ -7,6 +7,13 @@ if(CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|am
   message(STATUS "port_v4l2.vivid needs a native x86-64 build; not added")
   return()
 endif()
+if(PIRFNAV_SANITIZE)
+  # Not a label: the target itself cannot be built, since the sanitizer
+  # runtimes do not support -static (the guest has no shared libraries).
+  message(STATUS "port_v4l2.vivid not added: its guest program is linked -static, "
+                 "which ASan/UBSan (PIRFNAV_SANITIZE) do not support")
+  return()
+endif()
 find_library(PIRFNAV_TURBOJPEG_STATIC NAMES libturbojpeg.a)
 find_library(PIRFNAV_PNG_STATIC NAMES libpng16.a libpng.a)
 find_library(PIRFNAV_Z_STATIC NAMES libz.a)
