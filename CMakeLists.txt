@@ -70,5 +70,6 @@ if(PIRFNAV_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(PIRFNAV_FUZZ)
+  enable_testing()  # also with PIRFNAV_BUILD_TESTS off: the fuzz.* tests
   add_subdirectory(tests/fuzz)
 endif()

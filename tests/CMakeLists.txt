@@ -5,10 +5,12 @@ include(${doctest_DIR}/doctest.cmake)
 # ASan their replacements run before the sanitizer has mapped its shadow
 # memory (the dynamic loader mallocs during ASan's own start-up), so their
 # own code is left uninstrumented; the libraries they test keep ASan, and
-# UBSan stays on everywhere. See tests/libc_alloc.h for where they forward.
+# UBSan stays on everywhere. See tests/libc_alloc.h for where they forward,
+# and tests/lsan_loader_suppression.cc for the one leak report this causes.
 function(pirfnav_counting_allocator target)
   if(PIRFNAV_SANITIZE)
     target_compile_options(${target} PRIVATE -fno-sanitize=address)
+    target_sources(${target} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/lsan_loader_suppression.cc)
   endif()
 endfunction()
 

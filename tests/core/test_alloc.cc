@@ -8,7 +8,9 @@
 //  - every global operator new / delete (counted separately, then served
 //    by the counted malloc).
 // mallinfo2() (glibc >= 2.33) is a second, independent check: the bytes in
-// use (uordblks + hblkhd) must be unchanged across each core call.
+// use (uordblks + hblkhd) must be unchanged across each core call; under
+// ASan (PIRFNAV_SANITIZE) the heap is the sanitizer's, so the same figure
+// comes from __sanitizer_get_current_allocated_bytes().
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
@@ -140,10 +142,18 @@ struct Snapshot {
   long mallocs, news;
   std::size_t in_use;  // mallinfo2: arena bytes in use + mmapped bytes
 };
-Snapshot Take() {
+#if defined(PIRFNAV_SANITIZE)
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
+std::size_t BytesInUse() { return __sanitizer_get_current_allocated_bytes(); }
+#else
+std::size_t BytesInUse() {
   const struct mallinfo2 mi = mallinfo2();
+  return mi.uordblks + mi.hblkhd;
+}
+#endif
+Snapshot Take() {
   return {g_mallocs.load(std::memory_order_relaxed), g_news.load(std::memory_order_relaxed),
-          mi.uordblks + mi.hblkhd};
+          BytesInUse()};
 }
 
 TEST_CASE("the counting hooks see malloc, operator new and aligned new") {

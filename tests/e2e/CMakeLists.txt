@@ -12,6 +12,9 @@ add_executable(test_e2e_generated test_generated.cc)
 target_link_libraries(test_e2e_generated PRIVATE pirfnav pirfnav_eval pirfnav_port_generated)
 target_compile_options(test_e2e_generated PRIVATE ${PIRFNAV_WARNINGS})
 add_test(NAME e2e.generated COMMAND test_e2e_generated)
-set_tests_properties(e2e.generated PROPERTIES TIMEOUT 600)
+# no-sanitizer: SIFT on the whole generated sequence takes over 10 min under
+# ASan (it timed out); e2e.rtabmap_samples and the index tests run the same
+# pipeline there.
+set_tests_properties(e2e.generated PROPERTIES TIMEOUT 600 LABELS no-sanitizer)
 
 add_test(NAME e2e.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:pirfnav-run>)

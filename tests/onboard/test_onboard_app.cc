@@ -193,8 +193,10 @@ TEST_CASE("SIGINT stops it cleanly too") {
 
 TEST_CASE("--fps faster than the pipeline: frames dropped, counted, newest processed") {
   // 640x480 takes ~100 ms a frame here; 100 fps offers ten times that.
-  // 10 laps = 12 s of frames at 100 fps: --max-frames ends it, also on a loaded machine.
-  const RunResult r = Run({"--source", "generated:10", "--fps", "100", "--max-frames", "8",
+  // 100 laps = 2 min of frames at 100 fps (laps cost no memory): --max-frames
+  // ends it, also on a loaded machine or under ASan (~1 s a frame, where
+  // 10 laps ran out after 7 frames).
+  const RunResult r = Run({"--source", "generated:100", "--fps", "100", "--max-frames", "8",
                            "--health-seconds", "0.3"});
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
