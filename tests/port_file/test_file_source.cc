@@ -15,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <initializer_list>
 #include <string>
 #include <vector>
@@ -798,4 +799,46 @@ TEST_CASE("file that grew past the buffer sized at Open is skipped") {
   REQUIRE(source.Next(&frame).ok());
   CHECK(frame.index == 1);
   CHECK(frame.image.data[0] == 2);
+}
+
+// The fuzzers' committed corpora (tests/fuzz/corpus: what the long runs
+// kept, and every crash once fixed) decoded by the everyday build too, so a
+// regression shows up without clang and libFuzzer, and under .ci/sanitize's
+// ASan/UBSan build. Each input is a file plus three option bytes
+// (tests/fuzz/image_file_harness.h); here only the file part is decoded,
+// under limits the corpus was fuzzed with.
+TEST_CASE("fuzz corpora: every saved input decodes or fails with a message") {
+  ImageDecoder decoder;
+  REQUIRE(decoder.Init().ok());
+  const DecodeLimits limits{256, 256};
+  const std::size_t capacity = 256 * 256;
+  std::vector<std::uint8_t> buffer(capacity);
+  int inputs = 0, decoded = 0;
+  for (const auto& dir :
+       std::filesystem::directory_iterator(PIRFNAV_FUZZ_CORPUS_DIR)) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+      std::ifstream in(entry.path(), std::ios::binary);
+      Bytes bytes((std::istreambuf_iterator<char>(in)),
+                  std::istreambuf_iterator<char>());
+      if (bytes.size() < 4) continue;
+      bytes.resize(bytes.size() - 3);  // the harness's option bytes
+      ++inputs;
+      GrayImageSpan image;
+      image.data = buffer.data();
+      const Status s = decoder.Decode(bytes.data(), bytes.size(), "corpus",
+                                      limits, capacity, &image);
+      INFO(entry.path().string());
+      if (s.ok()) {
+        ++decoded;
+        CHECK(image.width >= 1);
+        CHECK(image.height >= 1);
+        CHECK(image.width <= limits.max_width);
+        CHECK(image.height <= limits.max_height);
+      } else {
+        CHECK(s.message()[0] != '\0');
+      }
+    }
+  }
+  MESSAGE(inputs << " corpus inputs, " << decoded << " decoded");
+  CHECK(inputs > 0);
 }
