@@ -45,5 +45,9 @@ if(NOT CMAKE_CROSSCOMPILING)
   # with its defaults.
   add_test(NAME onboard.rss_flat
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rss_flat.sh $<TARGET_FILE:pirfnav-onboard> 2000)
-  set_tests_properties(onboard.rss_flat PROPERTIES TIMEOUT 300 ENVIRONMENT "STEP=500")
+  # no-sanitizer: under ASan the 2,000 SIFT frames take about the whole
+  # timeout (passed once alone, timed out beside other tests), and freed
+  # memory waits in ASan's quarantine, so RSS there says little about ours.
+  set_tests_properties(onboard.rss_flat PROPERTIES TIMEOUT 300 ENVIRONMENT "STEP=500"
+                       LABELS no-sanitizer)
 endif()
