@@ -842,3 +842,30 @@ TEST_CASE("fuzz corpora: every saved input decodes or fails with a message") {
   MESSAGE(inputs << " corpus inputs, " << decoded << " decoded");
   CHECK(inputs > 0);
 }
+
+// Regression (fuzz_jpeg_decoder, tests/fuzz/corpus/fuzz_jpeg_decoder/
+// 5f7e2aaa...): after this file's "Unsupported marker type" TurboJPEG's
+// handle failed every later JPEG with the same error, so one bad file in a
+// folder cost all the good JPEGs after it.
+TEST_CASE("a JPEG with an unsupported marker does not fail the JPEGs after it") {
+  const Bytes bad = {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x10, 0x4A, 0x46, 0x49, 0x46, 0xFF, 0xD8, 0x05, 0x05, 0x06, 0x07, 0x0C, 0x08, 0x07, 0x4E, 0x31, 0x30, 0x5F, 0x5F, 0x0B, 0x63, 0x78, 0x78, 0x61, 0x62, 0x69, 0x76, 0xFF, 0xFF, 0xFF, 0xFF, 0x07, 0x07, 0x07, 0x0F, 0x0B, 0x0B, 0x09};
+  TempDir dir;
+  WriteFile(dir / "a.jpg", bad);
+  WriteFile(dir / "b.jpg", MakeJpeg(8, 8, Bytes(64, 200)));
+  WriteFile(dir / "c.jpg", bad);
+  WriteFile(dir / "d.jpg", MakeJpeg(8, 8, Bytes(64, 100)));
+  FileSource source;
+  REQUIRE(source.Open(dir.path().c_str(), {}).ok());
+  Frame frame;
+  const Status s = source.Next(&frame);
+  CHECK(s.code() == StatusCode::kDataLoss);
+  CHECK(Contains(s, "a.jpg"));
+  REQUIRE(source.Next(&frame).ok());
+  CHECK(frame.index == 1);
+  CHECK(frame.image.width == 8);
+  CHECK(std::abs(frame.image.data[0] - 200) <= 2);
+  CHECK(!source.Next(&frame).ok());
+  REQUIRE(source.Next(&frame).ok());
+  CHECK(frame.index == 3);
+  CHECK(std::abs(frame.image.data[0] - 100) <= 2);
+}

@@ -165,8 +165,20 @@ Status ImageDecoder::Decode(const std::uint8_t* file, std::size_t size,
         return Status::Error(StatusCode::kFailedPrecondition,
                              "%s: ImageDecoder::Init() not called", name);
       }
-      return DecodeJpeg(static_cast<tjhandle>(jpeg_), file, size, name, limits,
-                        capacity, out);
+    {
+      const Status s = DecodeJpeg(static_cast<tjhandle>(jpeg_), file, size,
+                                  name, limits, capacity, out);
+      // A failed decode can leave libjpeg's decompressor mid-stream: with
+      // TurboJPEG 2.1, after "Unsupported marker type" every later header
+      // fails with the same error, so one bad file would fail all the good
+      // JPEGs after it (found by fuzz_jpeg_decoder). A fresh handle starts
+      // clean; it costs an allocation on bad frames only.
+      if (!s.ok()) {
+        tjDestroy(static_cast<tjhandle>(jpeg_));
+        jpeg_ = tjInitDecompress();  // null: the next JPEG fails, named
+      }
+      return s;
+    }
     case ImageFormat::kPng:
       return DecodePng(file, size, name, limits, capacity, out);
     case ImageFormat::kUnknown:
