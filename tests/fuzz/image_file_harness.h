@@ -16,8 +16,9 @@
 //
 // Besides ASan/UBSan, the harness traps when a decoder breaks its contract:
 // success with a size beyond the limits or the buffer, an error without a
-// message, a frame of the wrong shape, or a "decoded" image that still
-// depends on what the buffer held before (pixels left unwritten).
+// message, a frame of the wrong shape, a "decoded" image that still
+// depends on what the buffer held before (pixels left unwritten), or a
+// failure that leaves the decoder unable to decode the last good input.
 #pragma once
 
 #include <fcntl.h>
@@ -30,6 +31,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "pirfnav/port/file_source.h"
 #include "pirfnav/port/image_decoder.h"
@@ -167,6 +169,17 @@ class ImageFileHarness {
     }
     if (!sa.ok()) {
       if (sa.message()[0] == '\0') Violation("error without a message");
+      // A bad file must not spoil the decoder for the next good one (a
+      // TurboJPEG handle once did): the last input that decoded must still.
+      if (!good_.empty()) {
+        pirfnav::GrayImageSpan ig;
+        ig.data = a.get();
+        if (!decoder_.Decode(good_.data(), good_.size(), "fuzz", good_limits_,
+                             capacity, &ig).ok() &&
+            good_capacity_ <= capacity) {
+          Violation("a failed decode spoiled the decoder for a good file");
+        }
+      }
       return;
     }
     if (ia.width != ib.width || ia.height != ib.height) {
@@ -181,10 +194,16 @@ class ImageFileHarness {
     if (std::memcmp(a.get(), b.get(), pixels) != 0) {
       Violation("decoded image depends on the buffer's old contents");
     }
+    good_.assign(data, data + size);
+    good_limits_ = limits;
+    good_capacity_ = pixels;
   }
 
   std::string dir_;
   std::string path_;
+  std::vector<std::uint8_t> good_;  // the last input that decoded
+  pirfnav::DecodeLimits good_limits_;
+  std::size_t good_capacity_ = 0;
   pirfnav::FileSource source_;
   pirfnav::ImageDecoder decoder_;
   volatile unsigned sink_ = 0;
