@@ -25,6 +25,7 @@ target_include_directories(test_onboard_heap PRIVATE ${CMAKE_SOURCE_DIR}/tests/p
 target_link_libraries(test_onboard_heap PRIVATE
   pirfnav_onboard pirfnav_port_generated doctest::doctest Threads::Threads)
 target_compile_options(test_onboard_heap PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(test_onboard_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_onboard_heap TEST_PREFIX "onboard.heap.")
 
 # The app runs real SIFT: ~50x slower under qemu-user, and a cross-built
@@ -44,7 +45,11 @@ if(NOT CMAKE_CROSSCOMPILING)
   # with its defaults.
   add_test(NAME onboard.rss_flat
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rss_flat.sh $<TARGET_FILE:pirfnav-onboard> 2000)
-  set_tests_properties(onboard.rss_flat PROPERTIES TIMEOUT 300 ENVIRONMENT "STEP=500")
+  # no-sanitizer: under ASan the 2,000 SIFT frames take about the whole
+  # timeout (passed once alone, timed out beside other tests), and freed
+  # memory waits in ASan's quarantine, so RSS there says little about ours.
+  set_tests_properties(onboard.rss_flat PROPERTIES TIMEOUT 300 ENVIRONMENT "STEP=500"
+                       LABELS no-sanitizer)
 
   # The soak of issue 4, short: a store for 60 places (a generated lap has
   # ~120) with forget_policy 3 and the index; every new place must be
@@ -54,6 +59,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME onboard.soak_forgetting
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rss_flat.sh $<TARGET_FILE:pirfnav-onboard> 3000 160 120
             --forget_policy 3 --pirf_index true --max_locations 60 --max_stored_pirfs 3000)
+  # no-sanitizer: as rss_flat (ASan's quarantine says nothing about our RSS).
   set_tests_properties(onboard.soak_forgetting PROPERTIES TIMEOUT 600
-    ENVIRONMENT "STEP=500;PCT_LIMIT=1;REQUIRE_ROOM=1")
+    ENVIRONMENT "STEP=500;PCT_LIMIT=1;REQUIRE_ROOM=1" LABELS no-sanitizer)
 endif()
