@@ -25,6 +25,7 @@ add_library(pirfnav_core STATIC
   pirfnav/places/dictionary_builder.cc
   pirfnav/places/place_recogniser.cc
   pirfnav/persist/byte_io.cc
+  pirfnav/persist/index_section.cc
   pirfnav/persist/map_file.cc
 )
 target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

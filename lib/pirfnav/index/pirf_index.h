@@ -52,6 +52,10 @@
 
 namespace pirfnav {
 
+namespace persist {
+class IndexSection;  // saves and restores the tree (persist/index_section.h)
+}
+
 #ifndef PIRFNAV_INDEX_LEAF_CAPACITY
 #define PIRFNAV_INDEX_LEAF_CAPACITY 128
 #endif
@@ -142,6 +146,10 @@ class PirfIndex {
   bool Verify() const;
 
  private:
+  // The map file writes the pools as they are and, after checking them in
+  // the split scratch (not state), fills them back.
+  friend class persist::IndexSection;
+
   // Node ids: leaves and internal nodes have separate pools.
   int NewLeaf();
   int NewInternal(int level);

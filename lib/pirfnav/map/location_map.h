@@ -98,6 +98,8 @@ class LocationMap {
   // The index over the store (nullptr unless MapStoreOptions::index), and
   // the bytes it took at Init.
   const PirfIndex* index() const { return has_index_ ? &index_ : nullptr; }
+  // For the map file only: it restores a saved tree instead of rebuilding.
+  PirfIndex* mutable_index() { return has_index_ ? &index_ : nullptr; }
   std::size_t index_bytes() const { return index_bytes_; }
   // The location owning stored PIRF i (i < stored_pirfs()).
   int LocationOfPirf(std::uint32_t i) const;

@@ -1,5 +1,7 @@
 #include "pirfnav/persist/map_file.h"
 
+#include "pirfnav/persist/index_section.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -32,9 +34,12 @@ constexpr std::uint32_t Tag(const char (&s)[5]) {
 // The sections, in file order. A new kind of state is a new entry here
 // (a new tag; kSectionOptional if older readers may ignore it), a change
 // of an existing payload a new version of its section.
-enum Section { kConf, kStat, kLocs, kLsta, kPirf, kPscr, kVloc, kVsid, kWind, kFgst, kSectionCount };
+enum Section { kConf, kStat, kLocs, kLsta, kPirf, kPscr, kVloc, kVsid, kWind, kFgst, kIndx, kSectionCount };
 // Forgetting (map/forgetting.h) added LSTA, PSCR, VSID (needed to resume
 // exactly: required) and FGST (counters for reports only: optional).
+// INDX (the PIRF index's tree, written when pirf_index is on) is optional:
+// without it the loader rebuilds the index by re-insertion (older files;
+// exact unless forgetting or model update reshaped the tree).
 struct SectionSpec {
   std::uint32_t tag;
   std::uint16_t version;  // the version this build writes and the highest it reads
@@ -47,6 +52,7 @@ constexpr SectionSpec kSections[kSectionCount] = {
     {Tag("PIRF"), 1, 0, "PIRF"}, {Tag("PSCR"), 1, 0, "PSCR"},
     {Tag("VLOC"), 1, 0, "VLOC"}, {Tag("VSID"), 1, 0, "VSID"},
     {Tag("WIND"), 1, 0, "WIND"}, {Tag("FGST"), 1, kSectionOptional, "FGST"},
+    {Tag("INDX"), 1, kSectionOptional, "INDX"},
 };
 
 // ---- the config, field by field ----
@@ -183,6 +189,7 @@ struct Loader {
   Status ParseVsid(RangeReader* r);
   Status ParseWind(RangeReader* r);
   Status ParseFgst(RangeReader* r);
+  Status ParseIndx(RangeReader* r);
   // n floats into dst when committing, else through the scratch buffer;
   // *in_range stays true while all are within [-bound, bound].
   bool Floats(RangeReader* r, float* dst, std::size_t n, bool* in_range,
@@ -352,6 +359,7 @@ Status Loader::ParseSection(int s, RangeReader* r) {
     case kVsid: return ParseVsid(r);
     case kWind: return ParseWind(r);
     case kFgst: return ParseFgst(r);
+    case kIndx: return ParseIndx(r);
     default: return Bad(s, "no parser");
   }
 }
@@ -507,7 +515,8 @@ Status Loader::ParsePirf(RangeReader* r) {
     }
     if (!in_range) return Bad(kPirf, "a PIRF component is outside [-1, 1]");
   }
-  if (commit) map->RebuildIndex();
+  // A saved tree (INDX) is filled in by ParseIndx; else rebuild.
+  if (commit && !found[kIndx].present) map->RebuildIndex();
   return Status::Ok();
 }
 
@@ -612,6 +621,17 @@ Status Loader::ParseFgst(RangeReader* r) {
     if (!r->U64(&c)) return Status::Ok();
   }
   have_counters = true;
+  return Status::Ok();
+}
+
+Status Loader::ParseIndx(RangeReader* r) {
+  PirfIndex* index = map->mutable_index();
+  if (index == nullptr) return Bad(kIndx, "an index, but this map has none (pirf_index off)");
+  const Status s = persist::IndexSection::Parse(r, total_pirfs, commit, index);
+  if (s.code() == StatusCode::kFailedPrecondition) {
+    return Fail(error, MapError::kConfigMismatch, "section INDX: %s", s.message());
+  }
+  if (!s.ok()) return Bad(kIndx, "%s", s.message());
   return Status::Ok();
 }
 
@@ -833,8 +853,17 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   w.U64(nav.forgetting_.removed_pirfs());
   w.EndSection();
 
+  std::uint32_t sections = kSectionCount - 1;
+  const PirfIndex* index = map.index();
+  if (index != nullptr && persist::IndexSection::Fits(*index)) {
+    w.BeginSection(kSections[kIndx].tag, kSections[kIndx].version, kSectionOptional);
+    persist::IndexSection::Write(*index, &w);
+    w.EndSection();
+    ++sections;
+  }
+
   const std::uint64_t total = w.offset();
-  WriteHeader(kSectionCount, total, header);
+  WriteHeader(sections, total, header);
   w.PatchAt(0, header, sizeof header);
   stats_.bytes = total;
   return w.Finish();
