@@ -106,7 +106,7 @@ TEST_CASE("resume: synthetic route, compact store and compact sequential matchin
   CheckResume(c, RouteSequence(true), {2, 33, 74, 133});
 }
 
-TEST_CASE("resume: synthetic route, PIRF index (rebuilt on load)") {
+TEST_CASE("resume: synthetic route, PIRF index (tree saved in INDX)") {
   Config c = SmallVirtual(Config{});
   c.pirf_index = true;
   c.virtual_skip_recent = false;  // M_0 searched for hits on recent PIRFs too
@@ -140,6 +140,36 @@ TEST_CASE("resume: synthetic route with forgetting and model update (float and c
       REQUIRE(Run(&probe, seq, 0, static_cast<int>(seq.size()), &results).ok());
       CHECK(probe.forgetting().events() > 0);
       CheckResume(c, seq, {45, 90, 121});
+    }
+  }
+}
+
+TEST_CASE("resume: synthetic route, PIRF index with every forgetting policy and model update") {
+  // Compact (index Remap) and MergeInto (ShiftIds) reshape the tree in ways
+  // re-insertion does not reproduce; the INDX section saves the tree, so
+  // resume is exact here too (rebuilt, step-1 scores differed from ~55 on).
+  for (int policy = 0; policy <= 3; ++policy) {
+    for (bool update : {false, true}) {
+      if (policy == 0 && !update) continue;  // the case above
+      CAPTURE(policy);
+      CAPTURE(update);
+      Config c = SmallVirtual(Config{});
+      c.pirf_index = true;
+      c.max_stored_pirfs = 2500;
+      c.forget_policy = policy;
+      c.model_update = update;
+      const Sequence seq = RouteSequence(true);
+      PirfNav probe;
+      REQUIRE(probe.Init(c).ok());
+      std::vector<FrameResult> results;
+      REQUIRE(Run(&probe, seq, 0, static_cast<int>(seq.size()), &results).ok());
+      int merged = 0;
+      for (const FrameResult& r : results) merged += r.merged_pirfs;
+      if (policy != 0) CHECK(probe.forgetting().events() > 0);
+      if (update) CHECK(merged > 0);
+      REQUIRE(probe.map().index() != nullptr);
+      CHECK(probe.map().index()->Verify());
+      CheckResume(c, seq, {45, 60, 90, 121});
     }
   }
 }
