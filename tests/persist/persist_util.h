@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "pirfnav/features/sift_extractor.h"
+#include "pirfnav/persist/byte_io.h"
 #include "pirfnav/persist/map_file.h"
 #include "pirfnav/pirfnav.h"
 #include "pirfnav/port/frame_source.h"
@@ -136,6 +137,40 @@ inline std::vector<std::uint8_t> StateBytes(const PirfNav& nav, const std::strin
   const std::string path = dir + "/state.map";
   if (!file.Save(nav, path.c_str()).ok()) return {};
   return ReadAll(path);
+}
+
+// The sections of a map file as laid out, and CRCs made right again after
+// a test changed bytes (so that the content checks, not the CRCs, refuse).
+struct SectionAt {
+  std::size_t header = 0;   // offset of its 24-byte header
+  std::size_t payload = 0;  // offset of its payload
+  std::size_t bytes = 0;
+  std::string tag;
+};
+
+inline std::vector<SectionAt> Sections(const std::vector<std::uint8_t>& f) {
+  std::vector<SectionAt> out;
+  std::size_t pos = 40;
+  const std::uint32_t n = persist::LoadLe32(f.data() + 16);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    SectionAt s;
+    s.header = pos;
+    s.payload = pos + 24;
+    s.bytes = static_cast<std::size_t>(persist::LoadLe64(f.data() + pos + 8));
+    s.tag.assign(reinterpret_cast<const char*>(f.data() + pos), 4);
+    out.push_back(s);
+    pos = s.payload + s.bytes;
+  }
+  return out;
+}
+
+inline void FixHeaderCrc(std::vector<std::uint8_t>* f) {
+  persist::StoreLe32(f->data() + 36, persist::Crc32(0, f->data(), 36));
+}
+inline void FixSectionCrcs(std::vector<std::uint8_t>* f, const SectionAt& s) {
+  std::uint8_t* h = f->data() + s.header;
+  persist::StoreLe32(h + 16, persist::Crc32(0, f->data() + s.payload, s.bytes));
+  persist::StoreLe32(h + 20, persist::Crc32(0, h, 20));
 }
 
 // Where the real sample's frames are, or "" (the test then skips).

@@ -23,38 +23,6 @@ using persist::StoreLe16;
 using persist::StoreLe32;
 using persist::StoreLe64;
 
-struct SectionAt {
-  std::size_t header = 0;   // offset of its 24-byte header
-  std::size_t payload = 0;  // offset of its payload
-  std::size_t bytes = 0;
-  std::string tag;
-};
-
-std::vector<SectionAt> Sections(const std::vector<std::uint8_t>& f) {
-  std::vector<SectionAt> out;
-  std::size_t pos = 40;
-  const std::uint32_t n = LoadLe32(f.data() + 16);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    SectionAt s;
-    s.header = pos;
-    s.payload = pos + 24;
-    s.bytes = static_cast<std::size_t>(LoadLe64(f.data() + pos + 8));
-    s.tag.assign(reinterpret_cast<const char*>(f.data() + pos), 4);
-    out.push_back(s);
-    pos = s.payload + s.bytes;
-  }
-  return out;
-}
-
-void FixHeaderCrc(std::vector<std::uint8_t>* f) {
-  StoreLe32(f->data() + 36, Crc32(0, f->data(), 36));
-}
-void FixSectionCrcs(std::vector<std::uint8_t>* f, const SectionAt& s) {
-  std::uint8_t* h = f->data() + s.header;
-  StoreLe32(h + 16, Crc32(0, f->data() + s.payload, s.bytes));
-  StoreLe32(h + 20, Crc32(0, h, 20));
-}
-
 // A map of the synthetic route's first 80 frames (float store; the resume
 // tests cover the compact one), and a PirfNav with another state to load
 // into.
@@ -66,10 +34,19 @@ struct Fixture {
   std::vector<std::uint8_t> before;  // target's state
   MapFile file;
 
-  Fixture() {
+  // indexed: the PIRF index on, with forgetting and model update (a
+  // store of 2,500 PIRFs) so that its tree is one re-insertion would not
+  // give (the INDX section).
+  explicit Fixture(bool indexed = false) {
     config.virtual_capacity = 60;
     config.max_keypoints = 200;
-    const Sequence seq = RouteSequence();
+    if (indexed) {
+      config.pirf_index = true;
+      config.max_stored_pirfs = 2500;
+      config.forget_policy = 1;
+      config.model_update = true;
+    }
+    const Sequence seq = RouteSequence(indexed);
     PirfNav source;
     REQUIRE(source.Init(config).ok());
     std::vector<FrameResult> results;
@@ -80,6 +57,11 @@ struct Fixture {
     results.clear();
     REQUIRE(Run(&target, seq, 0, 23, &results).ok());
     before = StateBytes(target, dir);
+  }
+
+  // The status of loading bytes into target (no state check: for sweeps).
+  Status Load(const std::vector<std::uint8_t>& bytes) {
+    return file.LoadFromMemory(bytes.data(), bytes.size(), &target);
   }
 
   // Loads bytes into target; checks the error kind and that target is
@@ -310,6 +292,131 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
         fx.Refused(bad, MapError::kMalformed);
       }
     }
+  }
+}
+
+// Offsets of the INDX payload's parts (FORMAT.md), found by walking it.
+struct IndxLayout {
+  std::size_t at = 0;          // payload start
+  std::uint32_t leaf_slots = 0, node_slots = 0, leaves = 0, nodes = 0;
+  std::size_t free_stacks = 0;  // leaf free stack, then the node one
+  std::size_t levels = 0;
+  std::size_t records = 0;      // leaf records, then node records
+  std::vector<std::size_t> centroids;  // 128 bytes each: any value is valid
+  std::size_t end = 0;
+};
+
+IndxLayout WalkIndx(const std::vector<std::uint8_t>& f, const SectionAt& s) {
+  IndxLayout x;
+  x.at = s.payload;
+  const std::uint8_t* p = f.data() + s.payload;
+  x.leaf_slots = LoadLe32(p + 12);
+  x.node_slots = LoadLe32(p + 16);
+  x.leaves = LoadLe32(p + 28);
+  x.nodes = LoadLe32(p + 32);
+  x.free_stacks = s.payload + 44;
+  x.levels = x.free_stacks + 4 * ((x.leaf_slots - x.leaves) + (x.node_slots - x.nodes));
+  x.records = x.levels + x.node_slots;
+  std::size_t pos = x.records;
+  for (std::uint32_t i = 0; i < x.leaves; ++i) {
+    const std::uint16_t count = LoadLe16(f.data() + pos);
+    x.centroids.push_back(pos + 2);
+    pos += 2 + 128 + 4u * count;
+  }
+  for (std::uint32_t i = 0; i < x.nodes; ++i) {
+    const std::uint8_t count = f[pos];
+    x.centroids.push_back(pos + 1);
+    pos += 1 + 128 + 4u * count;
+  }
+  x.end = pos;
+  return x;
+}
+
+TEST_CASE("map file: INDX holds the index tree; a map without it rebuilds the index") {
+  Fixture fx(true);
+  const std::vector<SectionAt> sections = Sections(fx.map);
+  std::string tags;
+  for (const SectionAt& s : sections) tags += s.tag + " ";
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR VLOC VSID WIND FGST INDX ");
+  const SectionAt indx = sections.back();
+  const IndxLayout x = WalkIndx(fx.map, indx);
+  CHECK(x.end == indx.payload + indx.bytes);  // the layout FORMAT.md gives
+  MESSAGE("INDX: " << indx.bytes + 24 << " bytes of the map's " << fx.map.size() << " ("
+          << x.leaves << " leaves, " << x.nodes << " internal nodes)");
+  REQUIRE(fx.Load(fx.map).ok());
+  CHECK(StateBytes(fx.target, fx.dir) == fx.map);
+  CHECK(fx.target.map().index()->Verify());
+
+  // Without INDX (an older file): loads, the index rebuilt from the store.
+  std::vector<std::uint8_t> old(fx.map.begin(), fx.map.begin() + static_cast<long>(indx.header));
+  StoreLe32(old.data() + 16, static_cast<std::uint32_t>(sections.size() - 1));
+  StoreLe64(old.data() + 24, old.size());
+  FixHeaderCrc(&old);
+  REQUIRE(fx.Load(old).ok());
+  CHECK(fx.target.map().index()->Verify());
+  CHECK(fx.target.map().index()->size() == static_cast<int>(fx.target.map().stored_pirfs()));
+}
+
+TEST_CASE("map file: a corrupted INDX (checksums fixed up) is refused by the tree check") {
+  Fixture fx(true);
+  const SectionAt indx = Sections(fx.map).back();
+  REQUIRE(indx.tag == "INDX");
+  const IndxLayout x = WalkIndx(fx.map, indx);
+  auto corrupt = [&](std::size_t at, std::uint8_t mask) {
+    std::vector<std::uint8_t> bad = fx.map;
+    bad[at] ^= mask;
+    FixSectionCrcs(&bad, indx);
+    return bad;
+  };
+  // Named cases, the state checked after each.
+  fx.Refused(corrupt(x.at + 20, 1), MapError::kMalformed);      // ids held
+  fx.Refused(corrupt(x.at + 24, 0x80), MapError::kMalformed);   // root out of range
+  fx.Refused(corrupt(x.at + 4, 2), MapError::kConfigMismatch);  // another leaf capacity
+  fx.Refused(corrupt(x.levels + LoadLe32(fx.map.data() + x.at + 24), 1),
+             MapError::kMalformed);                              // the root's level
+  fx.Refused(corrupt(x.records + 2 + 128, 1), MapError::kMalformed);  // a leaf's first id
+
+  // Sweep: every byte that is not a centroid or the fallback counter
+  // (values any bit pattern of which is valid) is structural; flipping
+  // any bit of it must be refused. One bit per byte, rotating.
+  std::vector<std::uint8_t> free_byte(fx.map.size(), 0);
+  for (std::size_t c : x.centroids) std::fill(free_byte.begin() + static_cast<long>(c),
+                                              free_byte.begin() + static_cast<long>(c + 128), 1);
+  std::fill(free_byte.begin() + static_cast<long>(x.at + 36),
+            free_byte.begin() + static_cast<long>(x.at + 44), 1);
+  int tried = 0, accepted = 0;
+  for (std::size_t at = x.at; at < x.end; ++at) {
+    if (free_byte[at]) continue;
+    const Status s = fx.Load(corrupt(at, static_cast<std::uint8_t>(1u << (at % 8))));
+    ++tried;
+    if (s.ok()) {
+      if (++accepted <= 5) MESSAGE("accepted a flip at INDX byte " << at - x.at);
+      REQUIRE(fx.Load(fx.before).ok());  // back to the state the refusals compare to
+    } else {
+      CHECK((fx.file.last_error() == MapError::kMalformed ||
+             fx.file.last_error() == MapError::kConfigMismatch));
+    }
+  }
+  MESSAGE(tried << " structural bytes flipped, " << accepted << " accepted");
+  CHECK(accepted == 0);
+  CHECK(StateBytes(fx.target, fx.dir) == fx.before);
+
+  // Truncated: the file cut inside INDX, and INDX's payload shortened
+  // consistently (header and CRCs right): both refused.
+  std::vector<std::uint8_t> cut(fx.map.begin(),
+                                fx.map.begin() + static_cast<long>(indx.payload + indx.bytes / 2));
+  fx.Refused(cut, MapError::kTruncated);
+  for (std::size_t keep : {std::size_t{0}, std::size_t{43}, x.records - x.at, indx.bytes - 1}) {
+    CAPTURE(keep);
+    std::vector<std::uint8_t> shortened(
+        fx.map.begin(), fx.map.begin() + static_cast<long>(indx.payload + keep));
+    SectionAt s = indx;
+    s.bytes = keep;
+    StoreLe64(shortened.data() + indx.header + 8, keep);
+    FixSectionCrcs(&shortened, s);
+    StoreLe64(shortened.data() + 24, shortened.size());
+    FixHeaderCrc(&shortened);
+    fx.Refused(shortened, MapError::kMalformed);
   }
 }
 
