@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "persist_util.h"
+#include "pirfnav/persist/index_section.h"
 #include "pirfnav/port/file_source.h"
 #include "pirfnav/port/generated_source.h"
 
@@ -172,6 +173,17 @@ TEST_CASE("resume: synthetic route, PIRF index with every forgetting policy and 
       CheckResume(c, seq, {45, 60, 90, 121});
     }
   }
+}
+
+TEST_CASE("resume: synthetic route, PIRF index of 600,000 PIRFs (INDX checked in 3 passes)") {
+  Config c = SmallVirtual(Config{});
+  c.pirf_index = true;
+  c.max_stored_pirfs = 600000;
+  c.model_update = true;  // ShiftIds: a tree re-insertion would not give
+  PirfNav probe;
+  REQUIRE(probe.Init(c).ok());
+  REQUIRE(persist::IndexSection::Passes(*probe.map().index()) == 3);
+  CheckResume(c, RouteSequence(true), {60, 121});
 }
 
 TEST_CASE("resume: generated image sequence (SIFT once, default config)") {

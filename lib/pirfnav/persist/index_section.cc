@@ -19,23 +19,34 @@ struct BitSet {
 
 std::size_t BitBytes(std::size_t n) { return (n + 7) / 8; }
 
-// The check's working set: free and claimed bits of both pools, the ids
-// seen, and each internal slot's level.
-std::size_t CheckBytes(int max_leaves, int max_internal, int capacity) {
+// The check's working set: free and claimed bits of both pools and each
+// internal slot's level, then one bit per id of the pass's id window.
+std::size_t NodeBytes(int max_leaves, int max_internal) {
   const auto L = static_cast<std::size_t>(max_leaves);
   const auto I = static_cast<std::size_t>(max_internal);
-  return 2 * BitBytes(L) + 2 * BitBytes(I) + BitBytes(static_cast<std::size_t>(capacity)) + I;
+  return 2 * BitBytes(L) + 2 * BitBytes(I) + I;
 }
 
 constexpr std::size_t kScratchBytes = sizeof(QueryDescriptor) * (kC + 1);  // split_x_
 
 #define Malformed(...) Status::Error(StatusCode::kDataLoss, __VA_ARGS__)
 
+// Ids one pass checks for duplicates (0: the node bits alone do not fit).
+std::uint32_t IdWindow(int max_leaves, int max_internal) {
+  const std::size_t nodes = NodeBytes(max_leaves, max_internal);
+  return nodes >= kScratchBytes ? 0 : static_cast<std::uint32_t>((kScratchBytes - nodes) * 8);
+}
+
 }  // namespace
 
+int IndexSection::Passes(const PirfIndex& index) {
+  const std::uint32_t window = IdWindow(index.max_leaves_, index.max_internal_);
+  if (window == 0) return 0;
+  return static_cast<int>((static_cast<std::uint32_t>(index.capacity_) + window - 1) / window);
+}
+
 bool IndexSection::Fits(const PirfIndex& index) {
-  return CheckBytes(index.max_leaves_, index.max_internal_, index.capacity_) <=
-             kScratchBytes &&
+  return Passes(index) > 0 &&
          index.level_[index.root_] <= 0xff;  // levels are u8 (the depth is ~log_16 leaves)
 }
 
@@ -75,7 +86,8 @@ void IndexSection::Write(const PirfIndex& x, FileWriter* w) {
   }
 }
 
-Status IndexSection::Parse(RangeReader* r, std::uint32_t ids, bool commit, PirfIndex* x) {
+Status IndexSection::Parse(RangeReader* r, std::uint32_t ids, bool commit, int pass,
+                           PirfIndex* x) {
   std::uint32_t capacity = 0, c = 0, f = 0, L = 0, I = 0, size = 0, root = 0, nl = 0, ni = 0;
   std::uint64_t fallback = 0;
   if (!r->U32(&capacity) || !r->U32(&c) || !r->U32(&f) || !r->U32(&L) || !r->U32(&I) ||
@@ -92,9 +104,11 @@ Status IndexSection::Parse(RangeReader* r, std::uint32_t ids, bool commit, PirfI
       I != static_cast<std::uint32_t>(x->max_internal_)) {
     return Malformed("index for %u PIRFs in %u leaf slots, not this index's", capacity, L);
   }
-  if (CheckBytes(x->max_leaves_, x->max_internal_, x->capacity_) > kScratchBytes) {
-    return Malformed("index of %u PIRFs too large to check in place", capacity);
-  }
+  const std::uint32_t window = IdWindow(x->max_leaves_, x->max_internal_);
+  if (window == 0) return Malformed("index of %u PIRFs too large to check in place", capacity);
+  // This pass finds duplicates among ids [id_begin, id_begin + window).
+  const std::uint64_t id_begin = static_cast<std::uint64_t>(pass) * window;
+  const std::uint64_t id_end = id_begin + window;
   if (size != ids) return Malformed("index holds %u ids, the store %u PIRFs", size, ids);
   if (nl < 1 || nl > L) return Malformed("%u leaves in use of %u", nl, L);
   if (ni < 1 || ni > I) return Malformed("%u internal nodes in use of %u", ni, I);
@@ -103,13 +117,13 @@ Status IndexSection::Parse(RangeReader* r, std::uint32_t ids, bool commit, PirfI
   // The working set, in the split scratch (only Insert uses it, and only
   // within one call).
   auto* scratch = reinterpret_cast<std::uint8_t*>(x->split_x_);
-  std::memset(scratch, 0, CheckBytes(x->max_leaves_, x->max_internal_, x->capacity_));
+  std::memset(scratch, 0, kScratchBytes);
   BitSet leaf_free{scratch};
   BitSet leaf_claimed{leaf_free.bits + BitBytes(L)};
   BitSet node_free{leaf_claimed.bits + BitBytes(L)};
   BitSet node_claimed{node_free.bits + BitBytes(I)};
-  BitSet id_seen{node_claimed.bits + BitBytes(I)};
-  std::uint8_t* levels = id_seen.bits + BitBytes(static_cast<std::size_t>(x->capacity_));
+  std::uint8_t* levels = node_claimed.bits + BitBytes(I);
+  BitSet id_seen{levels + I};
 
   if (commit) {
     // Free slots as FreeLeaf / FreeInternal leave them; used ones below.
@@ -164,8 +178,12 @@ Status IndexSection::Parse(RangeReader* r, std::uint32_t ids, bool commit, PirfI
     for (std::uint32_t i = 0; i < count; ++i) {
       std::uint32_t id = 0;
       if (!r->U32(&id)) return Status::Ok();
-      if (id >= ids || id_seen.Get(id)) return Malformed("leaf %u: id %u out of range or twice", leaf, id);
-      id_seen.Set(id);
+      if (id >= ids) return Malformed("leaf %u: id %u of %u", leaf, id, ids);
+      if (id >= id_begin && id < id_end) {
+        const auto bit = static_cast<std::uint32_t>(id - id_begin);
+        if (id_seen.Get(bit)) return Malformed("leaf %u: id %u twice", leaf, id);
+        id_seen.Set(bit);
+      }
       if (commit) items[i] = id;
     }
     held += count;

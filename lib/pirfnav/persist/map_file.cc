@@ -627,11 +627,22 @@ Status Loader::ParseFgst(RangeReader* r) {
 Status Loader::ParseIndx(RangeReader* r) {
   PirfIndex* index = map->mutable_index();
   if (index == nullptr) return Bad(kIndx, "an index, but this map has none (pirf_index off)");
-  const Status s = persist::IndexSection::Parse(r, total_pirfs, commit, index);
-  if (s.code() == StatusCode::kFailedPrecondition) {
-    return Fail(error, MapError::kConfigMismatch, "section INDX: %s", s.message());
+  // Checking: one pass per window of ids (persist/index_section.h); the
+  // later ones through a reader of their own, once the first has read the
+  // payload whole (so the shared read buffer holds nothing unread).
+  const int passes = commit ? 1 : persist::IndexSection::Passes(*index);
+  for (int pass = 0; pass < (passes > 0 ? passes : 1); ++pass) {
+    RangeReader again(source, found[kIndx].payload_at,
+                      found[kIndx].payload_at + found[kIndx].bytes, read_buffer, read_capacity);
+    RangeReader* reader = pass == 0 ? r : &again;
+    const Status s = persist::IndexSection::Parse(reader, total_pirfs, commit, pass, index);
+    if (s.code() == StatusCode::kFailedPrecondition) {
+      return Fail(error, MapError::kConfigMismatch, "section INDX: %s", s.message());
+    }
+    if (!s.ok()) return Bad(kIndx, "%s", s.message());
+    if (reader->failed()) return pass == 0 ? Status::Ok() : Short(kIndx, *reader);
+    if (reader->remaining() != 0) return Status::Ok();  // Parse() reports it
   }
-  if (!s.ok()) return Bad(kIndx, "%s", s.message());
   return Status::Ok();
 }
 
