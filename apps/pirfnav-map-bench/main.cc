@@ -5,8 +5,8 @@
 // window with max_keypoints features per frame (frames without
 // sequential matches: bad images, so step 1 is not run), then saves and
 // loads it R times per store kind and prints the medians. The load time
-// includes the checks (CRC pass, check pass) and, for the index, its
-// rebuild. Files go to --dir (default $TMPDIR or /tmp) and are removed.
+// includes the checks (CRC pass, check pass) and, for the index, the
+// INDX check passes and fill (a rebuild for a map without INDX). Files go to --dir (default $TMPDIR or /tmp) and are removed.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
