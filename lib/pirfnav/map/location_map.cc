@@ -147,7 +147,8 @@ void LocationMap::RebuildIndex() {
   // Compact() (Remap) and MergeInto() (ShiftIds) change it in other ways:
   // after those the rebuilt tree holds the same ids in another shape, and
   // index searches (approximate by design) may differ from the
-  // uninterrupted run's. Saving the tree itself would make that exact too.
+  // uninterrupted run's. The map file therefore saves the tree itself
+  // (INDX, persist/index_section.h) and rebuilds only maps without it.
   index_.Clear();
   for (std::uint32_t i = 0; i < stored_pirfs(); ++i) index_.Insert(i);
 }

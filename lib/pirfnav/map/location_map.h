@@ -112,7 +112,8 @@ class LocationMap {
   // already validated (frames and ordinals increasing, counts within
   // capacity): append a location whose n_pirf PIRFs (and scores) the loader
   // writes into the store itself, set its forgetting record and the next
-  // ordinal, then rebuild the index from the store in id order.
+  // ordinal, then rebuild the index from the store in id order (maps
+  // without a saved tree; with one the loader fills mutable_index()).
   void RestoreLocation(int source_frame, int n_pirf);
   void RestoreSeen(int i, std::uint16_t hits, int last_seen, std::uint32_t ordinal) {
     locations_[i].hits = hits;

@@ -12,8 +12,9 @@
 //     capacities of the PirfNav's config, frames increasing, chain links in
 //     range, floats finite, the config itself field by field);
 //  3. only then the same parse again, writing into the stores PirfNav took
-//     at Init (no other memory is used), the PIRF index rebuilt from the
-//     store (see FORMAT.md: deterministic, so decisions resume exactly).
+//     at Init (no other memory is used); the PIRF index's tree is filled
+//     from the INDX section (checked in step 2 to be well formed), or
+//     rebuilt from the store for a map without one (see FORMAT.md).
 // Any failure in 1-2 returns a Status and leaves the PirfNav as it was.
 // Step 3 re-checks as it goes; it can only fail if the file changes in
 // place between 2 and 3 (Save never does that: it renames), and then the
