@@ -98,6 +98,8 @@ class LocationMap {
   // The index over the store (nullptr unless MapStoreOptions::index), and
   // the bytes it took at Init.
   const PirfIndex* index() const { return has_index_ ? &index_ : nullptr; }
+  // For the map file only: it restores a saved tree instead of rebuilding.
+  PirfIndex* mutable_index() { return has_index_ ? &index_ : nullptr; }
   std::size_t index_bytes() const { return index_bytes_; }
   // The location owning stored PIRF i (i < stored_pirfs()).
   int LocationOfPirf(std::uint32_t i) const;
@@ -110,7 +112,8 @@ class LocationMap {
   // already validated (frames and ordinals increasing, counts within
   // capacity): append a location whose n_pirf PIRFs (and scores) the loader
   // writes into the store itself, set its forgetting record and the next
-  // ordinal, then rebuild the index from the store in id order.
+  // ordinal, then rebuild the index from the store in id order (maps
+  // without a saved tree; with one the loader fills mutable_index()).
   void RestoreLocation(int source_frame, int n_pirf);
   void RestoreSeen(int i, std::uint16_t hits, int last_seen, std::uint32_t ordinal) {
     locations_[i].hits = hits;
