@@ -65,3 +65,10 @@ endfunction()
 pirfnav_add_fuzzer(fuzz_pnm_decoder LIBS pirfnav_port_file SEEDS make_image_seeds pnm)
 pirfnav_add_fuzzer(fuzz_jpeg_decoder LIBS pirfnav_port_file SEEDS make_image_seeds jpeg)
 pirfnav_add_fuzzer(fuzz_png_decoder LIBS pirfnav_port_file SEEDS make_image_seeds png)
+
+# The map loader (lib/pirfnav/persist): its seed writer is the same source
+# built with PIRFNAV_MAP_SEEDS (valid maps of each store kind).
+add_executable(make_map_seeds fuzz_map_loader.cc)
+target_compile_definitions(make_map_seeds PRIVATE PIRFNAV_MAP_SEEDS)
+target_link_libraries(make_map_seeds PRIVATE pirfnav_core)
+pirfnav_add_fuzzer(fuzz_map_loader LIBS pirfnav_core SEEDS make_map_seeds)
