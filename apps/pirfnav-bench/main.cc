@@ -754,6 +754,7 @@ int main(int argc, char** argv) {
   const int code = ParseArgs(argc, argv, &o);
   if (code >= 0) return code;
   SetFeatureThreads(1);
+  RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
   const Config defaults;
   if (o.callgrind_frames > 0) {
     Config c;

@@ -177,6 +177,7 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, stdout_buffer, _IOFBF, sizeof stdout_buffer);
   InstallSignals();
   SetFeatureThreads(o.threads);
+  RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
 
   // ---- the source ----
   FileSource files;

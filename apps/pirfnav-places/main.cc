@@ -462,6 +462,7 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   SetFeatureThreads(o.threads);
+  RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
   std::vector<LabelledFrame> train, test;
   for (auto [path, labels] : {std::pair{o.train, &train}, std::pair{o.test, &test}}) {
     Status s = LoadLabels(path, labels);

@@ -309,6 +309,7 @@ int main(int argc, char** argv) {
     return kExitOk;
   }
   SetFeatureThreads(o.threads);
+  RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
 
   // The source: files, or the generated sequence.
   FileSource files;

@@ -3,6 +3,9 @@
 #include "pirfnav/core/box_resample.h"
 
 #include <cmath>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <cstdint>
 #include <cstring>
 #include <new>
@@ -117,5 +120,18 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
 }
 
 void SetFeatureThreads(int threads) { cv::setNumThreads(threads); }
+
+bool RetainFeatureWorkingMemory() {
+#if defined(__GLIBC__)
+  // 32 MiB is glibc's upper bound for M_MMAP_THRESHOLD on 64-bit targets
+  // (larger values are refused); on 32-bit it is 16 MiB, so fall back.
+  const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 ||
+                       mallopt(M_MMAP_THRESHOLD, 16 << 20) == 1;
+  const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+  return mmap_ok && trim_ok;
+#else
+  return false;
+#endif
+}
 
 }  // namespace pirfnav

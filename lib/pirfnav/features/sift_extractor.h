@@ -40,4 +40,16 @@ class SiftExtractor {
 // changing it back and forth gave erratic timings.
 void SetFeatureThreads(int threads);
 
+// Keeps the memory OpenCV's SIFT allocates and frees in every call (image
+// pyramid, tens of MB at 640x480) mapped between frames. glibc would
+// otherwise hand big blocks back to the kernel (munmap, heap trimming) and
+// fault them in again, zero-filled, on the next frame: measured 72 ms
+// instead of 29 ms per 512x384 frame in pirfnav-bench. Raises glibc's mmap
+// threshold to its maximum (32 MiB) and its trim threshold to 1 GiB; the
+// resident size is then the peak of one frame, flat over a run. Process
+// wide, so the apps call it once at start-up (a library should not change
+// malloc for its host unasked). No-op without glibc; returns whether both
+// settings took.
+bool RetainFeatureWorkingMemory();
+
 }  // namespace pirfnav
