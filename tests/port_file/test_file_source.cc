@@ -128,13 +128,13 @@ Bytes Noise(std::size_t n, std::uint32_t seed) {
   return p;
 }
 
-Bytes MakeJpeg(int w, int h, const Bytes& gray) {
+Bytes MakeJpeg(int w, int h, const Bytes& gray, int flags = 0) {
   tjhandle tj = tjInitCompress();
   REQUIRE(tj != nullptr);
   unsigned char* buf = nullptr;
   unsigned long size = 0;
   const int rc = tjCompress2(tj, gray.data(), w, w, h, TJPF_GRAY, &buf, &size,
-                             TJSAMP_GRAY, 95, 0);
+                             TJSAMP_GRAY, 95, flags);
   Bytes out;
   if (rc == 0) out.assign(buf, buf + size);
   tjFree(buf);
@@ -868,4 +868,85 @@ TEST_CASE("a JPEG with an unsupported marker does not fail the JPEGs after it") 
   REQUIRE(source.Next(&frame).ok());
   CHECK(frame.index == 3);
   CHECK(std::abs(frame.image.data[0] - 100) <= 2);
+}
+
+// Regression (fuzz_jpeg_decoder, corpus regression-jpeg-without-dqt-*):
+// libjpeg keeps quantization and Huffman tables in the decompressor from
+// one image to the next, so a JPEG that lacks its own tables decoded with
+// the previous file's. Without DQT it "succeeded" after a good JPEG yet
+// failed alone; without DHT it got the previous file's Huffman tables
+// instead of the defaults. Every JPEG must decode as on a fresh decoder.
+namespace {
+
+// `jpeg` without its segments of `marker` (only before the first SOS, where
+// tjCompress2 puts its tables).
+Bytes WithoutSegments(const Bytes& jpeg, std::uint8_t marker) {
+  Bytes out(jpeg.begin(), jpeg.begin() + 2);
+  std::size_t i = 2;
+  while (i + 4 <= jpeg.size() && jpeg[i] == 0xFF) {
+    const std::size_t length = (std::size_t{jpeg[i + 2]} << 8) | jpeg[i + 3];
+    if (jpeg[i + 1] == 0xDA) break;
+    if (jpeg[i + 1] != marker) {
+      out.insert(out.end(), jpeg.begin() + i, jpeg.begin() + i + 2 + length);
+    }
+    i += 2 + length;
+  }
+  out.insert(out.end(), jpeg.begin() + i, jpeg.end());
+  return out;
+}
+
+struct DecodedBy {
+  Status status;
+  Bytes pixels;
+};
+DecodedBy DecodeWith(ImageDecoder* decoder, const Bytes& file) {
+  Bytes storage(1u << 16);
+  GrayImageSpan span{storage.data(), 0, 0, 0};
+  DecodedBy d;
+  d.status = decoder->Decode(file.data(), file.size(), "mem.jpg", {},
+                             storage.size(), &span);
+  if (d.status.ok()) d.pixels = Pixels(span.view());
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("a JPEG without quantization tables fails also after a good JPEG") {
+  const Bytes good = MakeJpeg(16, 16, Gradient(16, 16));
+  const Bytes no_dqt = WithoutSegments(good, 0xDB);
+  REQUIRE(no_dqt.size() < good.size());
+  ImageDecoder fresh;
+  REQUIRE(fresh.Init().ok());
+  const Status alone = DecodeWith(&fresh, no_dqt).status;
+  CHECK(alone.code() == StatusCode::kDataLoss);
+
+  ImageDecoder used;
+  REQUIRE(used.Init().ok());
+  REQUIRE(DecodeWith(&used, good).status.ok());
+  const Status after_good = DecodeWith(&used, no_dqt).status;
+  INFO(after_good.message());
+  CHECK(after_good.code() == StatusCode::kDataLoss);
+  // The good file is unaffected either way.
+  CHECK(DecodeWith(&used, good).status.ok());
+}
+
+TEST_CASE("a JPEG without Huffman tables decodes the same after other JPEGs") {
+  // Progressive files carry optimized Huffman tables; a baseline file
+  // without DHT must still get libjpeg's default tables, as when alone.
+  const Bytes progressive =
+      MakeJpeg(16, 16, Noise(256, 7), TJFLAG_PROGRESSIVE);
+  const Bytes no_dht = WithoutSegments(MakeJpeg(16, 16, Gradient(16, 16)), 0xC4);
+  ImageDecoder fresh;
+  REQUIRE(fresh.Init().ok());
+  const DecodedBy alone = DecodeWith(&fresh, no_dht);
+  INFO(alone.status.message());
+  REQUIRE(alone.status.ok());
+
+  ImageDecoder used;
+  REQUIRE(used.Init().ok());
+  REQUIRE(DecodeWith(&used, progressive).status.ok());
+  const DecodedBy after = DecodeWith(&used, no_dht);
+  INFO(after.status.message());
+  REQUIRE(after.status.ok());
+  CHECK(after.pixels == alone.pixels);
 }

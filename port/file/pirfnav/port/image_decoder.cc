@@ -4,6 +4,8 @@
 // Allocation: our code allocates nothing per image. TurboJPEG keeps its
 // decompressor in the handle made once in Init(), but libjpeg still
 // allocates per-image working memory from its pool inside tjDecompress2.
+// The handle is remade (one allocation) only after a failed JPEG and before
+// a JPEG that does not define its own tables (DefinesItsOwnTables).
 // libpng's simplified API has no persistent handle: every image creates and
 // frees its png_struct. Both are bounded by the size checks done first.
 //
@@ -41,6 +43,101 @@ Status CheckSize(const char* name, const char* format, std::uint64_t width,
                          static_cast<unsigned long long>(height), capacity);
   }
   return Status::Ok();
+}
+
+// libjpeg keeps quantization and Huffman tables in the decompressor from one
+// image to the next (abbreviated datastreams, libjpeg.txt), and TurboJPEG
+// does not clear them. So a file that uses a table it never defines decodes
+// with whatever the previous file left: a JPEG without DQT "succeeds" after
+// a good JPEG but fails on a fresh handle, and one without DHT gets the last
+// file's Huffman tables instead of libjpeg's defaults (found by
+// fuzz_jpeg_decoder). This walks the markers and answers whether every
+// table a scan refers to was defined earlier in this file; when not (or
+// when the stream is too odd to tell), the caller decodes on a fresh handle,
+// so the result never depends on earlier files. Errs towards "no": that only
+// costs an allocation on unusual frames.
+bool DefinesItsOwnTables(const std::uint8_t* file, std::size_t size) {
+  if (size < 2 || file[0] != 0xFF || file[1] != 0xD8) return false;
+  unsigned quant = 0, dc = 0, ac = 0;  // bit t: table t defined so far
+  bool huffman = false, have_frame = false;
+  std::uint8_t component_id[4] = {}, component_quant[4] = {};
+  int components = 0;
+  std::size_t i = 2;
+  for (;;) {
+    if (i >= size || file[i] != 0xFF) return false;
+    while (i < size && file[i] == 0xFF) ++i;  // fill bytes
+    if (i >= size) return false;
+    const std::uint8_t marker = file[i++];
+    if (marker == 0xD9) return true;  // EOI
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) continue;
+    if (i + 2 > size) return false;
+    const std::size_t length = (std::size_t{file[i]} << 8) | file[i + 1];
+    if (length < 2 || i + length > size) return false;
+    const std::uint8_t* p = file + i + 2;
+    const std::uint8_t* const end = file + i + length;
+    i += length;
+    if (marker == 0xDB) {  // DQT: one or more tables
+      while (p < end) {
+        const std::size_t bytes = (*p >> 4) != 0 ? 128 : 64;
+        if (static_cast<std::size_t>(end - p) < 1 + bytes) return false;
+        if ((*p & 0x0F) > 3) return false;
+        quant |= 1u << (*p & 0x0F);
+        p += 1 + bytes;
+      }
+    } else if (marker == 0xC4) {  // DHT: one or more tables
+      while (p < end) {
+        if (end - p < 17 || (*p & 0x0F) > 3) return false;
+        std::size_t count = 0;
+        for (int k = 1; k <= 16; ++k) count += p[k];
+        if (static_cast<std::size_t>(end - p) < 17 + count) return false;
+        ((*p >> 4) != 0 ? ac : dc) |= 1u << (*p & 3);
+        p += 17 + count;
+      }
+    } else if ((marker >= 0xC0 && marker <= 0xCF) && marker != 0xC4 &&
+               marker != 0xC8 && marker != 0xCC) {  // SOFn
+      if (end - p < 6) return false;
+      components = p[5];
+      if (components < 1 || components > 4 || end - p < 6 + 3 * components) {
+        return false;
+      }
+      for (int c = 0; c < components; ++c) {
+        component_id[c] = p[6 + 3 * c];
+        component_quant[c] = p[6 + 3 * c + 2];
+      }
+      huffman = marker < 0xC8;  // SOF9..15 are arithmetic coded
+      have_frame = true;
+    } else if (marker == 0xDA) {  // SOS, then entropy-coded data
+      if (!have_frame || end - p < 1) return false;
+      const int in_scan = p[0];
+      if (in_scan < 1 || end - p < 1 + 2 * in_scan) return false;
+      for (int s = 0; s < in_scan; ++s) {
+        const std::uint8_t id = p[1 + 2 * s], tables = p[2 + 2 * s];
+        int c = 0;
+        while (c < components && component_id[c] != id) ++c;
+        if (c == components || component_quant[c] > 3 ||
+            (quant & (1u << component_quant[c])) == 0) {
+          return false;
+        }
+        // Conservative: a progressive scan uses only one of the two.
+        const int dc_table = tables >> 4, ac_table = tables & 0x0F;
+        if (huffman && (dc_table > 3 || (dc & (1u << dc_table)) == 0 ||
+                        ac_table > 3 || (ac & (1u << ac_table)) == 0)) {
+          return false;
+        }
+      }
+      // Skip to the next marker: 0xFF 0x00 is a stuffed byte, RSTn sits
+      // inside the data, 0xFF 0xFF is fill before a marker.
+      for (;;) {
+        const void* ff = std::memchr(file + i, 0xFF, size - i);
+        if (ff == nullptr) return false;
+        i = static_cast<std::size_t>(static_cast<const std::uint8_t*>(ff) - file);
+        if (i + 1 >= size) return false;
+        const std::uint8_t next = file[i + 1];
+        if (next != 0x00 && !(next >= 0xD0 && next <= 0xD7) && next != 0xFF) break;
+        i += (next == 0xFF) ? 1 : 2;
+      }
+    }
+  }
 }
 
 Status DecodeJpeg(tjhandle handle, const std::uint8_t* file, std::size_t size,
@@ -166,6 +263,15 @@ Status ImageDecoder::Decode(const std::uint8_t* file, std::size_t size,
                              "%s: ImageDecoder::Init() not called", name);
       }
     {
+      if (!DefinesItsOwnTables(file, size)) {
+        tjDestroy(static_cast<tjhandle>(jpeg_));
+        jpeg_ = tjInitDecompress();
+        if (jpeg_ == nullptr) {
+          return Status::Error(StatusCode::kResourceExhausted,
+                               "%s: cannot make a fresh TurboJPEG handle",
+                               name);
+        }
+      }
       const Status s = DecodeJpeg(static_cast<tjhandle>(jpeg_), file, size,
                                   name, limits, capacity, out);
       // A failed decode can leave libjpeg's decompressor mid-stream: with
