@@ -59,7 +59,7 @@ Status CheckSize(const char* name, const char* format, std::uint64_t width,
 bool DefinesItsOwnTables(const std::uint8_t* file, std::size_t size) {
   if (size < 2 || file[0] != 0xFF || file[1] != 0xD8) return false;
   unsigned quant = 0, dc = 0, ac = 0;  // bit t: table t defined so far
-  bool huffman = false, have_frame = false;
+  bool huffman = false, progressive = false, have_frame = false;
   std::uint8_t component_id[4] = {}, component_quant[4] = {};
   int components = 0;
   std::size_t i = 2;
@@ -105,11 +105,20 @@ bool DefinesItsOwnTables(const std::uint8_t* file, std::size_t size) {
         component_quant[c] = p[6 + 3 * c + 2];
       }
       huffman = marker < 0xC8;  // SOF9..15 are arithmetic coded
+      progressive = marker == 0xC2 || marker == 0xC6 || marker == 0xCA ||
+                    marker == 0xCE;
       have_frame = true;
     } else if (marker == 0xDA) {  // SOS, then entropy-coded data
       if (!have_frame || end - p < 1) return false;
       const int in_scan = p[0];
-      if (in_scan < 1 || end - p < 1 + 2 * in_scan) return false;
+      if (in_scan < 1 || end - p < 4 + 2 * in_scan) return false;
+      // Which tables the scan decodes with: sequential scans use both;
+      // progressive ones the DC table in a first DC scan (Ss 0, Ah 0),
+      // none in a DC refinement, the AC table in an AC scan (Ss > 0).
+      const std::uint8_t spectral_start = p[1 + 2 * in_scan];
+      const bool dc_refine = (p[3 + 2 * in_scan] >> 4) != 0;
+      const bool uses_dc = !progressive || (spectral_start == 0 && !dc_refine);
+      const bool uses_ac = !progressive || spectral_start != 0;
       for (int s = 0; s < in_scan; ++s) {
         const std::uint8_t id = p[1 + 2 * s], tables = p[2 + 2 * s];
         int c = 0;
@@ -118,10 +127,13 @@ bool DefinesItsOwnTables(const std::uint8_t* file, std::size_t size) {
             (quant & (1u << component_quant[c])) == 0) {
           return false;
         }
-        // Conservative: a progressive scan uses only one of the two.
         const int dc_table = tables >> 4, ac_table = tables & 0x0F;
-        if (huffman && (dc_table > 3 || (dc & (1u << dc_table)) == 0 ||
-                        ac_table > 3 || (ac & (1u << ac_table)) == 0)) {
+        if (huffman && uses_dc &&
+            (dc_table > 3 || (dc & (1u << dc_table)) == 0)) {
+          return false;
+        }
+        if (huffman && uses_ac &&
+            (ac_table > 3 || (ac & (1u << ac_table)) == 0)) {
           return false;
         }
       }
