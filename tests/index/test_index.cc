@@ -176,6 +176,21 @@ struct CoreRun {
   std::vector<std::vector<Descriptor>> models;
 };
 
+// Every frame through an initialised nav (stops at the first error);
+// returns the heap allocations it made.
+long ProcessCounting(PirfNav* nav, const std::vector<std::vector<Descriptor>>& frames,
+                     std::vector<FrameResult>* results) {
+  results->assign(frames.size(), FrameResult{});
+  const long before = g_allocs.load();
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    if (!nav->ProcessFrame(static_cast<int>(f), frames[f].data(),
+                           static_cast<int>(frames[f].size()), &(*results)[f]).ok()) {
+      break;
+    }
+  }
+  return g_allocs.load() - before;
+}
+
 CoreRun RunCore(const Config& c, const std::vector<std::vector<Descriptor>>& frames) {
   CoreRun run;
   auto nav = std::make_unique<PirfNav>();
@@ -532,16 +547,8 @@ TEST_CASE("PirfNav with the index: same loop closures as exact, no allocation, b
   const CoreRun exact = RunCore(exact_config, g.frames);
   auto nav = std::make_unique<PirfNav>();
   REQUIRE(nav->Init(index_config).ok());
-  std::vector<FrameResult> results(g.frames.size());
-  const long before = g_allocs.load();
-  for (std::size_t f = 0; f < g.frames.size(); ++f) {
-    if (!nav->ProcessFrame(static_cast<int>(f), g.frames[f].data(),
-                           static_cast<int>(g.frames[f].size()), &results[f]).ok()) {
-      break;
-    }
-  }
-  const long allocations = g_allocs.load() - before;
-  CHECK(allocations == 0);
+  std::vector<FrameResult> results;
+  CHECK(ProcessCounting(nav.get(), g.frames, &results) == 0);
   int same = 0, loops_exact = 0, loops_index = 0, loops_same = 0;
   for (std::size_t f = 0; f < results.size(); ++f) {
     const FrameResult& e = exact.results[f];
@@ -575,15 +582,8 @@ TEST_CASE("compact sequential matching: the float matcher's links, decisions and
   const CoreRun exact = RunCore(float_config, g.frames);
   auto nav = std::make_unique<PirfNav>();
   REQUIRE(nav->Init(compact_config).ok());
-  std::vector<FrameResult> results(g.frames.size());
-  const long before = g_allocs.load();
-  for (std::size_t f = 0; f < g.frames.size(); ++f) {
-    if (!nav->ProcessFrame(static_cast<int>(f), g.frames[f].data(),
-                           static_cast<int>(g.frames[f].size()), &results[f]).ok()) {
-      break;
-    }
-  }
-  CHECK(g_allocs.load() - before == 0);
+  std::vector<FrameResult> results;
+  CHECK(ProcessCounting(nav.get(), g.frames, &results) == 0);
   long matches_float = 0, matches_compact = 0;
   int same = 0;
   for (std::size_t f = 0; f < results.size(); ++f) {
