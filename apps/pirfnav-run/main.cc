@@ -5,6 +5,7 @@
 // a loop, writes one CSV line per input frame and, given ground truth,
 // prints precision, recall, the score sweep and per-stage median times.
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -15,6 +16,7 @@
 
 #include "evaluation.h"
 #include "map_export.h"
+#include "output_files.h"
 #include "run_plots.h"
 #include "pirfnav/core/config.h"
 #include "pirfnav/persist/map_file.h"
@@ -59,6 +61,8 @@ void PrintHelp() {
       "                        --range, frames after the map's last one\n"
       "  --save-map FILE       save the map at the end (atomically)\n"
       "  --write-generated-gt FILE  write the generated sequence's ground truth\n"
+      "  --write-generated DIR write the generated sequence as DIR/NNNN.pgm and\n"
+      "                        DIR/ground_truth.csv (labelled generated), then exit\n"
       "  --export-map DIR      write the topological map: DIR/map.json, DIR/map.dot\n"
       "  --plot DIR            write SVG pictures: DIR/score_trace.svg,\n"
       "                        DIR/stored_pirfs.svg, with ground truth also\n"
@@ -84,6 +88,7 @@ struct Options {
   const char* ground_truth = nullptr;
   const char* right = nullptr;
   const char* write_generated_gt = nullptr;
+  const char* write_generated = nullptr;
   const char* export_map = nullptr;
   const char* plot = nullptr;
   const char* load_map = nullptr;
@@ -171,6 +176,7 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
     else if (!std::strcmp(a, "--right")) o->right = v;
     else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
+    else if (!std::strcmp(a, "--write-generated")) o->write_generated = v;
     else if (!std::strcmp(a, "--export-map")) o->export_map = v;
     else if (!std::strcmp(a, "--plot")) o->plot = v;
     else if (!std::strcmp(a, "--load-map")) o->load_map = v;
@@ -292,6 +298,43 @@ void PrintSummary(const std::vector<FrameResult>& results,
   }
 }
 
+// --write-generated: the generated sequence as files, so that the file
+// port (and pirfnav-onboard --source file:DIR, whose speed the README
+// reports at 640x480) can be run on it without ../shared. Binary PGM, one
+// file per frame, names that sort naturally; the ground truth beside them.
+Status WriteGeneratedFrames(const GeneratedSource& generated, const char* dir) {
+  PIRFNAV_TRY(MakeDirectory(dir));
+  const GeneratedSequenceOptions& go = generated.options();
+  char header[64];
+  const int header_len = std::snprintf(header, sizeof header, "P5\n%d %d\n255\n",
+                                       go.width, go.height);
+  std::string file(static_cast<std::size_t>(header_len) +
+                       static_cast<std::size_t>(go.width) * go.height, '\0');
+  std::memcpy(&file[0], header, static_cast<std::size_t>(header_len));
+  GrayImageSpan pixels;
+  pixels.data = reinterpret_cast<std::uint8_t*>(&file[static_cast<std::size_t>(header_len)]);
+  pixels.width = go.width;
+  pixels.height = go.height;
+  pixels.stride = go.width;
+  for (int i = 0; i < generated.size(); ++i) {
+    PIRFNAV_TRY(generated.RenderTo(i, pixels));
+    char name[32];
+    std::snprintf(name, sizeof name, "%04d.pgm", i);
+    PIRFNAV_TRY(WriteTextFile(JoinPath(dir, name), file));
+  }
+  const std::string gt_path = JoinPath(dir, "ground_truth.csv");
+  std::FILE* f = std::fopen(gt_path.c_str(), "w");
+  if (f == nullptr) {
+    return Status::Error(StatusCode::kInvalidArgument, "cannot write %s: %s",
+                         gt_path.c_str(), std::strerror(errno));
+  }
+  Status s = generated.WriteGroundTruthCsv(f, generated.half_view_tolerance_px());
+  if (std::fclose(f) != 0 && s.ok()) {
+    s = Status::Error(StatusCode::kInvalidArgument, "cannot write %s", gt_path.c_str());
+  }
+  return s;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -317,6 +360,11 @@ int main(int argc, char** argv) {
   FrameSource* source = nullptr;
   GroundTruth gt;
   bool have_gt = false;
+  if (o.frames != nullptr && o.write_generated != nullptr) {
+    std::fprintf(stderr, "pirfnav-run: --write-generated writes the generated sequence: "
+                 "give no FRAMES\n");
+    return kExitUsage;
+  }
   if (o.frames != nullptr) {
     FileSourceOptions fo;
     fo.scale = o.scale;
@@ -357,6 +405,16 @@ int main(int argc, char** argv) {
         return kExitRuntime;
       }
       std::fclose(f);
+    }
+    if (o.write_generated != nullptr) {
+      Status w = WriteGeneratedFrames(generated, o.write_generated);
+      if (!w.ok()) {
+        std::fprintf(stderr, "pirfnav-run: --write-generated: %s\n", w.message());
+        return kExitRuntime;
+      }
+      std::printf("wrote %d GENERATED frames and ground_truth.csv to %s\n",
+                  generated.size(), o.write_generated);
+      return kExitOk;
     }
     source = &generated;
   }

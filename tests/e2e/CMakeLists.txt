@@ -18,3 +18,6 @@ add_test(NAME e2e.generated COMMAND test_e2e_generated)
 set_tests_properties(e2e.generated PROPERTIES TIMEOUT 600 LABELS no-sanitizer)
 
 add_test(NAME e2e.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:pirfnav-run>)
+add_test(NAME e2e.write_generated
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_generated.sh $<TARGET_FILE:pirfnav-run>)
+set_tests_properties(e2e.write_generated PROPERTIES TIMEOUT 300)
