@@ -8,6 +8,7 @@ add_library(pirfnav_core STATIC
   pirfnav/core/arena.cc
   pirfnav/core/box_resample.cc
   pirfnav/core/config.cc
+  pirfnav/core/text_lines.cc
   pirfnav/core/descriptor_search.cc
   pirfnav/pirf/frame_window.cc
   pirfnav/pirf/sequential_matcher.cc

@@ -1,48 +1,31 @@
 #include "evaluation.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cstdlib>
 #include <cstring>
+
+#include "pirfnav/core/text_lines.h"
 
 namespace pirfnav {
 
 Status GroundTruth::Load(const char* path) {
-  std::FILE* f = std::fopen(path, "r");
-  if (f == nullptr) {
-    return Status::Error(StatusCode::kNotFound, "ground truth %s: %s", path,
-                         std::strerror(errno));
-  }
-  char line[256];
-  int line_no = 0;
-  Status status;
-  while (status.ok() && std::fgets(line, sizeof line, f)) {
-    ++line_no;
-    char* hash = std::strchr(line, '#');
-    if (hash) *hash = '\0';
-    char* p = line;
-    while (*p == ' ' || *p == '\t') ++p;
-    if (*p == '\0' || *p == '\n' || *p == '\r') continue;
+  return ForEachTextLine(path, "ground truth", [&](int line_no, char* text) {
     char* end = nullptr;
-    const long q = std::strtol(p, &end, 10);
-    if (end == p || *end != ',') {
-      status = Status::Error(StatusCode::kDataLoss,
-                             "ground truth %s:%d: expected 'query,reference'",
-                             path, line_no);
-      break;
+    const long q = std::strtol(text, &end, 10);
+    if (end == text || *end != ',') {
+      return Status::Error(StatusCode::kDataLoss,
+                           "ground truth %s:%d: expected 'query,reference'",
+                           path, line_no);
     }
-    p = end + 1;
-    const long r = std::strtol(p, &end, 10);
-    if (end == p || q < 0 || r < 0 || q > 10000000 || r > 10000000) {
-      status = Status::Error(StatusCode::kDataLoss,
-                             "ground truth %s:%d: bad frame index", path,
-                             line_no);
-      break;
+    const char* r_text = end + 1;
+    const long r = std::strtol(r_text, &end, 10);
+    if (end == r_text || q < 0 || r < 0 || q > 10000000 || r > 10000000) {
+      return Status::Error(StatusCode::kDataLoss,
+                           "ground truth %s:%d: bad frame index", path, line_no);
     }
     Add(static_cast<int>(q), static_cast<int>(r));
-  }
-  std::fclose(f);
-  return status;
+    return Status::Ok();
+  });
 }
 
 void GroundTruth::Add(int query, int reference) {

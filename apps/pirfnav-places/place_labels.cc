@@ -1,5 +1,7 @@
 #include "place_labels.h"
 
+#include "pirfnav/core/text_lines.h"
+
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -9,49 +11,29 @@ namespace pirfnav {
 
 Status LoadLabels(const char* path, std::vector<LabelledFrame>* out) {
   out->clear();
-  std::FILE* f = std::fopen(path, "r");
-  if (f == nullptr) {
-    return Status::Error(StatusCode::kNotFound, "labels %s: %s", path,
-                         std::strerror(errno));
-  }
-  char line[512];
-  int line_no = 0;
-  Status status;
-  while (status.ok() && std::fgets(line, sizeof line, f) != nullptr) {
-    ++line_no;
-    char* hash = std::strchr(line, '#');
-    if (hash) *hash = '\0';
-    char* s = line;
-    while (*s == ' ' || *s == '\t') ++s;
-    if (*s == '\0' || *s == '\n' || *s == '\r') continue;
-    if (!std::strncmp(s, "frame,", 6)) continue;  // header
+  return ForEachTextLine(path, "labels", [&](int line_no, char* text) {
+    if (!std::strncmp(text, "frame,", 6)) return Status::Ok();  // header
     char* end = nullptr;
-    const long frame = std::strtol(s, &end, 10);
-    if (end == s || *end != ',' || frame < 0 || frame > 100000000L) {
-      status = Status::Error(StatusCode::kDataLoss,
-                             "labels %s:%d: expected 'frame,place'", path, line_no);
-      break;
+    const long frame = std::strtol(text, &end, 10);
+    if (end == text || *end != ',' || frame < 0 || frame > 100000000L) {
+      return Status::Error(StatusCode::kDataLoss,
+                           "labels %s:%d: expected 'frame,place'", path, line_no);
     }
-    std::string place(end + 1);
-    while (!place.empty() && (place.back() == '\n' || place.back() == '\r' ||
-                              place.back() == ' ' || place.back() == '\t')) {
-      place.pop_back();
+    const char* place = TrimBlanks(end + 1);
+    if (*place == '\0') {
+      return Status::Error(StatusCode::kDataLoss,
+                           "labels %s:%d: frame %ld has no place", path,
+                           line_no, frame);
     }
-    if (place.empty()) {
-      status = Status::Error(StatusCode::kDataLoss,
-                             "labels %s:%d: frame %ld has no place", path,
-                             line_no, frame);
-    } else if (!out->empty() && frame <= out->back().frame) {
-      status = Status::Error(StatusCode::kDataLoss,
-                             "labels %s:%d: frame %ld after frame %d (frames "
-                             "must increase)", path, line_no, frame,
-                             out->back().frame);
-    } else {
-      out->push_back({static_cast<int>(frame), place});
+    if (!out->empty() && frame <= out->back().frame) {
+      return Status::Error(StatusCode::kDataLoss,
+                           "labels %s:%d: frame %ld after frame %d (frames "
+                           "must increase)", path, line_no, frame,
+                           out->back().frame);
     }
-  }
-  std::fclose(f);
-  return status;
+    out->push_back({static_cast<int>(frame), place});
+    return Status::Ok();
+  });
 }
 
 Status WriteLabels(const char* path, const std::vector<LabelledFrame>& labels,

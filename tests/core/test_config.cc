@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "pirfnav/core/config.h"
+#include "pirfnav/core/text_lines.h"
 
 namespace pirfnav {
 namespace {
@@ -217,6 +218,53 @@ TEST_CASE("SetField: parse errors and unknown names leave the config unchanged")
   const Status s = SetField(&c, "no_such_field", "1");
   CHECK(s.code() == StatusCode::kNotFound);
   CHECK(Contains(s.message(), "'no_such_field'"));
+}
+
+TEST_CASE("ForEachTextLine: the one reader of config, ground truth and labels") {
+  TempFile f("# header\n\n  a, b  # note\r\n\t\n last");  // no final line end
+  std::string seen;
+  const Status s = ForEachTextLine(f.path.c_str(), "test", [&](int n, char* text) {
+    seen += std::to_string(n) + "[" + text + "]";
+    return Status::Ok();
+  });
+  CHECK(s.ok());
+  CHECK(seen == "3[a, b]5[last]");
+
+  // The visitor's error stops the reading and comes back unchanged.
+  int calls = 0;
+  TempFile g("one\ntwo\nthree\n");
+  const Status stop = ForEachTextLine(g.path.c_str(), "test", [&](int n, char*) {
+    ++calls;
+    return n == 2 ? Status::Error(StatusCode::kOutOfRange, "stop at %d", n) : Status::Ok();
+  });
+  CHECK(stop.code() == StatusCode::kOutOfRange);
+  CHECK(calls == 2);
+
+  // A line longer than the buffer is an error, not two lines.
+  const std::string longest(kMaxTextLine, 'x');
+  const std::string too_long = std::string(kMaxTextLine + 1, 'y') + "\nz\n";
+  TempFile ok_file((longest + "\r\n").c_str());
+  int longest_len = 0;
+  CHECK(ForEachTextLine(ok_file.path.c_str(), "test", [&](int, char* text) {
+          longest_len = static_cast<int>(std::strlen(text));
+          return Status::Ok();
+        }).ok());
+  CHECK(longest_len == kMaxTextLine);
+  TempFile bad_file(too_long.c_str());
+  calls = 0;
+  const Status overlong = ForEachTextLine(bad_file.path.c_str(), "labels", [&](int, char*) {
+    ++calls;
+    return Status::Ok();
+  });
+  CHECK(overlong.code() == StatusCode::kDataLoss);
+  CHECK(Contains(overlong.message(), "labels"));
+  CHECK(Contains(overlong.message(), ":1:"));
+  CHECK(calls == 0);
+
+  const Status missing = ForEachTextLine("/nonexistent/pirfnav", "ground truth",
+                                         [](int, char*) { return Status::Ok(); });
+  CHECK(missing.code() == StatusCode::kNotFound);
+  CHECK(Contains(missing.message(), "ground truth /nonexistent/pirfnav"));
 }
 
 TEST_CASE("LoadConfigFile: comments, blanks, whitespace and CRLF") {

@@ -1,5 +1,7 @@
 #include "pirfnav/core/config.h"
 
+#include "pirfnav/core/text_lines.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -152,44 +154,21 @@ Status SetField(Config* c, const char* name, const char* value) {
 }
 
 Status LoadConfigFile(Config* c, const char* path) {
-  std::FILE* f = std::fopen(path, "r");
-  if (f == nullptr) {
-    return Status::Error(StatusCode::kNotFound, "config file %s: %s", path,
-                         std::strerror(errno));
-  }
-  char line[512];
-  int line_no = 0;
-  Status status;
-  while (status.ok() && std::fgets(line, sizeof line, f) != nullptr) {
-    ++line_no;
-    char* hash = std::strchr(line, '#');
-    if (hash) *hash = '\0';
-    char* eq = std::strchr(line, '=');
-    auto trim = [](char* s) {
-      while (*s == ' ' || *s == '\t') ++s;
-      char* e = s + std::strlen(s);
-      while (e > s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\n' ||
-                       e[-1] == '\r'))
-        *--e = '\0';
-      return s;
-    };
+  return ForEachTextLine(path, "config file", [&](int line_no, char* text) {
+    char* eq = std::strchr(text, '=');
     if (eq == nullptr) {
-      if (*trim(line) != '\0') {
-        status = Status::Error(StatusCode::kInvalidArgument,
-                               "config file %s:%d: expected 'name = value'",
-                               path, line_no);
-      }
-      continue;
+      return Status::Error(StatusCode::kInvalidArgument,
+                           "config file %s:%d: expected 'name = value'", path,
+                           line_no);
     }
     *eq = '\0';
-    Status s = SetField(c, trim(line), trim(eq + 1));
+    Status s = SetField(c, TrimBlanks(text), TrimBlanks(eq + 1));
     if (!s.ok()) {
-      status = Status::Error(s.code(), "config file %s:%d: %s", path, line_no,
-                             s.message());
+      return Status::Error(s.code(), "config file %s:%d: %s", path, line_no,
+                           s.message());
     }
-  }
-  std::fclose(f);
-  return status;
+    return Status::Ok();
+  });
 }
 
 void PrintConfigFields(std::FILE* out, bool markdown) {
