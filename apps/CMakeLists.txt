@@ -4,6 +4,12 @@ target_include_directories(pirfnav_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/commo
 target_link_libraries(pirfnav_eval PUBLIC pirfnav_core)
 target_compile_options(pirfnav_eval PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
+# The command-line walker and number parsers every app shares.
+add_library(pirfnav_app_args STATIC common/app_args.cc)
+target_include_directories(pirfnav_app_args PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(pirfnav_app_args PUBLIC pirfnav_core)
+target_compile_options(pirfnav_app_args PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+
 # Topological map export (JSON, DOT) and SVG pictures of a run
 # (pirfnav-run --export-map / --plot; see the headers in common/).
 add_library(pirfnav_export STATIC
@@ -17,7 +23,7 @@ target_link_libraries(pirfnav_export PUBLIC pirfnav_eval pirfnav_core)
 target_compile_options(pirfnav_export PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 add_executable(pirfnav-run pirfnav-run/main.cc)
-target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_eval pirfnav_export pirfnav_port_file pirfnav_port_generated)
+target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_app_args pirfnav_eval pirfnav_export pirfnav_port_file pirfnav_port_generated)
 target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 # Benchmark: per-stage times, step-1 scaling with the map, memory (see
@@ -36,7 +42,7 @@ target_include_directories(pirfnav_place_labels PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(pirfnav_place_labels PUBLIC pirfnav_eval)
 target_compile_options(pirfnav_place_labels PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 add_executable(pirfnav-places pirfnav-places/main.cc)
-target_link_libraries(pirfnav-places PRIVATE pirfnav pirfnav_place_labels pirfnav_port_file)
+target_link_libraries(pirfnav-places PRIVATE pirfnav pirfnav_app_args pirfnav_place_labels pirfnav_port_file)
 target_compile_options(pirfnav-places PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 # Map files: size and save/load time at a given map size (lib/pirfnav/persist).
 add_executable(pirfnav-map-bench pirfnav-map-bench/main.cc)

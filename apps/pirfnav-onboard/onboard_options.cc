@@ -5,37 +5,11 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "app_args.h"
 #include "onboard_loop.h"
 
 namespace pirfnav {
 namespace {
-
-bool ParseLong(const char* s, long long lo, long long hi, long long* out) {
-  if (s == nullptr || *s == '\0') return false;
-  char* end = nullptr;
-  errno = 0;
-  const long long v = std::strtoll(s, &end, 10);
-  if (errno != 0 || *end != '\0' || v < lo || v > hi) return false;
-  *out = v;
-  return true;
-}
-
-bool ParseInt(const char* s, int lo, int hi, int* out) {
-  long long v = 0;
-  if (!ParseLong(s, lo, hi, &v)) return false;
-  *out = static_cast<int>(v);
-  return true;
-}
-
-bool ParseDouble(const char* s, double lo, double hi, double* out) {
-  if (s == nullptr || *s == '\0') return false;
-  char* end = nullptr;
-  errno = 0;
-  const double v = std::strtod(s, &end);
-  if (errno != 0 || *end != '\0' || !std::isfinite(v) || v < lo || v > hi) return false;
-  *out = v;
-  return true;
-}
 
 bool StartsWith(const char* s, const char* prefix, const char** rest) {
   const std::size_t n = std::strlen(prefix);
@@ -84,7 +58,7 @@ Status ParseSourceSpec(const char* text, SourceSpec* out) {
   }
   if (StartsWith(text, "generated:", &rest)) {
     out->kind = SourceKind::kGenerated;
-    if (!ParseInt(rest, 1, 1000000, &out->laps)) {
+    if (!ParseIntArg(rest, 1, 1000000, &out->laps)) {
       return Status::Error(StatusCode::kInvalidArgument,
                            "--source generated:LAPS: LAPS must be an integer in [1, 1000000], "
                            "got '%.40s'",
@@ -173,89 +147,66 @@ void PrintOnboardHelp(std::FILE* out) {
 int ParseOnboardArgs(int argc, char** argv, OnboardOptions* o, Config* config,
                      std::FILE* err) {
   *o = OnboardOptions{};
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
-      PrintOnboardHelp(stdout);
-      return kExitOk;
-    }
-  }
-  // --profile (realtime unless told: this app serves live cameras), then
-  // --config, so that --PARAM on the command line overrides both.
-  {
-    const Status s = ReadConfigArgs(config, argc, argv, "realtime");
-    if (!s.ok()) {
-      std::fprintf(err, "pirfnav-onboard: %s\n", s.message());
-      return kExitUsage;
-    }
-  }
   bool max_size_given = false;
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    if (!std::strcmp(a, "--print-config")) {
-      o->print_config = true;
-      continue;
-    }
-    if (a[0] != '-' || a[1] != '-' || a[2] == '\0') {
-      std::fprintf(err, "pirfnav-onboard: unexpected argument '%s' (see --help)\n", a);
-      return kExitUsage;
-    }
-    if (i + 1 >= argc) {
-      std::fprintf(err, "pirfnav-onboard: %s needs a value (see --help)\n", a);
-      return kExitUsage;
-    }
-    const char* v = argv[++i];
+  const AppFlag flags[] = {{"--print-config", &o->print_config}};
+  AppArgsSpec spec;
+  spec.app = "pirfnav-onboard";
+  // realtime unless told: this app serves live cameras.
+  spec.default_profile = "realtime";
+  spec.print_help = PrintOnboardHelp;
+  spec.flags = flags;
+  spec.flag_count = 1;
+  spec.err = err;
+  const ArgsOutcome outcome = WalkAppArgs(spec, argc, argv, config,
+                                          [&](const char* a, const char* v) {
     bool ok = true;
-    if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) {
-      continue;  // read above
-    } else if (!std::strcmp(a, "--source")) {
+    if (!std::strcmp(a, "--source")) {
       const Status s = ParseSourceSpec(v, &o->source);
       if (!s.ok()) {
         std::fprintf(err, "pirfnav-onboard: %s\n", s.message());
-        return kExitUsage;
+        return ArgUse::kFailed;
       }
       o->have_source = true;
     } else if (!std::strcmp(a, "--max-frames")) {
-      ok = ParseLong(v, 0, 1000000000000LL, &o->max_frames);
+      ok = ParseIntArg(v, 0, 1000000000000LL, &o->max_frames);
     } else if (!std::strcmp(a, "--fps")) {
-      ok = ParseDouble(v, 0.0, 1000.0, &o->fps) && o->fps > 0.0;
+      ok = ParseDoubleArg(v, 0.0, 1000.0, &o->fps) && o->fps > 0.0;
     } else if (!std::strcmp(a, "--health-seconds")) {
-      ok = ParseDouble(v, 0.0, 86400.0, &o->health_seconds);
+      ok = ParseDoubleArg(v, 0.0, 86400.0, &o->health_seconds);
     } else if (!std::strcmp(a, "--width")) {
-      ok = ParseInt(v, 16, 16384, &o->width);
+      ok = ParseIntArg(v, 16, 16384, &o->width);
       o->size_given = true;
     } else if (!std::strcmp(a, "--height")) {
-      ok = ParseInt(v, 16, 16384, &o->height);
+      ok = ParseIntArg(v, 16, 16384, &o->height);
       o->size_given = true;
     } else if (!std::strcmp(a, "--max-width")) {
-      ok = ParseInt(v, 16, 16384, &o->max_width);
+      ok = ParseIntArg(v, 16, 16384, &o->max_width);
       max_size_given = true;
     } else if (!std::strcmp(a, "--max-height")) {
-      ok = ParseInt(v, 16, 16384, &o->max_height);
+      ok = ParseIntArg(v, 16, 16384, &o->max_height);
       max_size_given = true;
     } else if (!std::strcmp(a, "--buffers")) {
-      ok = ParseInt(v, 2, 32, &o->buffers);
+      ok = ParseIntArg(v, 2, 32, &o->buffers);
     } else if (!std::strcmp(a, "--timeout-ms")) {
-      ok = ParseInt(v, 1, 3600000, &o->timeout_ms);
+      ok = ParseIntArg(v, 1, 3600000, &o->timeout_ms);
     } else if (!std::strcmp(a, "--threads")) {
-      ok = ParseInt(v, 1, 64, &o->threads);
+      ok = ParseIntArg(v, 1, 64, &o->threads);
     } else if (!std::strcmp(a, "--load-map")) {
       o->load_map = v;
     } else if (!std::strcmp(a, "--save-map")) {
       o->save_map = v;
     } else if (!std::strcmp(a, "--save-every")) {
-      ok = ParseLong(v, 0, 1000000000000LL, &o->save_every);
+      ok = ParseIntArg(v, 0, 1000000000000LL, &o->save_every);
     } else {
-      const Status s = SetField(config, a + 2, v);
-      if (!s.ok()) {
-        std::fprintf(err, "pirfnav-onboard: %s\n", s.message());
-        return kExitUsage;
-      }
-      continue;
+      return ArgUse::kUnknown;
     }
-    if (!ok) {
-      std::fprintf(err, "pirfnav-onboard: bad value '%s' for %s (see --help)\n", v, a);
-      return kExitUsage;
-    }
+    return ok ? ArgUse::kTaken : ArgUse::kBadValue;
+  });
+  switch (outcome) {
+    case ArgsOutcome::kContinue: break;
+    case ArgsOutcome::kHelpShown: return kExitOk;
+    case ArgsOutcome::kUsageError:
+    case ArgsOutcome::kConfigMissing: return kExitUsage;  // documented: config errors are usage
   }
   const Status valid = Validate(*config);
   if (!valid.ok()) {

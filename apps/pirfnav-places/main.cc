@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "evaluation.h"
+#include "app_args.h"
 #include "place_labels.h"
 #include "pirfnav/core/config.h"
 #include "pirfnav/features/sift_extractor.h"
@@ -84,14 +85,6 @@ struct Options {
   std::vector<double> rates = {0.25, 0.5, 0.75};
 };
 
-bool ParseInt(const char* s, int* out) {
-  char* end = nullptr;
-  long v = std::strtol(s, &end, 10);
-  if (end == s || *end != '\0' || v < 0 || v > 1000000000) return false;
-  *out = static_cast<int>(v);
-  return true;
-}
-
 bool ParseRates(const char* s, std::vector<double>* out) {
   out->clear();
   if (!std::strcmp(s, "none")) return true;
@@ -107,64 +100,41 @@ bool ParseRates(const char* s, std::vector<double>* out) {
   return true;
 }
 
+// Returns -1 to continue, or an exit code.
 int ParseArgs(int argc, char** argv, Options* o, Config* config) {
-  // Same precedence as the other apps: --profile, --config, then --PARAM.
-  {
-    Status s = ReadConfigArgs(config, argc, argv, "thesis");
-    if (!s.ok()) {
-      std::fprintf(stderr, "pirfnav-places: %s\n", s.message());
-      return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
-    }
-  }
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
-      PrintHelp();
-      return kExitOk;
-    }
-    if (!std::strcmp(a, "--quiet-images")) { o->quiet_images = true; continue; }
-    if (a[0] != '-' || a[1] != '-') {
-      if (o->frames != nullptr) {
-        std::fprintf(stderr, "pirfnav-places: more than one FRAMES argument: %s\n", a);
-        return kExitUsage;
-      }
-      o->frames = a;
-      continue;
-    }
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "pirfnav-places: %s needs a value (see --help)\n", a);
-      return kExitUsage;
-    }
-    const char* v = argv[++i];
-    bool ok = true;
+  const AppFlag flags[] = {{"--quiet-images", &o->quiet_images}};
+  AppArgsSpec spec;
+  spec.app = "pirfnav-places";
+  spec.default_profile = "thesis";
+  spec.print_help = [](std::FILE*) { PrintHelp(); };
+  spec.flags = flags;
+  spec.flag_count = 1;
+  spec.positional = &o->frames;
+  constexpr int kMax = 1000000000;
+  const ArgsOutcome outcome = WalkAppArgs(spec, argc, argv, config,
+                                          [o](const char* a, const char* v) {
+    auto take = [](bool ok) { return ok ? ArgUse::kTaken : ArgUse::kBadValue; };
     if (!std::strcmp(a, "--train")) o->train = v;
     else if (!std::strcmp(a, "--test")) o->test = v;
     else if (!std::strcmp(a, "--make-labels")) o->make_labels = v;
     else if (!std::strcmp(a, "--out-dir")) o->out_dir = v;
-    else if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) continue;  // already read
-    else if (!std::strcmp(a, "--train-frames")) ok = ParseInt(v, &o->train_frames);
-    else if (!std::strcmp(a, "--frames-per-place")) ok = ParseInt(v, &o->frames_per_place);
-    else if (!std::strcmp(a, "--step")) ok = ParseInt(v, &o->step) && o->step >= 2;
-    else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
-    else if (!std::strcmp(a, "--timing-repeats")) ok = ParseInt(v, &o->timing_repeats) && o->timing_repeats >= 1;
-    else if (!std::strcmp(a, "--reduce")) ok = ParseRates(v, &o->rates);
-    else if (!std::strcmp(a, "--scale")) {
-      o->scale = std::strtod(v, nullptr);
-      ok = o->scale > 0.0 && o->scale <= 1.0;
-    } else {
-      Status s = SetField(config, a + 2, v);
-      if (!s.ok()) {
-        std::fprintf(stderr, "pirfnav-places: %s\n", s.message());
-        return kExitUsage;
-      }
-      continue;
-    }
-    if (!ok) {
-      std::fprintf(stderr, "pirfnav-places: bad value '%s' for %s\n", v, a);
-      return kExitUsage;
-    }
+    else if (!std::strcmp(a, "--train-frames")) return take(ParseIntArg(v, 0, kMax, &o->train_frames));
+    else if (!std::strcmp(a, "--frames-per-place")) return take(ParseIntArg(v, 0, kMax, &o->frames_per_place));
+    else if (!std::strcmp(a, "--step")) return take(ParseIntArg(v, 2, kMax, &o->step));
+    else if (!std::strcmp(a, "--threads")) return take(ParseIntArg(v, 1, 64, &o->threads));
+    else if (!std::strcmp(a, "--timing-repeats")) return take(ParseIntArg(v, 1, kMax, &o->timing_repeats));
+    else if (!std::strcmp(a, "--reduce")) return take(ParseRates(v, &o->rates));
+    else if (!std::strcmp(a, "--scale")) return take(ParseDoubleArg(v, 1e-6, 1.0, &o->scale));
+    else return ArgUse::kUnknown;
+    return ArgUse::kTaken;
+  });
+  switch (outcome) {
+    case ArgsOutcome::kContinue: return -1;
+    case ArgsOutcome::kHelpShown: return kExitOk;
+    case ArgsOutcome::kUsageError: return kExitUsage;
+    case ArgsOutcome::kConfigMissing: return kExitInput;
   }
-  return -1;
+  return kExitUsage;
 }
 
 int MakeLabels(const Options& o) {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "app_args.h"
 #include "evaluation.h"
 #include "map_export.h"
 #include "output_files.h"
@@ -107,19 +108,13 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-bool ParseInt(const char* s, int* out) {
-  char* end = nullptr;
-  long v = std::strtol(s, &end, 10);
-  if (end == s || *end != '\0' || v < 0 || v > 1000000000) return false;
-  *out = static_cast<int>(v);
-  return true;
-}
+constexpr int kMaxIndex = 1000000000;
 
 // "START:END", "START:" or "START" (one frame).
 bool ParseRange(const char* s, int* begin, int* end) {
   const char* colon = std::strchr(s, ':');
   std::string first = colon ? std::string(s, colon) : std::string(s);
-  if (!ParseInt(first.c_str(), begin)) return false;
+  if (!ParseIntArg(first.c_str(), 0, kMaxIndex, begin)) return false;
   if (colon == nullptr) {
     *end = *begin;
     return true;
@@ -128,50 +123,25 @@ bool ParseRange(const char* s, int* begin, int* end) {
     *end = -1;
     return true;
   }
-  return ParseInt(colon + 1, end) && *end >= *begin;
+  return ParseIntArg(colon + 1, 0, kMaxIndex, end) && *end >= *begin;
 }
 
 // Returns -1 to continue, or an exit code.
 int ParseArgs(int argc, char** argv, Options* o, Config* config) {
-  // --profile, then --config, so that --PARAM on the command line
-  // overrides both.
-  {
-    Status s = ReadConfigArgs(config, argc, argv, "thesis");
-    if (!s.ok()) {
-      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
-      return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
-    }
-  }
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) return nullptr;
-      return argv[++i];
-    };
-    if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
-      PrintHelp();
-      return kExitOk;
-    }
-    if (!std::strcmp(a, "--quiet")) { o->quiet = true; continue; }
-    if (!std::strcmp(a, "--params-markdown")) {  // the README's table
-      PrintConfigFields(stdout, true);
-      return kExitOk;
-    }
-    if (!std::strcmp(a, "--print-config")) { o->print_config = true; continue; }
-    if (a[0] != '-' || a[1] != '-') {
-      if (o->frames != nullptr) {
-        std::fprintf(stderr, "pirfnav-run: more than one FRAMES argument: %s\n", a);
-        return kExitUsage;
-      }
-      o->frames = a;
-      continue;
-    }
-    const char* v = value();
-    if (v == nullptr) {
-      std::fprintf(stderr, "pirfnav-run: %s needs a value (see --help)\n", a);
-      return kExitUsage;
-    }
-    bool ok = true;
+  bool params_markdown = false;  // the README's parameter table
+  const AppFlag flags[] = {{"--quiet", &o->quiet},
+                           {"--print-config", &o->print_config},
+                           {"--params-markdown", &params_markdown}};
+  AppArgsSpec spec;
+  spec.app = "pirfnav-run";
+  spec.default_profile = "thesis";
+  spec.print_help = [](std::FILE*) { PrintHelp(); };
+  spec.flags = flags;
+  spec.flag_count = 3;
+  spec.positional = &o->frames;
+  const ArgsOutcome outcome = WalkAppArgs(spec, argc, argv, config,
+                                          [o](const char* a, const char* v) {
+    auto take = [](bool ok) { return ok ? ArgUse::kTaken : ArgUse::kBadValue; };
     if (!std::strcmp(a, "--out")) o->out = v;
     else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
     else if (!std::strcmp(a, "--right")) o->right = v;
@@ -181,26 +151,23 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--plot")) o->plot = v;
     else if (!std::strcmp(a, "--load-map")) o->load_map = v;
     else if (!std::strcmp(a, "--save-map")) o->save_map = v;
-    else if (!std::strcmp(a, "--range")) ok = ParseRange(v, &o->range_begin, &o->range_end);
-    else if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) continue;  // already read
-    else if (!std::strcmp(a, "--tolerance")) ok = ParseInt(v, &o->tolerance);
-    else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
-    else if (!std::strcmp(a, "--generated-laps")) ok = ParseInt(v, &o->generated_laps) && o->generated_laps >= 1;
-    else if (!std::strcmp(a, "--scale")) {
-      o->scale = std::strtod(v, nullptr);
-      ok = o->scale > 0.0 && o->scale <= 1.0;
-    } else {
-      Status s = SetField(config, a + 2, v);
-      if (!s.ok()) {
-        std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
-        return kExitUsage;
-      }
-      continue;
-    }
-    if (!ok) {
-      std::fprintf(stderr, "pirfnav-run: bad value '%s' for %s\n", v, a);
-      return kExitUsage;
-    }
+    else if (!std::strcmp(a, "--range")) return take(ParseRange(v, &o->range_begin, &o->range_end));
+    else if (!std::strcmp(a, "--tolerance")) return take(ParseIntArg(v, 0, kMaxIndex, &o->tolerance));
+    else if (!std::strcmp(a, "--threads")) return take(ParseIntArg(v, 1, 64, &o->threads));
+    else if (!std::strcmp(a, "--generated-laps")) return take(ParseIntArg(v, 1, kMaxIndex, &o->generated_laps));
+    else if (!std::strcmp(a, "--scale")) return take(ParseDoubleArg(v, 1e-6, 1.0, &o->scale));
+    else return ArgUse::kUnknown;
+    return ArgUse::kTaken;
+  });
+  switch (outcome) {
+    case ArgsOutcome::kContinue: break;
+    case ArgsOutcome::kHelpShown: return kExitOk;
+    case ArgsOutcome::kUsageError: return kExitUsage;
+    case ArgsOutcome::kConfigMissing: return kExitInput;
+  }
+  if (params_markdown) {
+    PrintConfigFields(stdout, true);
+    return kExitOk;
   }
   return -1;
 }

@@ -240,7 +240,9 @@ TEST_CASE("PacedSource: a fast consumer gets every frame, in order, then the end
   GeneratedSource gen;
   REQUIRE(gen.Open(SmallGenerated(1)).ok());  // 130 frames
   PacedSource paced;
-  REQUIRE(paced.Start(&gen, 200.0, 64, 48, 200).ok());  // 5 ms a frame: room for a loaded machine
+  // 20 ms a frame (2.6 s in all): a consumer that is descheduled for a few
+  // ms on a loaded CI machine (ctest -j2 on 2 cores) must still not drop.
+  REQUIRE(paced.Start(&gen, 50.0, 64, 48, 200).ok());
   CHECK(paced.buffer_bytes() == 3u * 64 * 48);
   int expected = 0;
   std::vector<std::uint8_t> last_pixels;
