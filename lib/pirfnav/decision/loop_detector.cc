@@ -161,56 +161,50 @@ void LoopDetector::RecordVirtualMatch(int q) {
   ++n_wk_[q];
 }
 
+template <typename Search>
+void LoopDetector::MatchCandidatesAndVirtual(int frame, int n, const LocationMap& map,
+                                             VirtualLocation& virtual_location,
+                                             Search&& search) {
+  const float theta = static_cast<float>(config_.match_theta);
+  search(false, map.group_begin(), n, nullptr, [&](int g, int q, const NearestTwo& nt) {
+    if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q, nt.best_index);
+  });
+  if (virtual_location.size() == 0) return;
+  const std::uint8_t* mask =
+      config_.virtual_skip_recent
+          ? virtual_location.EnabledMask(frame, config_.exclusion_window)
+          : nullptr;
+  const std::uint32_t groups[2] = {0u, static_cast<std::uint32_t>(virtual_location.size())};
+  search(true, groups, 1, mask, [&](int, int q, const NearestTwo& nt) {
+    if (PassesAngleRatio(nt, theta, lone_angle_)) RecordVirtualMatch(q);
+  });
+}
+
 void LoopDetector::MatchFloat(int frame, const Descriptor* m_t, int n_pirf,
                               int n, const LocationMap& map,
                               VirtualLocation* virtual_location) {
-  const float theta = static_cast<float>(config_.match_theta);
-  SearchNearestTwo(m_t, n_pirf, map.pirfs(), map.group_begin(), n, nullptr,
-                   scratch_.dots, scratch_.state,
-                   [&](int g, int q, const NearestTwo& nt) {
-                     if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q, nt.best_index);
-                   });
-
-  // M_0 is one model: one group over its samples.
-  if (virtual_location->size() > 0) {
-    const std::uint8_t* mask =
-        config_.virtual_skip_recent
-            ? virtual_location->EnabledMask(frame, config_.exclusion_window)
-            : nullptr;
-    const std::uint32_t groups[2] = {
-        0u, static_cast<std::uint32_t>(virtual_location->size())};
-    SearchNearestTwo(m_t, n_pirf, virtual_location->pirfs(), groups, 1, mask,
-                     scratch_.dots, scratch_.state,
-                     [&](int, int q, const NearestTwo& nt) {
-                       if (PassesAngleRatio(nt, theta, lone_angle_)) RecordVirtualMatch(q);
-                     });
-  }
+  MatchCandidatesAndVirtual(
+      frame, n, map, *virtual_location,
+      [&](bool in_virtual, const std::uint32_t* groups, int n_groups,
+          const std::uint8_t* mask, auto&& visit) {
+        SearchNearestTwo(m_t, n_pirf, in_virtual ? virtual_location->pirfs() : map.pirfs(),
+                         groups, n_groups, mask, scratch_.dots, scratch_.state, visit);
+      });
 }
 
 void LoopDetector::MatchCompact(int frame, const Descriptor* m_t, int n_pirf,
                                 int n, const LocationMap& map,
                                 VirtualLocation* virtual_location) {
-  const float theta = static_cast<float>(config_.match_theta);
   for (int q = 0; q < n_pirf; ++q) WidenQuery(m_t[q], queries_ + q);
-  SearchNearestTwoCompact(queries_, n_pirf, map.compact_pirfs(),
-                          map.group_begin(), n, nullptr, int_dots_, int_state_,
-                          [&](int g, int q, const NearestTwo& nt) {
-                            if (PassesAngleRatio(nt, theta, lone_angle_)) RecordMatch(g, q, nt.best_index);
-                          });
   SyncVirtual(*virtual_location, map);
-  if (virtual_location->size() > 0) {
-    const std::uint8_t* mask =
-        config_.virtual_skip_recent
-            ? virtual_location->EnabledMask(frame, config_.exclusion_window)
-            : nullptr;
-    const std::uint32_t groups[2] = {
-        0u, static_cast<std::uint32_t>(virtual_location->size())};
-    SearchNearestTwoCompact(queries_, n_pirf, virtual_compact_, groups, 1, mask,
-                            int_dots_, int_state_,
-                            [&](int, int q, const NearestTwo& nt) {
-                              if (PassesAngleRatio(nt, theta, lone_angle_)) RecordVirtualMatch(q);
-                            });
-  }
+  MatchCandidatesAndVirtual(
+      frame, n, map, *virtual_location,
+      [&](bool in_virtual, const std::uint32_t* groups, int n_groups,
+          const std::uint8_t* mask, auto&& visit) {
+        SearchNearestTwoCompact(queries_, n_pirf,
+                                in_virtual ? virtual_compact_ : map.compact_pirfs(),
+                                groups, n_groups, mask, int_dots_, int_state_, visit);
+      });
 }
 
 void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,

@@ -152,6 +152,14 @@ class LoopDetector {
   // Marks PIRF q of M_t as matched in candidate g / in M_0.
   void RecordMatch(int g, int q, int store_id);
   void RecordVirtualMatch(int q);
+  // Step 1's two exhaustive searches, once for both stores: the n
+  // candidates (a group per location) and M_0 (one group over its samples,
+  // recent ones masked). `search(in_virtual, groups, n_groups, mask, visit)`
+  // runs the float or compact kernel over the store it names.
+  template <typename Search>
+  void MatchCandidatesAndVirtual(int frame, int n, const LocationMap& map,
+                                 VirtualLocation& virtual_location,
+                                 Search&& search);
   void MatchFloat(int frame, const Descriptor* m_t, int n_pirf, int n,
                   const LocationMap& map, VirtualLocation* virtual_location);
   void MatchCompact(int frame, const Descriptor* m_t, int n_pirf, int n,
