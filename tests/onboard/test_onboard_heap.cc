@@ -7,7 +7,9 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
+#include <chrono>
 #include <cstdio>
+#include <thread>
 
 #include "alloc_count.h"
 #include "onboard_loop.h"
@@ -65,9 +67,16 @@ TEST_CASE("paced: producer thread, handoff and Run(): zero allocations after Sta
   std::FILE* out = NullOut();
   LoopSettings settings;
   settings.health_seconds = 0.01;
-  // Count from before Start(): what it allocates is known (the frame
-  // buffers, the thread), everything after must be nothing.
+  // Count from once the producer thread runs: what Start() allocates is
+  // known (the frame buffers, the thread), and so is what a new thread
+  // takes for itself on its first steps (under ASan, its runtime's
+  // thread-local blocks arrive through malloc then). Everything after must
+  // be nothing.
   REQUIRE(paced.Start(&gen, 1000.0, 64, 48, 50).ok());
+  for (int spin = 0; paced.published() == 0 && spin < 5000; ++spin) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  REQUIRE(paced.published() > 0);
   const long before = pirfnav_test::Allocations();
   OnboardLoop loop(&proc, &paced, nullptr, out, settings);
   CHECK(loop.Run(nullptr) == kExitOk);
