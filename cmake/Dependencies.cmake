@@ -8,6 +8,12 @@ add_library(pirfnav_opencv INTERFACE)
 target_include_directories(pirfnav_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR})
 target_link_libraries(pirfnav_opencv INTERFACE ${OPENCV_FEATURES2D_LIB} ${OPENCV_CORE_LIB})
 
-# Image decoders for the file port: libjpeg-turbo's TurboJPEG API and libpng.
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+# Image decoders for the file port: libjpeg-turbo's libjpeg API (its memory
+# manager can be taken over, so decoding allocates nothing per frame) and
+# libpng. TurboJPEG only for the tests and fuzz seed writers, which make
+# their JPEGs with tjCompress2.
+pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
+if(PIRFNAV_BUILD_TESTS OR PIRFNAV_FUZZ)
+  pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+endif()
 find_package(PNG REQUIRED)

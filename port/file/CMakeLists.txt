@@ -1,4 +1,4 @@
-# File-backed frame source: PGM/PPM (hand-written), JPEG (TurboJPEG) and
+# File-backed frame source: PGM/PPM (hand-written), JPEG (libjpeg-turbo's libjpeg API) and
 # PNG (libpng) decoded into buffers set up once in Open().
 add_library(pirfnav_port_file STATIC
   pirfnav/port/file_source.cc
@@ -6,9 +6,9 @@ add_library(pirfnav_port_file STATIC
   pirfnav/port/pnm_decoder.cc
 )
 target_include_directories(pirfnav_port_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# The headers keep the TurboJPEG handle opaque and never include png.h, so
+# The headers keep the libjpeg state opaque and never include png.h, so
 # the codecs are private (CMake still links them into users: static lib).
 target_link_libraries(pirfnav_port_file
   PUBLIC pirfnav_port
-  PRIVATE PkgConfig::TURBOJPEG PNG::PNG)
+  PRIVATE PkgConfig::JPEG PNG::PNG)
 target_compile_options(pirfnav_port_file PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})

@@ -1,7 +1,7 @@
 # V4L2 camera backend: memory-mapped streaming from /dev/videoN. Every
 # system call goes through V4l2Syscalls, so tests/port_v4l2 runs the whole
 # backend against a scripted fake device. MJPEG frames are decoded by the
-# file port's ImageDecoder (TurboJPEG), not by a second decoder.
+# file port's ImageDecoder (libjpeg-turbo), not by a second decoder.
 include(CheckIncludeFileCXX)
 check_include_file_cxx(linux/videodev2.h PIRFNAV_HAVE_VIDEODEV2_H)
 if(NOT PIRFNAV_HAVE_VIDEODEV2_H)

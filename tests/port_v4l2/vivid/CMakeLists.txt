@@ -14,11 +14,11 @@ if(PIRFNAV_SANITIZE)
                  "which ASan/UBSan (PIRFNAV_SANITIZE) do not support")
   return()
 endif()
-find_library(PIRFNAV_TURBOJPEG_STATIC NAMES libturbojpeg.a)
+find_library(PIRFNAV_JPEG_STATIC NAMES libjpeg.a)
 find_library(PIRFNAV_PNG_STATIC NAMES libpng16.a libpng.a)
 find_library(PIRFNAV_Z_STATIC NAMES libz.a)
-if(NOT PIRFNAV_TURBOJPEG_STATIC OR NOT PIRFNAV_PNG_STATIC OR NOT PIRFNAV_Z_STATIC)
-  message(WARNING "port_v4l2.vivid not added: static libturbojpeg/libpng/libz not found")
+if(NOT PIRFNAV_JPEG_STATIC OR NOT PIRFNAV_PNG_STATIC OR NOT PIRFNAV_Z_STATIC)
+  message(WARNING "port_v4l2.vivid not added: static libjpeg/libpng/libz not found")
   return()
 endif()
 
@@ -34,7 +34,7 @@ target_include_directories(pirfnav-vivid-capture PRIVATE
 target_compile_options(pirfnav-vivid-capture PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 target_link_options(pirfnav-vivid-capture PRIVATE -static)
 target_link_libraries(pirfnav-vivid-capture PRIVATE
-  ${PIRFNAV_TURBOJPEG_STATIC} ${PIRFNAV_PNG_STATIC} ${PIRFNAV_Z_STATIC} m)
+  ${PIRFNAV_JPEG_STATIC} ${PIRFNAV_PNG_STATIC} ${PIRFNAV_Z_STATIC} m)
 
 add_test(NAME port_v4l2.vivid
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vivid-test.sh

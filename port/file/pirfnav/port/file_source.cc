@@ -368,7 +368,10 @@ Status FileSource::OpenImpl(const char* path, const FileSourceOptions& options) 
                          &acc_));
     buffer_bytes_ += sizeof(std::uint64_t) * static_cast<std::size_t>(scaled_max_width_);
   }
-  return decoder_.Init();
+  // The JPEG arena is sized from the same limits as the decode buffer.
+  PIRFNAV_TRY(decoder_.Init(DecodeLimits{options_.max_width, options_.max_height}));
+  buffer_bytes_ += decoder_.memory_bytes();
+  return Status::Ok();
 }
 
 Status FileSource::ReadFile(const char* path, std::size_t* size) {

@@ -55,7 +55,8 @@ class FileSource final : public FrameSource {
   // Starts again from frame 0 (buffers are kept).
   void Rewind() { next_ = 0; }
   // Bytes of the frame buffers Open() took (file, decode, output, scaling
-  // scratch; the file list and the decoder's own state not included).
+  // scratch) plus the JPEG decoder's arena and state
+  // (ImageDecoder::memory_bytes); the file list not included.
   std::size_t buffer_bytes() const { return buffer_bytes_; }
 
  private:

@@ -1,11 +1,15 @@
 // Image decoding and resampling for the file port: PGM/PPM, JPEG and PNG
 // files held in memory become 8-bit grayscale in a buffer the caller set up
-// once. Nothing here allocates per image (TurboJPEG and libpng do allocate
-// internally; see image_decoder.cc).
+// once. Nothing here allocates per image. JPEG (libjpeg-turbo's libjpeg
+// API) takes all its working memory from an arena ImageDecoder::Init()
+// sets up, so a sequential JPEG -- every webcam MJPEG frame -- decodes with
+// no heap allocation at all; progressive JPEGs and libpng still allocate
+// inside the library per image (see image_decoder.cc).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 
 #include "pirfnav/core/box_resample.h"  // ScaledLength, BoxResample (its --scale)
 #include "pirfnav/core/image.h"
@@ -33,27 +37,42 @@ Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
                  const DecodeLimits& limits, std::size_t capacity,
                  GrayImageSpan* out);
 
-// Dispatches on the magic bytes. Holds the TurboJPEG handle so that it is
-// created once, not per image.
+// libjpeg's decompressor and the arena (image_decoder.cc); opaque so users
+// need no jpeglib.h.
+struct JpegDecoderState;
+
+// Dispatches on the magic bytes. Holds libjpeg's decompressor and its
+// working-memory arena, both made once in Init(), not per image.
 class ImageDecoder {
  public:
-  ImageDecoder() = default;
+  ImageDecoder();
   ~ImageDecoder();
   ImageDecoder(const ImageDecoder&) = delete;
   ImageDecoder& operator=(const ImageDecoder&) = delete;
 
-  // Creates the TurboJPEG handle; idempotent. Decode() fails before this.
-  Status Init();
+  // Creates the JPEG decompressor and sizes its arena for JPEGs up to
+  // `jpeg_limits.max_width` wide (the arena does not depend on the height;
+  // formula in image_decoder.cc). Again with a wider limit: the arena is
+  // remade larger; with the same or a narrower one: nothing happens.
+  // Decode() fails before this.
+  Status Init(const DecodeLimits& jpeg_limits = DecodeLimits{});
 
   // Same contract as DecodePnm, for any supported format. Errors:
   // kDataLoss corrupt/truncated, kInvalidArgument unknown or unsupported
-  // format, kResourceExhausted beyond `limits` or `capacity`.
+  // format, kResourceExhausted beyond `limits` or `capacity`, or a JPEG
+  // whose working memory does not fit the arena (wider than Init's limit).
   Status Decode(const std::uint8_t* file, std::size_t size, const char* name,
                 const DecodeLimits& limits, std::size_t capacity,
                 GrayImageSpan* out);
 
+  // Bytes Init() took (the JPEG arena and the decompressor state), for
+  // memory budgets; 0 before Init(). libjpeg's own permanent objects (its
+  // memory manager, marker reader: about 2 KB, malloc'd once at Init) are
+  // not included.
+  std::size_t memory_bytes() const;
+
  private:
-  void* jpeg_ = nullptr;  // tjhandle; opaque so users need no turbojpeg.h
+  std::unique_ptr<JpegDecoderState> jpeg_;
 };
 
 }  // namespace pirfnav

@@ -185,7 +185,11 @@ Status V4l2Source::OpenDevice() {
   }
   PIRFNAV_TRY(NegotiateFormat());
   PIRFNAV_TRY(NegotiateFrameRate());
-  if (format_ == V4l2PixelFormat::kMjpeg) PIRFNAV_TRY(decoder_.Init());
+  // The JPEG arena is sized for the negotiated frame size (kept, and only
+  // grown, across Reopen).
+  if (format_ == V4l2PixelFormat::kMjpeg) {
+    PIRFNAV_TRY(decoder_.Init(DecodeLimits{width_, height_}));
+  }
   state_ = State::kOpen;
   return Status::Ok();
 }

@@ -38,15 +38,15 @@
 // driver's buffer (Y plane, stride = bytesperline), so that buffer stays
 // dequeued while the caller holds the frame and is requeued at the start of
 // the next Next(). YUYV (Y bytes picked out) and MJPEG (decoded by
-// TurboJPEG, as in the file port) are converted into one gray buffer set up
-// at Start(), and the driver's buffer is requeued at once.
+// libjpeg-turbo, as in the file port) are converted into one gray buffer set
+// up at Start(), and the driver's buffer is requeued at once.
 //
 // Allocation: Start() allocates the gray buffer (YUYV, MJPEG only; kept
-// across Stop/Start when big enough); everything else is inline in the
-// object or mapped from the driver. For MJPEG, libjpeg inside
-// tjDecompress2 still mallocs and frees its per-image working memory (see
-// port/file/pirfnav/port/image_decoder.cc); our code allocates nothing per
-// frame.
+// across Stop/Start when big enough), and Open() the MJPEG decoder's arena
+// (sized for the negotiated size; see port/file/pirfnav/port/
+// image_decoder.cc); everything else is inline in the object or mapped from
+// the driver. Nothing is allocated per frame, MJPEG included (webcams send
+// baseline JPEG; a progressive frame would make libjpeg allocate).
 //
 // Not thread-safe; one thread owns the source.
 #pragma once
@@ -153,10 +153,13 @@ class V4l2Source final : public FrameSource {
   // Buffers the driver actually gave at Start().
   int buffer_count() const { return buffer_count_; }
   // Bytes of driver buffers mapped at Start() (their VIDIOC_QUERYBUF
-  // lengths, so MJPEG is exact too), and of our own grayscale buffer (YUYV
-  // and MJPEG only; 0 otherwise).
+  // lengths, so MJPEG is exact too), and of our own memory: the grayscale
+  // buffer (YUYV and MJPEG only) plus, for MJPEG, the decoder's arena and
+  // state (ImageDecoder::memory_bytes); 0 for the zero-copy formats.
   std::size_t mapped_bytes() const;
-  std::size_t buffer_bytes() const { return gray_capacity_; }
+  std::size_t buffer_bytes() const {
+    return gray_capacity_ + decoder_.memory_bytes();
+  }
   const char* device() const { return device_; }
   // Frames the driver dropped (gaps in v4l2_buffer.sequence) because we did
   // not dequeue fast enough; counted since Start().
