@@ -15,9 +15,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#include <string>
 #include <vector>
 
 #include "fake_v4l2_device.h"
+#include "jpeg_encode.h"
 #include "pirfnav/port/v4l2_source.h"
 
 // ---- counting allocation functions ---------------------------------------
@@ -156,7 +158,8 @@ std::uint32_t FeedFrame(void* context, std::uint8_t* data, std::size_t length,
 }
 
 // Streams kFrames frames with counting on, after an uncounted warm-up frame
-// (first-use work such as the libjpeg handle's lazy set-up).
+// (first-use work anywhere below Next(); the JPEG decoder has none left:
+// tests/port_file/test_file_heap.cc counts from the first frame).
 Counts Stream(FakeV4l2Device& dev, V4l2Source& source, int* ok, int* lost) {
   Frame frame;
   REQUIRE(source.Next(&frame).ok());
@@ -222,51 +225,78 @@ TEST_CASE("heap: raw formats make no allocation in 1000 frames") {
   }
 }
 
-TEST_CASE("heap: MJPEG makes no operator new and libjpeg frees what it takes") {
-  const int w = 640, h = 480;
-  Feed feed;
+// 640x480 frames as webcams send them: 4:2:2 and 4:2:0 from TurboJPEG, and
+// 4:2:0 with restart markers (libjpeg's compressor; tjCompress2 has no
+// restart option). Three frames of each, fed in turn.
+std::vector<std::uint8_t> MjpegFrame(int kind, int k, int w, int h) {
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+      p[0] = static_cast<std::uint8_t>((x + 2 * y + 40 * k) & 0xFF);
+      p[1] = static_cast<std::uint8_t>((3 * x + y) & 0xFF);
+      p[2] = static_cast<std::uint8_t>((x ^ y) & 0xFF);
+    }
+  }
+  if (kind == 2) {
+    pirfnav_test::JpegSpec spec;
+    spec.width = w;
+    spec.height = h;
+    spec.sampling[0][0] = 2;
+    spec.sampling[0][1] = 2;
+    spec.restart_interval = 8;
+    return pirfnav_test::EncodeJpeg(spec, rgb.data());
+  }
   tjhandle tj = tjInitCompress();
   REQUIRE(tj != nullptr);
-  for (int k = 0; k < 3; ++k) {
-    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const auto v = static_cast<std::uint8_t>((x + 2 * y + 40 * k) & 0xFF);
-        std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
-        p[0] = p[1] = p[2] = v;
-      }
-    }
-    unsigned char* jpeg = nullptr;
-    unsigned long size = 0;
-    REQUIRE(tjCompress2(tj, rgb.data(), w, 3 * w, h, TJPF_RGB, &jpeg, &size,
-                        TJSAMP_422, 90, 0) == 0);
-    feed.frames.emplace_back(jpeg, jpeg + size);
-    tjFree(jpeg);
-  }
+  unsigned char* jpeg = nullptr;
+  unsigned long size = 0;
+  REQUIRE(tjCompress2(tj, rgb.data(), w, 3 * w, h, TJPF_RGB, &jpeg, &size,
+                      kind == 0 ? TJSAMP_422 : TJSAMP_420, 90, 0) == 0);
+  std::vector<std::uint8_t> out(jpeg, jpeg + size);
+  tjFree(jpeg);
   tjDestroy(tj);
+  return out;
+}
 
-  FakeV4l2Device dev;
-  dev.logging = false;
-  V4l2SourceOptions options;
-  options.syscalls = &dev;
-  options.formats[0] = V4l2PixelFormat::kMjpeg;
-  options.format_count = 1;
-  V4l2Source source;
-  REQUIRE(source.Open(dev.path, options).ok());
-  REQUIRE(source.Start().ok());
-  dev.SetGenerator(FeedFrame, &feed);
-  int ok = 0, lost = 0;
-  const Counts c = Stream(dev, source, &ok, &lost);
-  CHECK(ok == kFrames - 10);
-  CHECK(lost == 10);  // cut JPEGs: decoded, found truncated, skipped
-  // Our code: nothing. libjpeg (inside tjDecompress2) mallocs its
-  // per-image pools and frees them before returning, so nothing is kept
-  // and memory stays flat; the count per frame is reported, not hidden.
-  CHECK(c.news == 0);
-  CHECK(c.mallocs == c.frees);
-  MESSAGE("libjpeg mallocs per MJPEG frame: "
-          << static_cast<double>(c.mallocs) / kFrames);
-  CHECK(c.mallocs <= 16L * kFrames);
+TEST_CASE("heap: MJPEG makes no allocation in 1000 frames") {
+  const int w = 640, h = 480;
+  const std::string kinds[] = {"4:2:2", "4:2:0", "4:2:0 with restart markers"};
+  for (int kind = 0; kind < 3; ++kind) {
+    CAPTURE(kinds[kind]);
+    Feed feed;
+    for (int k = 0; k < 3; ++k) feed.frames.push_back(MjpegFrame(kind, k, w, h));
+    if (kind == 2) {
+      const std::vector<std::uint8_t>& f = feed.frames[0];
+      bool has_rst = false;
+      for (std::size_t i = 0; i + 1 < f.size(); ++i) {
+        has_rst = has_rst || (f[i] == 0xFF && f[i + 1] >= 0xD0 && f[i + 1] <= 0xD7);
+      }
+      REQUIRE(has_rst);
+    }
+    FakeV4l2Device dev;
+    dev.logging = false;
+    V4l2SourceOptions options;
+    options.syscalls = &dev;
+    options.formats[0] = V4l2PixelFormat::kMjpeg;
+    options.format_count = 1;
+    V4l2Source source;
+    REQUIRE(source.Open(dev.path, options).ok());
+    REQUIRE(source.Start().ok());
+    dev.SetGenerator(FeedFrame, &feed);
+    int ok = 0, lost = 0;
+    const Counts c = Stream(dev, source, &ok, &lost);
+    CHECK(ok == kFrames - 10);
+    CHECK(lost == 10);  // cut JPEGs: decoded, found truncated, skipped
+    // libjpeg's working memory comes from the decoder's arena (made at
+    // Open), also on the frames that fail; before that change libjpeg
+    // (inside tjDecompress2) made about 7 mallocs a frame.
+    MESSAGE(kinds[kind] << ": mallocs per MJPEG frame: "
+            << static_cast<double>(c.mallocs) / kFrames);
+    CHECK(c.news == 0);
+    CHECK(c.mallocs == 0);
+    CHECK(c.frees == 0);
+  }
 }
 
 }  // namespace

@@ -99,17 +99,21 @@ constexpr int kRowBatch = 16;
 //   image bytes = kArenaFixedBytes + kArenaBytesPerColumn * ceil64(width)
 //
 // The per-column part is libjpeg's strip buffers: the main controller keeps
-// one iMCU row of every component (v_samp * 8 rows, 10/8 of that when the
-// upsampler needs context rows), and luma gets an upsampling buffer when it
-// is not the most finely sampled component. With at most 10 blocks in an
-// MCU (D_MAX_BLOCKS_IN_MCU) that is at most about 104 bytes per column,
-// whatever the sampling factors; 128 leaves room for rounding rows to 64
-// samples and MCU widths. The fixed part (Huffman lookup tables for up to
-// 8 tables, IDCT multipliers, range-limit table, RGB->gray tables, the
-// controllers) was measured at about 20 KB; 48 KB is the margin. Measured
-// peaks (tests/port_file "JPEG working memory fits the arena"): see README.
-constexpr std::size_t kArenaFixedBytes = std::size_t{48} << 10;
-constexpr std::size_t kArenaBytesPerColumn = 128;
+// one iMCU row of every component (v_samp * 8 sample rows; 10/8 of that
+// when an upsampler needs context rows), and luma gets an upsampling buffer
+// when it is not the most finely sampled component -- all of it sized by
+// the width, none by the height. With at most 10 blocks in an MCU
+// (D_MAX_BLOCKS_IN_MCU) the worst sampling is luma 1x2 with chroma 1x4:
+// measured 104 bytes per column plus 13.9 KB fixed (Huffman lookup tables,
+// IDCT multipliers, range-limit table, controllers), 20.5 KB at width 16,
+// 80.4 KB at 640 and 439.8 KB at 4096; 4:2:0 takes 26.7 KB and 4:2:2
+// 21.5 KB at 640 (libjpeg-turbo 2.1.5, x86-64). The margin, at least
+// 18.9 KB + 8 bytes per column, covers what those test images did not
+// allocate (RGB-coded JPEGs' RGB->gray tables, 6 KB; arithmetic coding's
+// statistics) and MCU rounding of odd widths. Tested at the extremes in
+// tests/port_file ("JPEG working memory fits the arena ...").
+constexpr std::size_t kArenaFixedBytes = std::size_t{32} << 10;
+constexpr std::size_t kArenaBytesPerColumn = 112;
 
 std::size_t RoundUp(std::size_t n, std::size_t to) {
   return (n + to - 1) / to * to;
