@@ -1,12 +1,25 @@
-# Tests for port/file. Inputs (PGM/PPM by hand, JPEG via tjCompress2, PNG via
+# Tests for port/file. Inputs (PGM/PPM by hand, JPEG via tjCompress2 or
+# libjpeg's compressor (tests/jpeg_encode.h), PNG via
 # png_image_write_to_memory) are generated into a temp folder at run time,
 # so the codecs are linked here directly.
 add_executable(test_port_file test_file_source.cc)
+target_include_directories(test_port_file PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jpeg_encode.h
 target_link_libraries(test_port_file PRIVATE
-  pirfnav_port_file doctest::doctest PkgConfig::TURBOJPEG PNG::PNG)
+  pirfnav_port_file doctest::doctest PkgConfig::TURBOJPEG PkgConfig::JPEG PNG::PNG)
 target_compile_options(test_port_file PRIVATE ${PIRFNAV_WARNINGS})
 # The fuzzers' committed corpora, decoded once by the everyday suite.
 target_compile_definitions(test_port_file PRIVATE
   PIRFNAV_FUZZ_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus")
 # The prefix makes `ctest -R port_file` select exactly these tests.
 doctest_discover_tests(test_port_file TEST_PREFIX "port_file.")
+
+# Heap use of the JPEG path (its own executable: it replaces the global
+# allocation functions; tests/port_libcamera/alloc_count.h).
+add_executable(test_port_file_heap test_file_heap.cc)
+target_include_directories(test_port_file_heap PRIVATE
+  ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/tests/port_libcamera)
+target_link_libraries(test_port_file_heap PRIVATE
+  pirfnav_port_file doctest::doctest PkgConfig::JPEG)
+target_compile_options(test_port_file_heap PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(test_port_file_heap)  # tests/CMakeLists.txt
+doctest_discover_tests(test_port_file_heap TEST_PREFIX "port_file.")

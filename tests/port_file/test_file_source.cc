@@ -18,10 +18,13 @@
 #include <iterator>
 #include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pirfnav/port/file_source.h"
 #include "pirfnav/port/image_decoder.h"
+#include "jpeg_encode.h"
+#include "temp_dir.h"
 
 namespace {
 
@@ -36,40 +39,8 @@ using pirfnav::ImageDecoder;
 using pirfnav::Status;
 using pirfnav::StatusCode;
 using Bytes = std::vector<std::uint8_t>;
-
-// A fresh folder under $TMPDIR (or /tmp), removed with everything in it.
-class TempDir {
- public:
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base != nullptr ? base : "/tmp") +
-                       "/pirfnav_port_file_XXXXXX";
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    REQUIRE(::mkdtemp(buf.data()) != nullptr);
-    path_ = buf.data();
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-  std::string operator/(const std::string& name) const {
-    return path_ + "/" + name;
-  }
-
- private:
-  std::string path_;
-};
-
-void WriteFile(const std::string& path, const Bytes& bytes) {
-  std::filesystem::create_directories(
-      std::filesystem::path(path).parent_path());
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()),
-            static_cast<std::streamsize>(bytes.size()));
-  REQUIRE(out.good());
-}
+using pirfnav_test::TempDir;
+using pirfnav_test::WriteFile;
 
 void WriteText(const std::string& path, const std::string& text) {
   WriteFile(path, Bytes(text.begin(), text.end()));
@@ -949,4 +920,147 @@ TEST_CASE("a JPEG without Huffman tables decodes the same after other JPEGs") {
   INFO(after.status.message());
   REQUIRE(after.status.ok());
   CHECK(after.pixels == alone.pixels);
+}
+
+// ---- JPEG working memory: the decoder's arena -----------------------------
+
+namespace {
+
+using pirfnav_test::EncodeJpeg;
+using pirfnav_test::JpegSpec;
+
+// What TurboJPEG -- the decoder's path before the arena, the same libjpeg
+// underneath -- decodes `jpeg` to as gray.
+Bytes TurboJpegGray(const Bytes& jpeg, int width, int height) {
+  tjhandle tj = tjInitDecompress();
+  REQUIRE(tj != nullptr);
+  Bytes out(static_cast<std::size_t>(width) * height);
+  const int rc = tjDecompress2(tj, jpeg.data(), jpeg.size(), out.data(), width,
+                               width, height, TJPF_GRAY, 0);
+  tjDestroy(tj);
+  REQUIRE(rc == 0);
+  return out;
+}
+
+JpegSpec Spec(int width, int height, int components,
+              std::initializer_list<std::pair<int, int>> sampling) {
+  JpegSpec s;
+  s.width = width;
+  s.height = height;
+  s.components = components;
+  int i = 0;
+  for (const auto& f : sampling) {
+    s.sampling[i][0] = f.first;
+    s.sampling[i][1] = f.second;
+    ++i;
+  }
+  return s;
+}
+
+// Every sampling libjpeg accepts that needs the most memory, plus the
+// other coding options; at most 10 blocks per MCU.
+std::vector<JpegSpec> ArenaSpecs(int width, int height) {
+  std::vector<JpegSpec> specs;
+  for (auto luma : {std::pair<int, int>{1, 1}, {2, 1}, {2, 2}, {1, 2}, {4, 1},
+                    {1, 4}, {4, 2}, {2, 4}}) {
+    specs.push_back(Spec(width, height, 3, {luma, {1, 1}, {1, 1}}));
+  }
+  for (auto chroma : {std::pair<int, int>{1, 4}, {4, 1}, {2, 2}, {1, 2}}) {
+    specs.push_back(Spec(width, height, 3, {{1, 1}, chroma, chroma}));
+  }
+  specs.push_back(Spec(width, height, 3, {{1, 2}, {1, 4}, {1, 4}}));  // the worst
+  specs.push_back(Spec(width, height, 3, {{2, 1}, {4, 1}, {4, 1}}));
+  for (auto gray : {std::pair<int, int>{1, 1}, {1, 4}, {4, 4}}) {
+    specs.push_back(Spec(width, height, 1, {gray}));
+  }
+  JpegSpec rgb = Spec(width, height, 3, {{1, 1}, {1, 1}, {1, 1}});
+  rgb.rgb_colorspace = true;  // RGB -> gray tables
+  specs.push_back(rgb);
+  JpegSpec arithmetic = Spec(width, height, 3, {{1, 2}, {1, 4}, {1, 4}});
+  arithmetic.arithmetic = true;
+  specs.push_back(arithmetic);
+  JpegSpec restarts = Spec(width, height, 3, {{2, 2}, {1, 1}, {1, 1}});
+  restarts.restart_interval = 3;
+  specs.push_back(restarts);
+  JpegSpec progressive = Spec(width, height, 3, {{2, 2}, {1, 1}, {1, 1}});
+  progressive.progressive = true;
+  specs.push_back(progressive);
+  return specs;
+}
+
+}  // namespace
+
+TEST_CASE("JPEG working memory fits the arena at its width for any sampling, "
+          "and the pixels are TurboJPEG's") {
+  // 4095: odd, so MCU rounding adds to the widest case too.
+  for (int width : {16, 640, 4095}) {
+    const int height = 24;
+    CAPTURE(width);
+    ImageDecoder decoder;
+    const DecodeLimits limits{width, height};
+    REQUIRE(decoder.Init(limits).ok());
+    int n = 0;
+    for (const JpegSpec& spec : ArenaSpecs(width, height)) {
+      CAPTURE(n++);
+      const Bytes jpeg = EncodeJpeg(
+          spec, pirfnav_test::TestPattern(width, height, spec.components, n).data());
+      Bytes buffer(static_cast<std::size_t>(width) * height);
+      GrayImageSpan span{buffer.data(), 0, 0, 0};
+      const Status s = decoder.Decode(jpeg.data(), jpeg.size(), "arena.jpg",
+                                      limits, buffer.size(), &span);
+      INFO(s.message());
+      REQUIRE(s.ok());
+      CHECK(span.width == width);
+      CHECK(span.height == height);
+      CHECK(buffer == TurboJpegGray(jpeg, width, height));
+    }
+  }
+}
+
+TEST_CASE("a JPEG wider than the decoder's Init limit fails cleanly, naming it") {
+  ImageDecoder decoder;
+  REQUIRE(decoder.Init(DecodeLimits{64, 64}).ok());
+  const std::size_t small_arena = decoder.memory_bytes();
+  const int w = 2048, h = 16;
+  const Bytes wide = EncodeJpeg(Spec(w, h, 3, {{2, 2}, {1, 1}, {1, 1}}),
+                                pirfnav_test::TestPattern(w, h, 3, 1).data());
+  Bytes buffer(static_cast<std::size_t>(w) * h);
+  GrayImageSpan span{buffer.data(), 0, 0, 0};
+  const DecodeLimits limits{4096, 4096};  // the size checks pass
+  const Status s = decoder.Decode(wide.data(), wide.size(), "wide.jpg", limits,
+                                  buffer.size(), &span);
+  INFO(s.message());
+  CHECK(s.code() == StatusCode::kResourceExhausted);
+  CHECK(Contains(s, "wide.jpg"));
+  CHECK(Contains(s, "arena"));
+  // The decoder goes on: a JPEG within the limit decodes, as on a fresh one.
+  const Bytes small = MakeJpeg(64, 64, Gradient(64, 64));
+  GrayImageSpan ok_span{buffer.data(), 0, 0, 0};
+  REQUIRE(decoder.Decode(small.data(), small.size(), "small.jpg", limits,
+                         buffer.size(), &ok_span).ok());
+  CHECK(ok_span.width == 64);
+  // Init with the wider limit grows the arena, and then it fits.
+  REQUIRE(decoder.Init(DecodeLimits{w, h}).ok());
+  CHECK(decoder.memory_bytes() > small_arena);
+  const Status again = decoder.Decode(wide.data(), wide.size(), "wide.jpg",
+                                      limits, buffer.size(), &span);
+  INFO(again.message());
+  CHECK(again.ok());
+  CHECK(buffer == TurboJpegGray(wide, w, h));
+}
+
+TEST_CASE("FileSource::buffer_bytes includes the JPEG decoder's arena") {
+  TempDir dir;
+  const Bytes jpeg = MakeJpeg(32, 24, Gradient(32, 24));
+  WriteFile(dir / "a.jpg", jpeg);
+  FileSourceOptions options;
+  options.max_width = 640;
+  options.max_height = 480;
+  FileSource source;
+  REQUIRE(source.Open(dir.path().c_str(), options).ok());
+  ImageDecoder same;
+  REQUIRE(same.Init(DecodeLimits{640, 480}).ok());
+  CHECK(same.memory_bytes() > 640 * 112);  // kArenaBytesPerColumn * width
+  // file buffer (the largest file) + decode buffer + the decoder
+  CHECK(source.buffer_bytes() == jpeg.size() + 640 * 480 + same.memory_bytes());
 }
