@@ -5,7 +5,7 @@
 #   apt-get install -y crossbuild-essential-arm64 qemu-user
 #   apt-get install -y --no-remove --no-install-recommends \
 #       libopencv-core-dev:arm64 libopencv-features2d406:arm64 \
-#       libturbojpeg0-dev:arm64 libpng-dev:arm64
+#       libjpeg62-turbo-dev:arm64 libturbojpeg0-dev:arm64 libpng-dev:arm64
 #   cmake -S . -B build-arm64 -DCMAKE_TOOLCHAIN_FILE=toolchains/aarch64-linux-gnu.cmake
 #   cmake --build build-arm64 -j2 && ctest --test-dir build-arm64
 # (plus the host's own packages, .ci/install-deps: the OpenCV headers of
@@ -31,7 +31,7 @@ set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE BOTH)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
 
-# pkg-config (libturbojpeg): the arm64 .pc files only, whatever the
+# pkg-config (libjpeg, libturbojpeg): the arm64 .pc files only, whatever the
 # caller's environment says.
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig)
 set(ENV{PKG_CONFIG_PATH} "")

@@ -7,7 +7,8 @@
 #   apt-get install -y crossbuild-essential-armhf qemu-user
 #   apt-get install -y --no-remove --no-install-recommends \
 #       libopencv-core-dev:armhf libopencv-features2d406:armhf \
-#       libturbojpeg0-dev:armhf libpng-dev:armhf libcamera-dev:armhf
+#       libjpeg62-turbo-dev:armhf libturbojpeg0-dev:armhf libpng-dev:armhf \
+#       libcamera-dev:armhf
 #   cmake -S . -B build-armhf -DCMAKE_TOOLCHAIN_FILE=toolchains/arm-linux-gnueabihf.cmake
 #   cmake --build build-armhf -j2 && ctest --test-dir build-armhf -R ... -E ...
 #     (the same test patterns as .ci/cross-arm64)
@@ -38,7 +39,7 @@ set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE BOTH)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
 
-# pkg-config (libturbojpeg): the armhf .pc files only, whatever the
+# pkg-config (libjpeg, libturbojpeg): the armhf .pc files only, whatever the
 # caller's environment says.
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/arm-linux-gnueabihf/pkgconfig:/usr/share/pkgconfig)
 set(ENV{PKG_CONFIG_PATH} "")

@@ -23,3 +23,9 @@ target_link_libraries(test_port_file_heap PRIVATE
 target_compile_options(test_port_file_heap PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_port_file_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_port_file_heap TEST_PREFIX "port_file.")
+
+# Benchmark and cross-check against TurboJPEG, not a test (README: JPEG
+# decoding memory): `cmake --build build --target bench_jpeg_decode`.
+add_executable(bench_jpeg_decode EXCLUDE_FROM_ALL bench_jpeg_decode.cc)
+target_link_libraries(bench_jpeg_decode PRIVATE pirfnav_port_file PkgConfig::TURBOJPEG)
+target_compile_options(bench_jpeg_decode PRIVATE ${PIRFNAV_WARNINGS})
