@@ -2,6 +2,7 @@
 // option ranges, and the calls that must fail cleanly before Open().
 #include <doctest/doctest.h>
 
+#include <cstdint>
 #include <cstring>
 #include <string>
 
@@ -55,6 +56,41 @@ TEST_CASE("format names round-trip, any case") {
   CHECK_FALSE(ParseLibcameraGrayFormat("YUYV", &f));  // no Y plane of its own
   CHECK_FALSE(ParseLibcameraGrayFormat("MJPEG", &f));
   CHECK_FALSE(ParseLibcameraGrayFormat(nullptr, &f));
+}
+
+TEST_CASE("frame luma: Y-plane formats in place, packed RGB converted in its byte order") {
+  // Two rows of two pixels, stride 8 (2 bytes of padding a row): pure red,
+  // pure blue / white, black, in libcamera's RGB888 memory order (B, G, R).
+  const std::uint8_t rgb888[16] = {0, 0, 255, 255, 0, 0, 9, 9,
+                                   255, 255, 255, 0, 0, 0, 9, 9};
+  std::uint8_t luma[4] = {};
+  GrayImageView v =
+      LibcameraFrameLuma(LibcameraGrayFormat::kRgb888, rgb888, 8, 2, 2, luma);
+  REQUIRE(v.data == luma);
+  CHECK(v.width == 2);
+  CHECK(v.height == 2);
+  CHECK(v.stride == 2);
+  CHECK(luma[0] == 77);   // red: 0.299 of full scale
+  CHECK(luma[1] == 29);   // blue: 0.114
+  CHECK(luma[2] == 255);  // white stays white
+  CHECK(luma[3] == 0);
+  // The same bytes read as BGR888 (R, G, B in memory) swap red and blue.
+  v = LibcameraFrameLuma(LibcameraGrayFormat::kBgr888, rgb888, 8, 2, 2, luma);
+  CHECK(luma[0] == 29);
+  CHECK(luma[1] == 77);
+  CHECK(LibcameraFirstPlaneBytesPerPixel(LibcameraGrayFormat::kRgb888) == 3);
+  CHECK(LibcameraFirstPlaneBytesPerPixel(LibcameraGrayFormat::kBgr888) == 3);
+  // A Y plane is handed out as it is, stride included; `luma` untouched.
+  const std::uint8_t y[8] = {1, 2, 0, 0, 3, 4, 0, 0};
+  for (LibcameraGrayFormat f : {LibcameraGrayFormat::kYuv420, LibcameraGrayFormat::kNv12,
+                                LibcameraGrayFormat::kNv21, LibcameraGrayFormat::kYvu420,
+                                LibcameraGrayFormat::kR8}) {
+    CHECK(LibcameraFirstPlaneBytesPerPixel(f) == 1);
+    v = LibcameraFrameLuma(f, y, 4, 2, 2, nullptr);
+    CHECK(v.data == y);
+    CHECK(v.stride == 4);
+    CHECK(v.row(1)[1] == 4);
+  }
 }
 
 TEST_CASE("options: defaults valid, each out-of-range field named") {

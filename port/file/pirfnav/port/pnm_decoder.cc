@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "pirfnav/port/image_decoder.h"
+#include "pirfnav/port/luma.h"
 
 namespace pirfnav {
 namespace {
@@ -66,12 +67,6 @@ std::uint8_t To8Bit(std::uint32_t v, std::uint32_t maxval) {
   if (v >= maxval) return 255;
   if (maxval == 255) return static_cast<std::uint8_t>(v);
   return static_cast<std::uint8_t>((v * 255u + maxval / 2) / maxval);
-}
-
-// Integer BT.601 luma: 0.299 R + 0.587 G + 0.114 B with weights summing to
-// 256, so white stays 255.
-std::uint8_t Luma(std::uint32_t r, std::uint32_t g, std::uint32_t b) {
-  return static_cast<std::uint8_t>((77u * r + 150u * g + 29u * b + 128u) >> 8);
 }
 
 }  // namespace

@@ -6,12 +6,13 @@
 #include <strings.h>
 
 #include "pirfnav/port/libcamera_source.h"
+#include "pirfnav/port/luma.h"
 
 namespace pirfnav {
 namespace {
 
 constexpr const char* kFormatNames[kLibcameraGrayFormatCount] = {
-    "YUV420", "NV12", "NV21", "YVU420", "R8"};
+    "YUV420", "NV12", "NV21", "YVU420", "R8", "RGB888", "BGR888"};
 
 Status Range(const char* field, long long value, long long lo, long long hi) {
   if (value < lo || value > hi) {
@@ -38,6 +39,24 @@ bool ParseLibcameraGrayFormat(const char* name, LibcameraGrayFormat* format) {
     }
   }
   return false;
+}
+
+int LibcameraFirstPlaneBytesPerPixel(LibcameraGrayFormat format) {
+  return format == LibcameraGrayFormat::kRgb888 || format == LibcameraGrayFormat::kBgr888 ? 3 : 1;
+}
+
+GrayImageView LibcameraFrameLuma(LibcameraGrayFormat format, const std::uint8_t* plane,
+                                 std::size_t stride, int width, int height,
+                                 std::uint8_t* luma) {
+  if (LibcameraFirstPlaneBytesPerPixel(format) == 1) {
+    return GrayImageView{plane, width, height, static_cast<std::ptrdiff_t>(stride)};
+  }
+  // RGB888 is DRM_FORMAT_RGB888: a little-endian R:G:B word, so blue comes
+  // first in memory; BGR888 the other way round.
+  const int red_byte = format == LibcameraGrayFormat::kRgb888 ? 2 : 0;
+  PackedRgbToLuma(plane, static_cast<std::ptrdiff_t>(stride), red_byte, width, height, luma,
+                  width);
+  return GrayImageView{luma, width, height, width};
 }
 
 Status ParseLibcameraCamera(const char* text, LibcameraCameraSelector* out) {

@@ -34,6 +34,8 @@ libcamera::PixelFormat ToPixelFormat(LibcameraGrayFormat f) {
     case LibcameraGrayFormat::kNv21: return libcamera::formats::NV21;
     case LibcameraGrayFormat::kYvu420: return libcamera::formats::YVU420;
     case LibcameraGrayFormat::kR8: return libcamera::formats::R8;
+    case LibcameraGrayFormat::kRgb888: return libcamera::formats::RGB888;
+    case LibcameraGrayFormat::kBgr888: return libcamera::formats::BGR888;
   }
   return libcamera::formats::YUV420;
 }
@@ -51,7 +53,7 @@ struct LibcameraSource::Impl {
     const libcamera::FrameBuffer* buffer = nullptr;
     void* map = MAP_FAILED;
     std::size_t map_length = 0;
-    const std::uint8_t* y = nullptr;
+    const std::uint8_t* plane = nullptr;  // first plane: Y, or packed RGB
     int index = -1;  // frame index, written by the callback before publishing
   };
 
@@ -87,12 +89,17 @@ struct LibcameraSource::Impl {
   Slot slots[kMaxBuffers];
   int buffer_count = 0;
   std::size_t buffer_bytes = 0;
+  // Packed RGB only: the luma image Next() converts each frame into.
+  std::unique_ptr<std::uint8_t[]> luma;
 
   LibcameraSourceOptions options;
   LibcameraGrayFormat format = LibcameraGrayFormat::kYuv420;
   int width = 0;
   int height = 0;
   std::size_t stride = 0;
+  // Bytes of the first plane a frame needs: stride * (height - 1) + the
+  // last row's pixels.
+  std::size_t plane_bytes = 0;
   char id[LibcameraCameraSelector::kMaxId] = {};
   mutable std::string id_scratch;  // camera_id_at()
 
@@ -226,7 +233,7 @@ Status LibcameraSource::Impl::Configure() {
       offered += f.toString();
     }
     return Status::Error(StatusCode::kInvalidArgument,
-                         "libcamera: %.80s offers no format with a Y plane first "
+                         "libcamera: %.80s offers no format a gray image comes from "
                          "(it offers: %.80s)",
                          id, offered.c_str());
   }
@@ -236,9 +243,11 @@ Status LibcameraSource::Impl::Configure() {
   stream = sc.stream();
   width = static_cast<int>(sc.size.width);
   height = static_cast<int>(sc.size.height);
-  stride = sc.stride != 0 ? sc.stride : sc.size.width;
-  if (stream == nullptr || width <= 0 || height <= 0 ||
-      stride < static_cast<std::size_t>(width)) {
+  const std::size_t row_bytes =
+      static_cast<std::size_t>(width) * static_cast<std::size_t>(LibcameraFirstPlaneBytesPerPixel(format));
+  stride = sc.stride != 0 ? sc.stride : row_bytes;
+  plane_bytes = height > 0 ? stride * static_cast<std::size_t>(height - 1) + row_bytes : 0;
+  if (stream == nullptr || width <= 0 || height <= 0 || stride < row_bytes) {
     return Status::Error(StatusCode::kInternal,
                          "libcamera: configured stream is unusable (%dx%d, stride %zu)",
                          width, height, stride);
@@ -271,16 +280,21 @@ Status LibcameraSource::Impl::StartStreaming() {
                          "libcamera: %d buffers allocated, at least 3 are needed", buffer_count);
   }
   buffer_bytes = 0;
-  const std::size_t y_bytes = stride * static_cast<std::size_t>(height - 1) +
-                              static_cast<std::size_t>(width);
+  if (LibcameraFirstPlaneBytesPerPixel(format) != 1) {
+    luma.reset(new (std::nothrow) std::uint8_t[static_cast<std::size_t>(width) *
+                                               static_cast<std::size_t>(height)]);
+    if (luma == nullptr) {
+      return Status::Error(StatusCode::kResourceExhausted, "libcamera: out of memory");
+    }
+  }
   for (int i = 0; i < buffer_count; ++i) {
     const libcamera::FrameBuffer* fb = buffers[static_cast<std::size_t>(i)].get();
     const std::vector<libcamera::FrameBuffer::Plane>& planes = fb->planes();
     if (planes.empty() || !planes[0].fd.isValid()) {
       return Status::Error(StatusCode::kInternal, "libcamera: buffer %d has no plane", i);
     }
-    // Map every plane that shares the Y plane's dmabuf, from its start, so
-    // that an offset Y plane is covered too.
+    // Map every plane that shares the first plane's dmabuf, from its start,
+    // so that an offset first plane is covered too.
     const int fd = planes[0].fd.get();
     std::size_t length = 0;
     for (const libcamera::FrameBuffer::Plane& p : planes) {
@@ -289,18 +303,18 @@ Status LibcameraSource::Impl::StartStreaming() {
           p.offset == libcamera::FrameBuffer::Plane::kInvalidOffset ? 0 : p.offset;
       length = std::max(length, offset + p.length);
     }
-    const std::size_t y_offset =
+    const std::size_t first_offset =
         planes[0].offset == libcamera::FrameBuffer::Plane::kInvalidOffset ? 0 : planes[0].offset;
-    if (planes[0].length < y_bytes) {
+    if (planes[0].length < plane_bytes) {
       return Status::Error(StatusCode::kInternal,
-                           "libcamera: buffer %d Y plane is %u bytes, %zu needed", i,
-                           planes[0].length, y_bytes);
+                           "libcamera: buffer %d first plane is %u bytes, %zu needed", i,
+                           planes[0].length, plane_bytes);
     }
     void* map = ::mmap(nullptr, length, PROT_READ, MAP_SHARED, fd, 0);
     if (map == MAP_FAILED) return Errno(StatusCode::kInternal, "mmap", errno);
     slots[i].map = map;
     slots[i].map_length = length;
-    slots[i].y = static_cast<const std::uint8_t*>(map) + y_offset;
+    slots[i].plane = static_cast<const std::uint8_t*>(map) + first_offset;
     slots[i].buffer = fb;
     buffer_bytes += length;
 
@@ -345,6 +359,7 @@ void LibcameraSource::Impl::StopStreaming() {
   allocator.reset();
   buffer_count = 0;
   buffer_bytes = 0;
+  luma.reset();
 }
 
 void LibcameraSource::Impl::Teardown() {
@@ -403,14 +418,13 @@ Status LibcameraSource::DoNext(Frame* frame) {
     return Status::Error(StatusCode::kDataLoss, "%.120s: frame %d flagged as an error by the camera",
                          m.id, s.index);
   }
-  const std::size_t y_bytes = m.stride * static_cast<std::size_t>(m.height - 1) +
-                              static_cast<std::size_t>(m.width);
   const libcamera::Span<const libcamera::FrameMetadata::Plane> planes = meta.planes();
-  if (!planes.empty() && planes[0].bytesused != 0 && planes[0].bytesused < y_bytes) {
-    return Status::Error(StatusCode::kDataLoss, "%.120s: frame %d Y plane has %u bytes, %zu needed",
-                         m.id, s.index, planes[0].bytesused, y_bytes);
+  if (!planes.empty() && planes[0].bytesused != 0 && planes[0].bytesused < m.plane_bytes) {
+    return Status::Error(StatusCode::kDataLoss,
+                         "%.120s: frame %d first plane has %u bytes, %zu needed", m.id, s.index,
+                         planes[0].bytesused, m.plane_bytes);
   }
-  frame->image = GrayImageView{s.y, m.width, m.height, static_cast<std::ptrdiff_t>(m.stride)};
+  frame->image = LibcameraFrameLuma(m.format, s.plane, m.stride, m.width, m.height, m.luma.get());
   return Status::Ok();
 }
 

@@ -5,15 +5,18 @@
 // Life cycle:
 //   Open()   start the camera manager (once: libcamera allows one per
 //            process), pick a camera by index or id, acquire it, configure
-//            one stream for a format whose first plane is the luma (Y)
-//            plane, i.e. the grayscale image: YUV420, NV12, NV21, YVU420 or
-//            R8, in the order of LibcameraSourceOptions::formats, each
-//            checked with validate() before configure();
-//   Start()  allocate the frame buffers (FrameBufferAllocator), map their Y
-//            planes, create one Request per buffer, start the camera and
-//            queue every request;
+//            one stream for a format the grayscale image comes from: one
+//            whose first plane is the luma (Y) plane (YUV420, NV12, NV21,
+//            YVU420, R8: handed out in place) or packed RGB (RGB888,
+//            BGR888: converted to luma), in the order of
+//            LibcameraSourceOptions::formats, each checked with validate()
+//            before configure();
+//   Start()  allocate the frame buffers (FrameBufferAllocator), map their
+//            first planes, create one Request per buffer (and, for packed
+//            RGB, one luma image), start the camera and queue every request;
 //   Next()   take the newest completed frame and hand out a view of its Y
-//            plane (valid until the next Next());
+//            plane, or of the luma image it was converted into (valid until
+//            the next Next());
 //   Stop()   stop the camera, unmap, free the buffers and requests, release
 //            the camera (the destructor does this too).
 //
@@ -41,7 +44,8 @@
 //
 // Allocation: Open() and Start() allocate (libcamera objects, requests,
 // mappings). After Start(), our code allocates nothing per frame: the
-// callback and Next() only move slot indices. libcamera's own request path
+// callback and Next() only move slot indices (and convert packed RGB into
+// the luma image allocated at Start()). libcamera's own request path
 // (Request::reuse(), queueRequest() posting to the pipeline thread) is
 // libcamera's and not under our control.
 //
@@ -58,20 +62,35 @@
 
 namespace pirfnav {
 
-// Formats whose first plane is the 8-bit luma plane.
+// Formats the grayscale image comes from: the first five have the 8-bit
+// luma plane first (handed out in place); the packed RGB ones are
+// converted to BT.601 luma (pirfnav/port/luma.h) in Next(). libcamera's
+// names are DRM fourccs, little-endian: RGB888 is B, G, R in memory.
 enum class LibcameraGrayFormat : unsigned char {
   kYuv420,  // I420: Y, then U and V planes
   kNv12,    // Y, then interleaved UV
   kNv21,    // Y, then interleaved VU
   kYvu420,  // YV12: Y, then V and U planes
   kR8,      // 8-bit greyscale (monochrome sensors)
+  kRgb888,  // packed B, G, R bytes (all libcamera's vimc pipeline offers,
+  kBgr888,  // packed R, G, B bytes  with BGR888)
 };
-inline constexpr int kLibcameraGrayFormatCount = 5;
+inline constexpr int kLibcameraGrayFormatCount = 7;
 
-// "YUV420", "NV12", "NV21", "YVU420", "R8".
+// "YUV420", "NV12", "NV21", "YVU420", "R8", "RGB888", "BGR888".
 const char* LibcameraGrayFormatName(LibcameraGrayFormat format);
 // Inverse of LibcameraGrayFormatName, any case.
 bool ParseLibcameraGrayFormat(const char* name, LibcameraGrayFormat* format);
+
+// Bytes a pixel of the format's first plane: 1, or 3 for packed RGB.
+int LibcameraFirstPlaneBytesPerPixel(LibcameraGrayFormat format);
+// The grayscale image of a frame whose first plane starts at `plane` with
+// `stride` bytes a row: for the Y-plane formats a view of the plane itself
+// (`luma` unused), for packed RGB the plane converted into `luma`
+// (width x height, stride width) and a view of that.
+GrayImageView LibcameraFrameLuma(LibcameraGrayFormat format, const std::uint8_t* plane,
+                                 std::size_t stride, int width, int height,
+                                 std::uint8_t* luma);
 
 // Which camera: by position in CameraManager::cameras(), or by id
 // (e.g. "/base/soc/i2c0mux/i2c@1/imx219@10").
@@ -97,11 +116,13 @@ struct LibcameraSourceOptions {
   int buffer_count = 4;
   // How long Next() waits for a frame, ms. [1, 3600000].
   int timeout_ms = 1000;
-  // Formats tried in this order.
+  // Formats tried in this order: by default the Y-plane formats (no
+  // conversion) before packed RGB.
   LibcameraGrayFormat formats[kLibcameraGrayFormatCount] = {
       LibcameraGrayFormat::kYuv420, LibcameraGrayFormat::kNv12,
-      LibcameraGrayFormat::kNv21, LibcameraGrayFormat::kYvu420,
-      LibcameraGrayFormat::kR8};
+      LibcameraGrayFormat::kNv21,   LibcameraGrayFormat::kYvu420,
+      LibcameraGrayFormat::kR8,     LibcameraGrayFormat::kRgb888,
+      LibcameraGrayFormat::kBgr888};
   int format_count = kLibcameraGrayFormatCount;
 };
 
@@ -149,7 +170,7 @@ class LibcameraSource final : public FrameSource {
   LibcameraGrayFormat format() const;
   int width() const;
   int height() const;
-  std::size_t stride() const;  // bytes per Y row
+  std::size_t stride() const;  // bytes per row of the first plane (Y or RGB)
   const char* camera_id() const;
   // Buffers allocated at Start() and the bytes mapped for them (the whole
   // frame buffer of each: Y plane and chroma).
