@@ -9,6 +9,10 @@
 # test_port_libcamera_camera : a real camera through libcamera; exits 77
 #                              (skipped) when the camera manager lists none,
 #                              as on this machine and in CI.
+# vimc/                      : the same backend on a real pipeline: libcamera's
+#                              vimc pipeline handler and the kernel's vimc
+#                              driver in a qemu guest (port_libcamera.vimc,
+#                              see vimc/run-vimc-test.sh).
 # Built with exceptions (doctest), unlike the library.
 find_package(Threads REQUIRED)
 
@@ -30,3 +34,4 @@ target_link_libraries(test_port_libcamera_camera PRIVATE pirfnav_port_libcamera)
 target_compile_options(test_port_libcamera_camera PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 add_test(NAME port_libcamera.camera COMMAND test_port_libcamera_camera)
 set_tests_properties(port_libcamera.camera PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
+add_subdirectory(vimc)

@@ -7,6 +7,8 @@
 //   const long before = pirfnav_test::Allocations();
 //   ... code under test ...
 //   CHECK(pirfnav_test::Allocations() == before);
+//
+// ThreadAllocations() counts the calling thread's only.
 #pragma once
 
 #include <atomic>
@@ -16,8 +18,16 @@
 
 namespace pirfnav_test {
 inline std::atomic<long> g_allocations{0};
+// The calling thread's share, to tell a consumer's allocations from those
+// of a library's own threads (static TLS of the executable: reading it
+// allocates nothing).
+inline thread_local long t_allocations = 0;
 inline long Allocations() { return g_allocations.load(std::memory_order_relaxed); }
-inline void Count() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
+inline long ThreadAllocations() { return t_allocations; }
+inline void Count() {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  ++t_allocations;
+}
 }  // namespace pirfnav_test
 
 #include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE

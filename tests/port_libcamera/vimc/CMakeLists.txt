@@ -1,0 +1,26 @@
+# Real-pipeline test: the libcamera backend on libcamera's vimc pipeline
+# handler and the kernel's vimc driver (built from Debian's kernel source:
+# Debian's kernel leaves it out), in Debian's stock kernel booted under
+# qemu-system-x86_64 (run-vimc-test.sh). The capture test is linked as
+# usual (libcamera has no static library); the initramfs carries its
+# shared libraries and the vimc IPA.
+if(CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  message(STATUS "port_libcamera.vimc needs a native x86-64 build; not added")
+  return()
+endif()
+
+add_executable(pirfnav-vimc-capture vimc_capture.cc)
+target_include_directories(pirfnav-vimc-capture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(pirfnav-vimc-capture PRIVATE pirfnav_port_libcamera)
+# With exceptions: alloc_count.h's operator new throws std::bad_alloc.
+target_compile_options(pirfnav-vimc-capture PRIVATE ${PIRFNAV_WARNINGS})
+
+add_test(NAME port_libcamera.vimc
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vimc-test.sh
+          $<TARGET_FILE:pirfnav-vimc-capture> ${CMAKE_CURRENT_BINARY_DIR}/cache)
+# 77: qemu, busybox-static, libcamera-ipa or the module build's tools
+# missing. The first run fetches ~225 MB of kernel packages and builds the
+# module (~1 min here); later runs boot only.
+# no-sanitizer: not tried with the ASan runtime in the guest.
+set_tests_properties(port_libcamera.vimc PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS no-sanitizer)
