@@ -22,6 +22,7 @@ modules=$2
 vimc_ko=$3
 binary=$4
 shift 4
+. "$(cd "$(dirname "$0")/../.." && pwd)/qemu_guest.sh"
 
 busybox=/bin/busybox
 if [ ! -x "$busybox" ]; then
@@ -67,18 +68,8 @@ done | sort -u | while read -r lib; do copy "$lib"; done
 # Dependency order (each module's "depends=" list comes before it).
 order="mc videodev v4l2-tpg videobuf2-common videobuf2-memops videobuf2-v4l2
        videobuf2-vmalloc videobuf2-dma-contig"
-for m in $order; do
-  f=$(find "$modules" -name "$m.ko" -o -name "$m.ko.xz" -o -name "$m.ko.zst" | head -n 1)
-  if [ -z "$f" ]; then
-    echo "make-initramfs: module $m not found under $modules" >&2
-    exit 1
-  fi
-  case $f in
-    *.ko.xz) xz -dc "$f" > "$root/lib/modules/$m.ko" ;;
-    *.ko.zst) zstd -dc "$f" > "$root/lib/modules/$m.ko" ;;
-    *) cp "$f" "$root/lib/modules/$m.ko" ;;
-  esac
-done
+# shellcheck disable=SC2086  # one word a module
+guest_copy_modules "$modules" "$root/lib/modules" $order
 cp "$vimc_ko" "$root/lib/modules/vimc.ko"
 order="$order vimc"
 

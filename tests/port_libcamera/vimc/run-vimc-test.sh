@@ -19,6 +19,7 @@ binary=$1
 cache=$2
 shift 2
 here=$(cd "$(dirname "$0")" && pwd)
+. "$here/../../qemu_guest.sh"
 
 if ! command -v qemu-system-x86_64 >/dev/null 2>&1; then
   echo "SKIP: qemu-system-x86_64 not installed (apt-get install qemu-system-x86)"
@@ -49,27 +50,8 @@ LIBCAMERA_LOG_LEVELS=${LIBCAMERA_LOG_LEVELS:-*:WARN} \
 prepared=$(date +%s)
 
 log="$cache/console.log"
-echo "booting $(basename "$vmlinuz") with vimc (console log: $log)"
-# -no-reboot: the guest's poweroff (or a panic) ends qemu. timeout guards
-# a guest that hangs.
-timeout 600 qemu-system-x86_64 -accel tcg -m 512 -smp 1 -nographic \
-  -no-reboot -kernel "$vmlinuz" -initrd "$initrd" \
-  -append "console=ttyS0 quiet panic=-1" </dev/null >"$log" 2>&1 || status=$?
-end=$(date +%s)
-# The guest's lines, without the serial console's carriage returns and
-# escape sequences.
-tr -d '\r' <"$log" | sed 's/\x1b\[[0-9;?]*[a-zA-Z]//g; s/\x1bc//g' | grep -vE '^\s*$' |
-  grep -vE '^(SeaBIOS|iPXE|Press Ctrl-B|Booting|Machine UUID)' || true
-echo "qemu exit $status; module + initramfs $((prepared - start)) s, guest $((end - prepared)) s"
-code=$(tr -d '\r' <"$log" | sed -n 's/^PIRFNAV_VIMC_EXIT=\([0-9]*\)$/\1/p' | tail -n 1)
-if [ -z "$code" ]; then
-  echo "FAIL: the guest never reported the test's exit code"
-  exit 1
-fi
-if [ "$code" != 0 ]; then
-  # 77 included: in this guest vimc is always there, so "no camera" is a
-  # broken setup, not a skip.
-  echo "FAIL: capture test exited $code"
-  exit 1
-fi
-echo "PASS"
+echo "module + initramfs $((prepared - start)) s; booting $(basename "$vmlinuz") with vimc" \
+     "(console log: $log)"
+# In this guest vimc is always there: the test's 77 ("no camera") is a
+# broken setup, a failure like any other non-zero exit.
+guest_boot "$vmlinuz" "$initrd" "$log" VIMC

@@ -17,6 +17,7 @@ out=$1
 modules=$2
 binary=$3
 shift 3
+. "$(cd "$(dirname "$0")/../.." && pwd)/qemu_guest.sh"
 
 busybox=$(command -v busybox || true)
 if [ -z "$busybox" ] || ! file -L "$busybox" 2>/dev/null | grep -q 'statically linked'; then
@@ -38,18 +39,8 @@ cp "$binary" "$root/bin/capture-test"
 order="mc rc-core cec videodev v4l2-dv-timings v4l2-tpg videobuf2-common
        videobuf2-memops videobuf2-v4l2 videobuf2-vmalloc videobuf2-dma-contig
        vivid"
-for m in $order; do
-  f=$(find "$modules" -name "$m.ko" -o -name "$m.ko.xz" -o -name "$m.ko.zst" | head -n 1)
-  if [ -z "$f" ]; then
-    echo "make-initramfs: module $m not found under $modules" >&2
-    exit 1
-  fi
-  case $f in
-    *.ko.xz) xz -dc "$f" > "$root/lib/modules/$m.ko" ;;
-    *.ko.zst) zstd -dc "$f" > "$root/lib/modules/$m.ko" ;;
-    *) cp "$f" "$root/lib/modules/$m.ko" ;;
-  esac
-done
+# shellcheck disable=SC2086  # one word a module
+guest_copy_modules "$modules" "$root/lib/modules" $order
 
 # Test arguments are baked into /init (word-split; no spaces in them).
 cat > "$root/init" <<INIT

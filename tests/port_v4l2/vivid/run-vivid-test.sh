@@ -21,6 +21,7 @@ binary=$1
 cache=$2
 shift 2
 here=$(cd "$(dirname "$0")" && pwd)
+. "$here/../../qemu_guest.sh"
 
 if ! command -v qemu-system-x86_64 >/dev/null 2>&1; then
   echo "SKIP: qemu-system-x86_64 not installed (apt-get install qemu-system-x86 busybox-static)"
@@ -67,24 +68,4 @@ initrd="$cache/initrd.gz"
 
 log="$cache/console.log"
 echo "booting $(basename "$vmlinuz") with vivid (console log: $log)"
-start=$(date +%s)
-# -no-reboot: the guest's poweroff (or a panic) ends qemu. timeout guards
-# a guest that hangs.
-status=0
-timeout 600 qemu-system-x86_64 -accel tcg -m 512 -smp 1 -nographic \
-  -no-reboot -kernel "$vmlinuz" -initrd "$initrd" \
-  -append "console=ttyS0 quiet panic=-1" </dev/null >"$log" 2>&1 || status=$?
-end=$(date +%s)
-# The guest's lines, without the serial console's carriage returns.
-tr -d '\r' <"$log" | grep -vE '^\s*$' | grep -vE '^(SeaBIOS|iPXE|Booting|Machine UUID)' || true
-echo "qemu exit $status after $((end - start)) s"
-code=$(tr -d '\r' <"$log" | sed -n 's/^PIRFNAV_VIVID_EXIT=\([0-9]*\)$/\1/p' | tail -n 1)
-if [ -z "$code" ]; then
-  echo "FAIL: the guest never reported the test's exit code"
-  exit 1
-fi
-if [ "$code" != 0 ]; then
-  echo "FAIL: capture test exited $code"
-  exit 1
-fi
-echo "PASS"
+guest_boot "$vmlinuz" "$initrd" "$log" VIVID
