@@ -2,6 +2,15 @@
 # under qemu-system-x86_64 with a busybox initramfs (tests/port_v4l2/vivid,
 # tests/port_libcamera/vimc). Sourced (POSIX sh), not run.
 
+# guest_require_qemu
+#   Exits 77 (CTest's skip) when qemu-system-x86_64 is not installed.
+guest_require_qemu() {
+  if ! command -v qemu-system-x86_64 >/dev/null 2>&1; then
+    echo "SKIP: qemu-system-x86_64 not installed (apt-get install qemu-system-x86)"
+    exit 77
+  fi
+}
+
 # guest_copy_modules MODULES_DIR DEST_DIR MODULE...
 #   Copies each MODULE (name without .ko) found under MODULES_DIR to
 #   DEST_DIR/MODULE.ko, decompressed; fails naming the first one missing.

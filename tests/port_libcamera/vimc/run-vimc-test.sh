@@ -21,10 +21,7 @@ shift 2
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/../../qemu_guest.sh"
 
-if ! command -v qemu-system-x86_64 >/dev/null 2>&1; then
-  echo "SKIP: qemu-system-x86_64 not installed (apt-get install qemu-system-x86)"
-  exit 77
-fi
+guest_require_qemu
 if [ ! -x /bin/busybox ]; then
   echo "SKIP: static busybox not installed (apt-get install busybox-static)"
   exit 77
