@@ -14,6 +14,7 @@ target_include_directories(pirfnav-vimc-capture PRIVATE ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(pirfnav-vimc-capture PRIVATE pirfnav_port_libcamera)
 # With exceptions: alloc_count.h's operator new throws std::bad_alloc.
 target_compile_options(pirfnav-vimc-capture PRIVATE ${PIRFNAV_WARNINGS})
+pirfnav_counting_allocator(pirfnav-vimc-capture)  # tests/CMakeLists.txt
 
 add_test(NAME port_libcamera.vimc
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vimc-test.sh

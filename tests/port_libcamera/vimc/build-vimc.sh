@@ -14,7 +14,8 @@
 # kernel/drivers/media and CACHE_DIR/vimc/vimc.ko, and CACHE_DIR/ok once
 # done. The packages (image, headers, kbuild, source: ~225 MB) are fetched
 # with `apt-get download` into CACHE_DIR/debs (nothing downloaded is
-# committed), or taken from PIRFNAV_VIMC_DEBS, a directory that holds them.
+# committed; removed once unpacked), or taken from PIRFNAV_VIMC_DEBS, a
+# directory that holds them.
 #
 # Exit: 0 done, 1 failure, 77 a tool the build needs is missing.
 set -eu
@@ -84,4 +85,7 @@ echo "building vimc.ko for $abi-amd64"
 make -s -C "$headers" M="$(cd "$cache/vimc" && pwd)" CONFIG_VIDEO_VIMC=m modules
 [ -f "$cache/vimc/vimc.ko" ] || { echo "FAIL: vimc.ko not built" >&2; exit 1; }
 rm -rf "$cache/tree"
+# What is needed is unpacked: the ~225 MB of packages go (unless they are
+# PIRFNAV_VIMC_DEBS's).
+[ -z "${PIRFNAV_VIMC_DEBS:-}" ] && rm -rf "$cache/debs"
 touch "$cache/ok"

@@ -49,6 +49,15 @@
 // (Request::reuse(), queueRequest() posting to the pipeline thread) is
 // libcamera's and not under our control.
 //
+// Tested: without a camera (tests/port_libcamera: selector, formats,
+// options, the RGB-to-luma conversion, the handoff), and on a real
+// pipeline - libcamera's vimc pipeline handler and the kernel's vimc
+// driver in a qemu guest (tests/port_libcamera/vimc, port_libcamera.vimc):
+// format fall-through to RGB888, both RGB byte orders, four Open/Start/
+// Stop cycles and a Reopen(), frame sizes and accounting, zero allocations
+// in Next(); libcamera's threads allocate ~44 times a completed frame
+// there. Not met a real camera yet: the Y-plane formats, unplugging.
+//
 // libcamera types stay out of this header (its users need not see
 // <libcamera/...>, and the app is built the same with or without it).
 #pragma once
