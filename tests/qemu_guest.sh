@@ -32,13 +32,27 @@ guest_copy_modules() {
   done
 }
 
+# guest_exit LOG NAME
+#   Returns 0 if the guest printed NAME=0 (its /init's report of a
+#   program's exit code), 1 otherwise, saying why.
+guest_exit() {
+  _code=$(tr -d '\r' <"$1" | sed -n "s/^$2=\([0-9]*\)\$/\1/p" | tail -n 1)
+  if [ -z "$_code" ]; then
+    echo "FAIL: the guest never reported $2"
+    return 1
+  fi
+  if [ "$_code" != 0 ]; then
+    echo "FAIL: $2=$_code"
+    return 1
+  fi
+}
+
 # guest_boot VMLINUZ INITRD LOG TAG
 #   Boots the guest (TCG: no KVM needed; -no-reboot: the guest's poweroff,
 #   or a panic, ends qemu; a 600 s timeout guards a guest that hangs),
 #   prints its console lines without the serial console's carriage returns
-#   and escape sequences, and returns 0 if the guest printed
-#   PIRFNAV_<TAG>_EXIT=0 (the /init's report of the test's exit code), 1
-#   otherwise, saying why.
+#   and escape sequences, and returns guest_exit LOG PIRFNAV_<TAG>_EXIT:
+#   whether the capture test passed.
 guest_boot() {
   _start=$(date +%s)
   _qemu=0
@@ -49,14 +63,5 @@ guest_boot() {
   tr -d '\r' <"$3" | sed 's/\x1b\[[0-9;?]*[a-zA-Z]//g; s/\x1bc//g' | grep -vE '^\s*$' |
     grep -vE '^(SeaBIOS|iPXE|Press Ctrl-B|Booting|Machine UUID)' || true
   echo "qemu exit $_qemu after $((_end - _start)) s"
-  _code=$(tr -d '\r' <"$3" | sed -n "s/^PIRFNAV_$4_EXIT=\([0-9]*\)\$/\1/p" | tail -n 1)
-  if [ -z "$_code" ]; then
-    echo "FAIL: the guest never reported the test's exit code"
-    return 1
-  fi
-  if [ "$_code" != 0 ]; then
-    echo "FAIL: capture test exited $_code"
-    return 1
-  fi
-  echo "PASS"
+  guest_exit "$3" "PIRFNAV_$4_EXIT"
 }

@@ -273,6 +273,7 @@ int main(int argc, char** argv) {
       }
       mem.width = libcamera.width();
       mem.height = libcamera.height();
+      mem.source = libcamera.luma_bytes();
       mem.camera_mapped = libcamera.buffer_bytes();
       source_name = libcamera.camera_id();
       source = &libcamera;

@@ -135,6 +135,8 @@ TEST_CASE("before Open(): Start, Next and Reopen fail cleanly, no manager starte
   CHECK_FALSE(src.device_lost());
   CHECK_FALSE(src.streaming());
   CHECK(src.dropped() == 0);
+  CHECK(src.buffer_bytes() == 0);
+  CHECK(src.luma_bytes() == 0);
   src.Stop();  // idempotent, harmless
   LibcameraSourceOptions bad;
   bad.buffer_count = 1;

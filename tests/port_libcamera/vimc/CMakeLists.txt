@@ -16,12 +16,19 @@ target_link_libraries(pirfnav-vimc-capture PRIVATE pirfnav_port_libcamera)
 target_compile_options(pirfnav-vimc-capture PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(pirfnav-vimc-capture)  # tests/CMakeLists.txt
 
+# Then the onboard app on the same camera, when it is built (it is, unless
+# apps are off).
+set(app "")
+if(TARGET pirfnav-onboard)
+  set(app $<TARGET_FILE:pirfnav-onboard>)
+endif()
 add_test(NAME port_libcamera.vimc
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-vimc-test.sh
-          $<TARGET_FILE:pirfnav-vimc-capture> ${CMAKE_CURRENT_BINARY_DIR}/cache)
+          $<TARGET_FILE:pirfnav-vimc-capture> ${CMAKE_CURRENT_BINARY_DIR}/cache ${app})
 # 77: qemu, busybox-static, libcamera-ipa or the module build's tools
 # missing. The first run fetches ~225 MB of kernel packages and builds the
-# module (~1 min here); later runs boot only.
+# module (~1 min here); later runs boot only (~15 s, plus ~25 s for the
+# app's 8 frames).
 # no-sanitizer: not tried with the ASan runtime in the guest.
 set_tests_properties(port_libcamera.vimc PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS no-sanitizer)

@@ -4,17 +4,19 @@
 # capture test with every shared library it and libcamera load (ldd
 # closure, loader included), and libcamera's vimc IPA module, its
 # signature, proxy worker and configuration file at the paths libcamera
-# was built to look in. /init runs the test, prints its exit code on the
-# serial console and powers the guest off.
+# was built to look in. /init runs the test (no arguments: its defaults),
+# prints its exit code on the serial console (PIRFNAV_VIMC_EXIT=N), then,
+# if given, the app with APP_ARGS (PIRFNAV_VIMC_APP_EXIT=N), and powers the
+# guest off.
 #
-#   make-initramfs.sh OUT.cpio.gz MODULES_DIR VIMC_KO TEST_BINARY [TEST_ARGS...]
+#   make-initramfs.sh OUT.cpio.gz MODULES_DIR VIMC_KO TEST_BINARY [APP_BINARY [APP_ARGS...]]
 #
 # MODULES_DIR is lib/modules/<version>/kernel/drivers/media of the guest
 # kernel (as extracted from Debian's linux-image package); VIMC_KO is the
 # module build-vimc.sh built for that kernel.
 set -eu
 if [ $# -lt 4 ]; then
-  echo "usage: $0 OUT.cpio.gz MODULES_DIR VIMC_KO TEST_BINARY [TEST_ARGS...]" >&2
+  echo "usage: $0 OUT.cpio.gz MODULES_DIR VIMC_KO TEST_BINARY [APP_BINARY [APP_ARGS...]]" >&2
   exit 2
 fi
 out=$1
@@ -22,6 +24,11 @@ modules=$2
 vimc_ko=$3
 binary=$4
 shift 4
+app=
+if [ $# -gt 0 ]; then
+  app=$1
+  shift
+fi
 . "$(cd "$(dirname "$0")/../.." && pwd)/qemu_guest.sh"
 
 busybox=/bin/busybox
@@ -51,6 +58,7 @@ trap 'rm -rf "$root"' EXIT
 mkdir -p "$root/bin" "$root/dev" "$root/proc" "$root/sys" "$root/tmp" "$root/run" "$root/lib/modules"
 cp "$busybox" "$root/bin/busybox"
 cp "$binary" "$root/bin/capture-test"
+[ -n "$app" ] && cp "$app" "$root/bin/app"
 
 # Copies a file to the same path in the guest, following symlinks.
 copy() {
@@ -62,7 +70,7 @@ for f in ipa_vimc.so ipa_vimc.so.sign vimc_ipa_proxy; do copy "$ipa_dir/$f"; don
 [ -d "$ipa_data" ] && cp "$ipa_data"/* "$root$ipa_data/"
 # Every library the test, the IPA module and the proxy load, at the path
 # the dynamic loader resolves it to (and the loader itself).
-for elf in "$binary" "$ipa_dir/ipa_vimc.so" "$ipa_dir/vimc_ipa_proxy"; do
+for elf in "$binary" $app "$ipa_dir/ipa_vimc.so" "$ipa_dir/vimc_ipa_proxy"; do
   ldd "$elf" | sed -n 's/.*=> \(\/[^ ]*\) .*/\1/p; s/^[[:space:]]*\(\/[^ ]*\) (.*/\1/p'
 done | sort -u | while read -r lib; do copy "$lib"; done
 # Dependency order (each module's "depends=" list comes before it).
@@ -73,7 +81,7 @@ guest_copy_modules "$modules" "$root/lib/modules" $order
 cp "$vimc_ko" "$root/lib/modules/vimc.ko"
 order="$order vimc"
 
-# Test arguments are baked into /init (word-split; no spaces in them).
+# The app's arguments are baked into /init (word-split; no spaces in them).
 cat > "$root/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox mount -t proc proc /proc
@@ -98,8 +106,12 @@ done
 [ "${PIRFNAV_VIMC_GUEST_DEBUG:-}" = 1 ] && { /bin/busybox ls -l /dev /sys/class/media /sys/class/video4linux; /bin/busybox dmesg | /bin/busybox grep -i -E 'vimc|media|taint'; }
 export PATH=/bin HOME=/tmp LD_LIBRARY_PATH=$(dirname "$libcamera_so")
 $(env | grep '^LIBCAMERA_' | sed 's/^/export /' || true)
-/bin/capture-test $*
+/bin/capture-test
 echo "PIRFNAV_VIMC_EXIT=\$?"
+if [ -x /bin/app ]; then
+  /bin/app $*
+  echo "PIRFNAV_VIMC_APP_EXIT=\$?"
+fi
 /bin/busybox poweroff -f
 INIT
 chmod 755 "$root/init"

@@ -183,12 +183,20 @@ struct Totals {
 
 void Run(LibcameraSource& source, const char* what, LibcameraGrayFormat expected, int frames,
          Totals* totals) {
-  std::printf("%s: %s %dx%d stride %zu, %d buffers (%zu bytes mapped)\n", what,
-              LibcameraGrayFormatName(source.format()), source.width(), source.height(),
-              source.stride(), source.buffer_count(), source.buffer_bytes());
+  std::printf("%s: %s %dx%d stride %zu, %d buffers (%zu bytes mapped), luma image %zu bytes\n",
+              what, LibcameraGrayFormatName(source.format()), source.width(), source.height(),
+              source.stride(), source.buffer_count(), source.buffer_bytes(),
+              source.luma_bytes());
   if (source.format() != expected) {
     std::printf("FAIL %s: format %s, expected %s\n", what,
                 LibcameraGrayFormatName(source.format()), LibcameraGrayFormatName(expected));
+    ++g_failures;
+  }
+  const std::size_t pixels =
+      static_cast<std::size_t>(source.width()) * static_cast<std::size_t>(source.height());
+  if (source.luma_bytes() != pixels) {
+    std::printf("FAIL %s: luma image of %zu bytes, %zu expected\n", what, source.luma_bytes(),
+                pixels);
     ++g_failures;
   }
   if (source.stride() < static_cast<std::size_t>(source.width()) * 3) {
@@ -202,8 +210,8 @@ void Run(LibcameraSource& source, const char* what, LibcameraGrayFormat expected
   totals->gaps += stats.gaps;
   ++totals->runs;
   source.Stop();
-  if (source.streaming()) {
-    std::printf("FAIL %s: still streaming after Stop\n", what);
+  if (source.streaming() || source.luma_bytes() != 0 || source.buffer_count() != 0) {
+    std::printf("FAIL %s: still streaming, or buffers kept, after Stop\n", what);
     ++g_failures;
   }
 }

@@ -66,3 +66,4 @@ initrd="$cache/initrd.gz"
 log="$cache/console.log"
 echo "booting $(basename "$vmlinuz") with vivid (console log: $log)"
 guest_boot "$vmlinuz" "$initrd" "$log" VIVID
+echo "PASS"

@@ -91,6 +91,7 @@ struct LibcameraSource::Impl {
   std::size_t buffer_bytes = 0;
   // Packed RGB only: the luma image Next() converts each frame into.
   std::unique_ptr<std::uint8_t[]> luma;
+  std::size_t luma_bytes = 0;
 
   LibcameraSourceOptions options;
   LibcameraGrayFormat format = LibcameraGrayFormat::kYuv420;
@@ -281,11 +282,12 @@ Status LibcameraSource::Impl::StartStreaming() {
   }
   buffer_bytes = 0;
   if (LibcameraFirstPlaneBytesPerPixel(format) != 1) {
-    luma.reset(new (std::nothrow) std::uint8_t[static_cast<std::size_t>(width) *
-                                               static_cast<std::size_t>(height)]);
+    const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    luma.reset(new (std::nothrow) std::uint8_t[n]);
     if (luma == nullptr) {
       return Status::Error(StatusCode::kResourceExhausted, "libcamera: out of memory");
     }
+    luma_bytes = n;
   }
   for (int i = 0; i < buffer_count; ++i) {
     const libcamera::FrameBuffer* fb = buffers[static_cast<std::size_t>(i)].get();
@@ -360,6 +362,7 @@ void LibcameraSource::Impl::StopStreaming() {
   buffer_count = 0;
   buffer_bytes = 0;
   luma.reset();
+  luma_bytes = 0;
 }
 
 void LibcameraSource::Impl::Teardown() {
@@ -444,6 +447,9 @@ const char* LibcameraSource::camera_id() const { return impl_ != nullptr ? impl_
 int LibcameraSource::buffer_count() const { return impl_ != nullptr ? impl_->buffer_count : 0; }
 std::size_t LibcameraSource::buffer_bytes() const {
   return impl_ != nullptr ? impl_->buffer_bytes : 0;
+}
+std::size_t LibcameraSource::luma_bytes() const {
+  return impl_ != nullptr ? impl_->luma_bytes : 0;
 }
 std::uint64_t LibcameraSource::completed() const {
   return impl_ != nullptr ? impl_->completed.load(std::memory_order_relaxed) : 0;

@@ -185,6 +185,9 @@ class LibcameraSource final : public FrameSource {
   // frame buffer of each: Y plane and chroma).
   int buffer_count() const;
   std::size_t buffer_bytes() const;
+  // The source's own memory, allocated at Start(): the luma image packed
+  // RGB is converted into (width x height bytes), 0 for Y-plane formats.
+  std::size_t luma_bytes() const;
 
   // Over the life of the object (Reopen() included): frames the camera
   // completed, and those dropped because the consumer had not taken the
