@@ -56,7 +56,8 @@
 // format fall-through to RGB888, both RGB byte orders, four Open/Start/
 // Stop cycles and a Reopen(), frame sizes and accounting, zero allocations
 // in Next(); libcamera's threads allocate ~44 times a completed frame
-// there. Not met a real camera yet: the Y-plane formats, unplugging.
+// there; and pirfnav-onboard on it. Not met a real camera yet: the Y-plane
+// formats, unplugging.
 //
 // libcamera types stay out of this header (its users need not see
 // <libcamera/...>, and the app is built the same with or without it).
