@@ -29,6 +29,10 @@ add_test(NAME port_libcamera.vimc
 # missing. The first run fetches ~225 MB of kernel packages and builds the
 # module (~1 min here); later runs boot only (~15 s, plus ~25 s for the
 # app's 8 frames).
-# no-sanitizer: not tried with the ASan runtime in the guest.
+# no-sanitizer: an ASan/UBSan build of the capture program passes in the
+# guest with no finding, but exits 1 on LeakSanitizer's report of the
+# loader's dlopen lists, which the suppressions (by function name,
+# tests/lsan_loader_suppression.cc) cannot match there: the guest has no
+# symbolizer.
 set_tests_properties(port_libcamera.vimc PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS no-sanitizer)
