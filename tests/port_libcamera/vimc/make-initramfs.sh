@@ -103,7 +103,7 @@ while [ ! -e /dev/media0 ] && [ \$n -lt 50 ]; do /bin/busybox sleep 0.1; n=\$((n
 for d in /sys/bus/media/devices/* /sys/class/video4linux/*; do
   echo "I:1" > /run/udev/data/c\$(/bin/busybox cat \$d/dev)
 done
-[ "${PIRFNAV_VIMC_GUEST_DEBUG:-}" = 1 ] && { /bin/busybox ls -l /dev /sys/class/media /sys/class/video4linux; /bin/busybox dmesg | /bin/busybox grep -i -E 'vimc|media|taint'; }
+[ "${PIRFNAV_VIMC_GUEST_DEBUG:-}" = 1 ] && { /bin/busybox ls -l /dev /sys/bus/media/devices /sys/class/video4linux; /bin/busybox dmesg | /bin/busybox grep -i -E 'vimc|media|taint'; }
 export PATH=/bin HOME=/tmp LD_LIBRARY_PATH=$(dirname "$libcamera_so")
 $(env | grep '^LIBCAMERA_' | sed 's/^/export /' || true)
 /bin/capture-test
