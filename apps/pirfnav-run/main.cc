@@ -5,6 +5,7 @@
 // a loop, writes one CSV line per input frame and, given ground truth,
 // prints precision, recall, the score sweep and per-stage median times.
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -13,8 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "app_args.h"
 #include "evaluation.h"
 #include "map_export.h"
+#include "output_files.h"
 #include "run_plots.h"
 #include "pirfnav/core/config.h"
 #include "pirfnav/persist/map_file.h"
@@ -59,6 +62,8 @@ void PrintHelp() {
       "                        --range, frames after the map's last one\n"
       "  --save-map FILE       save the map at the end (atomically)\n"
       "  --write-generated-gt FILE  write the generated sequence's ground truth\n"
+      "  --write-generated DIR write the generated sequence as DIR/NNNN.pgm and\n"
+      "                        DIR/ground_truth.csv (labelled generated), then exit\n"
       "  --export-map DIR      write the topological map: DIR/map.json, DIR/map.dot\n"
       "  --plot DIR            write SVG pictures: DIR/score_trace.svg,\n"
       "                        DIR/stored_pirfs.svg, with ground truth also\n"
@@ -84,6 +89,7 @@ struct Options {
   const char* ground_truth = nullptr;
   const char* right = nullptr;
   const char* write_generated_gt = nullptr;
+  const char* write_generated = nullptr;
   const char* export_map = nullptr;
   const char* plot = nullptr;
   const char* load_map = nullptr;
@@ -102,19 +108,13 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-bool ParseInt(const char* s, int* out) {
-  char* end = nullptr;
-  long v = std::strtol(s, &end, 10);
-  if (end == s || *end != '\0' || v < 0 || v > 1000000000) return false;
-  *out = static_cast<int>(v);
-  return true;
-}
+constexpr int kMaxIndex = 1000000000;
 
 // "START:END", "START:" or "START" (one frame).
 bool ParseRange(const char* s, int* begin, int* end) {
   const char* colon = std::strchr(s, ':');
   std::string first = colon ? std::string(s, colon) : std::string(s);
-  if (!ParseInt(first.c_str(), begin)) return false;
+  if (!ParseIntArg(first.c_str(), 0, kMaxIndex, begin)) return false;
   if (colon == nullptr) {
     *end = *begin;
     return true;
@@ -123,78 +123,51 @@ bool ParseRange(const char* s, int* begin, int* end) {
     *end = -1;
     return true;
   }
-  return ParseInt(colon + 1, end) && *end >= *begin;
+  return ParseIntArg(colon + 1, 0, kMaxIndex, end) && *end >= *begin;
 }
 
 // Returns -1 to continue, or an exit code.
 int ParseArgs(int argc, char** argv, Options* o, Config* config) {
-  // --profile, then --config, so that --PARAM on the command line
-  // overrides both.
-  {
-    Status s = ReadConfigArgs(config, argc, argv, "thesis");
-    if (!s.ok()) {
-      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
-      return s.code() == StatusCode::kNotFound ? kExitInput : kExitUsage;
-    }
-  }
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) return nullptr;
-      return argv[++i];
-    };
-    if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
-      PrintHelp();
-      return kExitOk;
-    }
-    if (!std::strcmp(a, "--quiet")) { o->quiet = true; continue; }
-    if (!std::strcmp(a, "--params-markdown")) {  // the README's table
-      PrintConfigFields(stdout, true);
-      return kExitOk;
-    }
-    if (!std::strcmp(a, "--print-config")) { o->print_config = true; continue; }
-    if (a[0] != '-' || a[1] != '-') {
-      if (o->frames != nullptr) {
-        std::fprintf(stderr, "pirfnav-run: more than one FRAMES argument: %s\n", a);
-        return kExitUsage;
-      }
-      o->frames = a;
-      continue;
-    }
-    const char* v = value();
-    if (v == nullptr) {
-      std::fprintf(stderr, "pirfnav-run: %s needs a value (see --help)\n", a);
-      return kExitUsage;
-    }
-    bool ok = true;
+  bool params_markdown = false;  // the README's parameter table
+  const AppFlag flags[] = {{"--quiet", &o->quiet},
+                           {"--print-config", &o->print_config},
+                           {"--params-markdown", &params_markdown}};
+  AppArgsSpec spec;
+  spec.app = "pirfnav-run";
+  spec.default_profile = "thesis";
+  spec.print_help = [](std::FILE*) { PrintHelp(); };
+  spec.flags = flags;
+  spec.flag_count = 3;
+  spec.positional = &o->frames;
+  const ArgsOutcome outcome = WalkAppArgs(spec, argc, argv, config,
+                                          [o](const char* a, const char* v) {
+    auto take = [](bool ok) { return ok ? ArgUse::kTaken : ArgUse::kBadValue; };
     if (!std::strcmp(a, "--out")) o->out = v;
     else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
     else if (!std::strcmp(a, "--right")) o->right = v;
     else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
+    else if (!std::strcmp(a, "--write-generated")) o->write_generated = v;
     else if (!std::strcmp(a, "--export-map")) o->export_map = v;
     else if (!std::strcmp(a, "--plot")) o->plot = v;
     else if (!std::strcmp(a, "--load-map")) o->load_map = v;
     else if (!std::strcmp(a, "--save-map")) o->save_map = v;
-    else if (!std::strcmp(a, "--range")) ok = ParseRange(v, &o->range_begin, &o->range_end);
-    else if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) continue;  // already read
-    else if (!std::strcmp(a, "--tolerance")) ok = ParseInt(v, &o->tolerance);
-    else if (!std::strcmp(a, "--threads")) ok = ParseInt(v, &o->threads) && o->threads >= 1;
-    else if (!std::strcmp(a, "--generated-laps")) ok = ParseInt(v, &o->generated_laps) && o->generated_laps >= 1;
-    else if (!std::strcmp(a, "--scale")) {
-      o->scale = std::strtod(v, nullptr);
-      ok = o->scale > 0.0 && o->scale <= 1.0;
-    } else {
-      Status s = SetField(config, a + 2, v);
-      if (!s.ok()) {
-        std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
-        return kExitUsage;
-      }
-      continue;
-    }
-    if (!ok) {
-      std::fprintf(stderr, "pirfnav-run: bad value '%s' for %s\n", v, a);
-      return kExitUsage;
-    }
+    else if (!std::strcmp(a, "--range")) return take(ParseRange(v, &o->range_begin, &o->range_end));
+    else if (!std::strcmp(a, "--tolerance")) return take(ParseIntArg(v, 0, kMaxIndex, &o->tolerance));
+    else if (!std::strcmp(a, "--threads")) return take(ParseIntArg(v, 1, 64, &o->threads));
+    else if (!std::strcmp(a, "--generated-laps")) return take(ParseIntArg(v, 1, kMaxIndex, &o->generated_laps));
+    else if (!std::strcmp(a, "--scale")) return take(ParseDoubleArg(v, 1e-6, 1.0, &o->scale));
+    else return ArgUse::kUnknown;
+    return ArgUse::kTaken;
+  });
+  switch (outcome) {
+    case ArgsOutcome::kContinue: break;
+    case ArgsOutcome::kHelpShown: return kExitOk;
+    case ArgsOutcome::kUsageError: return kExitUsage;
+    case ArgsOutcome::kConfigMissing: return kExitInput;
+  }
+  if (params_markdown) {
+    PrintConfigFields(stdout, true);
+    return kExitOk;
   }
   return -1;
 }
@@ -292,6 +265,43 @@ void PrintSummary(const std::vector<FrameResult>& results,
   }
 }
 
+// --write-generated: the generated sequence as files, so that the file
+// port (and pirfnav-onboard --source file:DIR, whose speed the README
+// reports at 640x480) can be run on it without ../shared. Binary PGM, one
+// file per frame, names that sort naturally; the ground truth beside them.
+Status WriteGeneratedFrames(const GeneratedSource& generated, const char* dir) {
+  PIRFNAV_TRY(MakeDirectory(dir));
+  const GeneratedSequenceOptions& go = generated.options();
+  char header[64];
+  const int header_len = std::snprintf(header, sizeof header, "P5\n%d %d\n255\n",
+                                       go.width, go.height);
+  std::string file(static_cast<std::size_t>(header_len) +
+                       static_cast<std::size_t>(go.width) * go.height, '\0');
+  std::memcpy(&file[0], header, static_cast<std::size_t>(header_len));
+  GrayImageSpan pixels;
+  pixels.data = reinterpret_cast<std::uint8_t*>(&file[static_cast<std::size_t>(header_len)]);
+  pixels.width = go.width;
+  pixels.height = go.height;
+  pixels.stride = go.width;
+  for (int i = 0; i < generated.size(); ++i) {
+    PIRFNAV_TRY(generated.RenderTo(i, pixels));
+    char name[32];
+    std::snprintf(name, sizeof name, "%04d.pgm", i);
+    PIRFNAV_TRY(WriteTextFile(JoinPath(dir, name), file));
+  }
+  const std::string gt_path = JoinPath(dir, "ground_truth.csv");
+  std::FILE* f = std::fopen(gt_path.c_str(), "w");
+  if (f == nullptr) {
+    return Status::Error(StatusCode::kInvalidArgument, "cannot write %s: %s",
+                         gt_path.c_str(), std::strerror(errno));
+  }
+  Status s = generated.WriteGroundTruthCsv(f, generated.half_view_tolerance_px());
+  if (std::fclose(f) != 0 && s.ok()) {
+    s = Status::Error(StatusCode::kInvalidArgument, "cannot write %s", gt_path.c_str());
+  }
+  return s;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -317,6 +327,11 @@ int main(int argc, char** argv) {
   FrameSource* source = nullptr;
   GroundTruth gt;
   bool have_gt = false;
+  if (o.frames != nullptr && o.write_generated != nullptr) {
+    std::fprintf(stderr, "pirfnav-run: --write-generated writes the generated sequence: "
+                 "give no FRAMES\n");
+    return kExitUsage;
+  }
   if (o.frames != nullptr) {
     FileSourceOptions fo;
     fo.scale = o.scale;
@@ -357,6 +372,16 @@ int main(int argc, char** argv) {
         return kExitRuntime;
       }
       std::fclose(f);
+    }
+    if (o.write_generated != nullptr) {
+      Status w = WriteGeneratedFrames(generated, o.write_generated);
+      if (!w.ok()) {
+        std::fprintf(stderr, "pirfnav-run: --write-generated: %s\n", w.message());
+        return kExitRuntime;
+      }
+      std::printf("wrote %d GENERATED frames and ground_truth.csv to %s\n",
+                  generated.size(), o.write_generated);
+      return kExitOk;
     }
     source = &generated;
   }
