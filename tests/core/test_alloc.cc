@@ -1,7 +1,7 @@
 // Allocation accounting: the core's ProcessFrame must never touch the heap;
 // the OpenCV SIFT step does, and this test measures and names it.
 //
-// This executable replaces, for the whole process:
+// This executable replaces, for the whole process (tests/alloc_count.h):
 //  - malloc, calloc, realloc, aligned_alloc, posix_memalign, memalign,
 //    valloc, pvalloc (forwarding to glibc's __libc_* entry points), so
 //    allocations by Eigen, libstdc++, OpenCV and glibc itself are counted;
@@ -35,106 +35,7 @@
 
 // ------------------------------------------------------------------ counting
 
-namespace {
-std::atomic<long> g_mallocs{0};  // every malloc-family call
-std::atomic<long> g_news{0};     // every operator new / new[] call
-
-inline void CountMalloc() { g_mallocs.fetch_add(1, std::memory_order_relaxed); }
-inline void CountNew() { g_news.fetch_add(1, std::memory_order_relaxed); }
-}  // namespace
-
-#include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE
-
-extern "C" {
-void* __libc_malloc(std::size_t);
-void __libc_free(void*);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-
-void* malloc(std::size_t n) noexcept {
-  CountMalloc();
-  return __libc_malloc(n);
-}
-void free(void* p) noexcept { __libc_free(p); }
-void* calloc(std::size_t a, std::size_t b) noexcept {
-  CountMalloc();
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  CountMalloc();
-  return __libc_realloc(p, n);
-}
-void* memalign(std::size_t align, std::size_t n) noexcept {
-  CountMalloc();
-  return __libc_memalign(align, n);
-}
-void* aligned_alloc(std::size_t align, std::size_t n) noexcept {
-  CountMalloc();
-  return __libc_memalign(align, n);
-}
-int posix_memalign(void** out, std::size_t align, std::size_t n) noexcept {
-  CountMalloc();
-  if (align < sizeof(void*) || (align & (align - 1)) != 0) return EINVAL;
-  void* p = __libc_memalign(align, n);
-  if (p == nullptr) return ENOMEM;
-  *out = p;
-  return 0;
-}
-void* valloc(std::size_t n) noexcept {
-  CountMalloc();
-  return __libc_memalign(4096, n);
-}
-void* pvalloc(std::size_t n) noexcept {
-  CountMalloc();
-  return __libc_memalign(4096, (n + 4095) & ~std::size_t{4095});
-}
-}  // extern "C"
-
-namespace {
-void* NewImpl(std::size_t n) {
-  CountNew();
-  void* p = std::malloc(n == 0 ? 1 : n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* NewAligned(std::size_t n, std::align_val_t al) {
-  CountNew();
-  void* p = nullptr;
-  const std::size_t a = std::max(static_cast<std::size_t>(al), sizeof(void*));
-  if (posix_memalign(&p, a, n == 0 ? 1 : n) != 0) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return NewImpl(n); }
-void* operator new[](std::size_t n) { return NewImpl(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  try { return NewImpl(n); } catch (...) { return nullptr; }
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  try { return NewImpl(n); } catch (...) { return nullptr; }
-}
-void* operator new(std::size_t n, std::align_val_t al) { return NewAligned(n, al); }
-void* operator new[](std::size_t n, std::align_val_t al) { return NewAligned(n, al); }
-void* operator new(std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
-  try { return NewAligned(n, al); } catch (...) { return nullptr; }
-}
-void* operator new[](std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
-  try { return NewAligned(n, al); } catch (...) { return nullptr; }
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+#include "../alloc_count.h"  // malloc & co. and operator new, counted
 
 namespace pirfnav {
 namespace {
@@ -153,7 +54,7 @@ std::size_t BytesInUse() {
 }
 #endif
 Snapshot Take() {
-  return {g_mallocs.load(std::memory_order_relaxed), g_news.load(std::memory_order_relaxed),
+  return {pirfnav_test::Allocations(), pirfnav_test::News(),
           BytesInUse()};
 }
 

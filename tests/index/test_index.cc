@@ -30,63 +30,8 @@
 
 // ------------------------------------------------------ allocation count
 
-namespace {
-std::atomic<long> g_allocs{0};
-}
+#include "../alloc_count.h"  // malloc & co. and operator new, counted
 
-#include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE
-
-extern "C" {
-void* __libc_malloc(std::size_t);
-void __libc_free(void*);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void* malloc(std::size_t n) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-void free(void* p) noexcept { __libc_free(p); }
-void* calloc(std::size_t a, std::size_t b) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, n);
-}
-}
-
-void* operator new(std::size_t n) {
-  void* p = malloc(n);
-  if (p == nullptr) std::abort();
-  return p;
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return malloc(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return malloc(n); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  void* p = __libc_memalign(static_cast<std::size_t>(a), n);
-  if (p == nullptr) std::abort();
-  return p;
-}
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(static_cast<std::size_t>(a), n);
-}
-void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t& t) noexcept {
-  return operator new(n, a, t);
-}
-void operator delete(void* p) noexcept { free(p); }
-void operator delete[](void* p) noexcept { free(p); }
-void operator delete(void* p, std::size_t) noexcept { free(p); }
-void operator delete[](void* p, std::size_t) noexcept { free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { free(p); }
 
 namespace {
 
@@ -181,14 +126,14 @@ struct CoreRun {
 long ProcessCounting(PirfNav* nav, const std::vector<std::vector<Descriptor>>& frames,
                      std::vector<FrameResult>* results) {
   results->assign(frames.size(), FrameResult{});
-  const long before = g_allocs.load();
+  const long before = pirfnav_test::Allocations();
   for (std::size_t f = 0; f < frames.size(); ++f) {
     if (!nav->ProcessFrame(static_cast<int>(f), frames[f].data(),
                            static_cast<int>(frames[f].size()), &(*results)[f]).ok()) {
       break;
     }
   }
-  return g_allocs.load() - before;
+  return pirfnav_test::Allocations() - before;
 }
 
 CoreRun RunCore(const Config& c, const std::vector<std::vector<Descriptor>>& frames) {

@@ -21,7 +21,7 @@ target_compile_options(test_onboard_units PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_onboard_units TEST_PREFIX "onboard.")
 
 add_executable(test_onboard_heap test_onboard_heap.cc)
-target_include_directories(test_onboard_heap PRIVATE ${CMAKE_SOURCE_DIR}/tests/port_libcamera)
+target_include_directories(test_onboard_heap PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(test_onboard_heap PRIVATE
   pirfnav_onboard pirfnav_port_generated doctest::doctest Threads::Threads)
 target_compile_options(test_onboard_heap PRIVATE ${PIRFNAV_WARNINGS})

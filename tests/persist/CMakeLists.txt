@@ -18,7 +18,7 @@ target_compile_options(test_persist PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_persist TEST_PREFIX "persist." PROPERTIES TIMEOUT 600)
 
 add_executable(test_persist_alloc test_persist_alloc.cc)
-target_include_directories(test_persist_alloc PRIVATE ${CMAKE_SOURCE_DIR}/tests/port_libcamera)
+target_include_directories(test_persist_alloc PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(test_persist_alloc PRIVATE pirfnav pirfnav_port doctest::doctest)
 target_compile_options(test_persist_alloc PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_persist_alloc)  # tests/CMakeLists.txt

@@ -14,10 +14,9 @@ target_compile_definitions(test_port_file PRIVATE
 doctest_discover_tests(test_port_file TEST_PREFIX "port_file.")
 
 # Heap use of the JPEG path (its own executable: it replaces the global
-# allocation functions; tests/port_libcamera/alloc_count.h).
+# allocation functions; tests/alloc_count.h).
 add_executable(test_port_file_heap test_file_heap.cc)
-target_include_directories(test_port_file_heap PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/tests/port_libcamera)
+target_include_directories(test_port_file_heap PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(test_port_file_heap PRIVATE
   pirfnav_port_file doctest::doctest PkgConfig::JPEG)
 target_compile_options(test_port_file_heap PRIVATE ${PIRFNAV_WARNINGS})

@@ -1,6 +1,6 @@
 // Heap use of the file port's JPEG path: FileSource::Next() over JPEG files
 // after Open(), counting every malloc-family call and operator new
-// (tests/port_libcamera/alloc_count.h) from the very first frame.
+// (tests/alloc_count.h) from the very first frame.
 //
 // Its own executable because it replaces the global allocation functions.
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN

@@ -23,6 +23,7 @@ target_compile_options(test_port_libcamera PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_port_libcamera TEST_PREFIX "port_libcamera.")
 
 add_executable(test_port_libcamera_heap test_handoff_heap.cc)
+target_include_directories(test_port_libcamera_heap PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(test_port_libcamera_heap PRIVATE
   pirfnav_port_handoff doctest::doctest Threads::Threads)
 target_compile_options(test_port_libcamera_heap PRIVATE ${PIRFNAV_WARNINGS})

@@ -22,103 +22,9 @@
 #include "jpeg_encode.h"
 #include "pirfnav/port/v4l2_source.h"
 
-// ---- counting allocation functions ---------------------------------------
+// ---- counting allocation functions (tests/alloc_count.h) -----------------
 
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_news{0};
-std::atomic<long> g_mallocs{0};
-std::atomic<long> g_frees{0};
-}  // namespace
-
-// glibc's real allocator under its internal names, so malloc & co can be
-// replaced here and still allocate.
-#include "../libc_alloc.h"  // glibc's allocator, or ASan's under PIRFNAV_SANITIZE
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* __libc_memalign(std::size_t alignment, std::size_t size);
-void __libc_free(void* p);
-
-void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_realloc(p, size);
-}
-void* aligned_alloc(std::size_t alignment, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_memalign(alignment, size);
-}
-void* memalign(std::size_t alignment, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_memalign(alignment, size);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  void* p = __libc_memalign(alignment, size);
-  if (p == nullptr) return ENOMEM;
-  *out = p;
-  return 0;
-}
-void free(void* p) {
-  if (p != nullptr && g_counting.load(std::memory_order_relaxed)) ++g_frees;
-  __libc_free(p);
-}
-}  // extern "C"
-
-namespace {
-void* CountedNew(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_news;
-  return __libc_malloc(size == 0 ? 1 : size);
-}
-void* CountedNewAligned(std::size_t size, std::align_val_t alignment) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_news;
-  return __libc_memalign(static_cast<std::size_t>(alignment),
-                         size == 0 ? 1 : size);
-}
-}  // namespace
-
-// The tests themselves are built with exceptions; a failed test allocation
-// throws as the standard requires.
-void* operator new(std::size_t size) {
-  if (void* p = CountedNew(size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  return CountedNew(size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  return CountedNew(size);
-}
-void* operator new(std::size_t size, std::align_val_t a) {
-  if (void* p = CountedNewAligned(size, a)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t a) {
-  return operator new(size, a);
-}
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  __libc_free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  __libc_free(p);
-}
+#include "../alloc_count.h"
 
 namespace {
 
@@ -165,10 +71,9 @@ Counts Stream(FakeV4l2Device& dev, V4l2Source& source, int* ok, int* lost) {
   REQUIRE(source.Next(&frame).ok());
   *ok = 0;
   *lost = 0;
-  g_news = 0;
-  g_mallocs = 0;
-  g_frees = 0;
-  g_counting = true;
+  const long news0 = pirfnav_test::News();
+  const long mallocs0 = pirfnav_test::Allocations();
+  const long frees0 = pirfnav_test::Frees();
   for (int i = 0; i < kFrames; ++i) {
     const Status s = source.Next(&frame);
     if (s.ok()) {
@@ -177,23 +82,25 @@ Counts Stream(FakeV4l2Device& dev, V4l2Source& source, int* ok, int* lost) {
       ++*lost;
     }
   }
-  g_counting = false;
   (void)dev;
-  return Counts{g_news.load(), g_mallocs.load(), g_frees.load()};
+  // Allocations() includes operator new (it goes through malloc).
+  const long news = pirfnav_test::News() - news0;
+  return Counts{news, pirfnav_test::Allocations() - mallocs0 - news,
+                pirfnav_test::Frees() - frees0};
 }
 
 TEST_CASE("heap: the counters see operator new and malloc") {
   // Guards against a vacuous zero (e.g. the replacements not linked in).
-  g_news = 0;
-  g_mallocs = 0;
-  g_counting = true;
+  const long news0 = pirfnav_test::News();
+  const long all0 = pirfnav_test::Allocations();
   auto* p = new std::vector<int>(100);
   void* q = std::malloc(64);
-  g_counting = false;
+  const long news = pirfnav_test::News() - news0;
+  const long all = pirfnav_test::Allocations() - all0;
   std::free(q);
   delete p;
-  CHECK(g_news >= 2);  // the vector object and its storage
-  CHECK(g_mallocs == 1);
+  CHECK(news >= 2);  // the vector object and its storage
+  CHECK(all - news == 1);
 }
 
 TEST_CASE("heap: raw formats make no allocation in 1000 frames") {

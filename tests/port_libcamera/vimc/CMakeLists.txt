@@ -10,7 +10,7 @@ if(CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|am
 endif()
 
 add_executable(pirfnav-vimc-capture vimc_capture.cc)
-target_include_directories(pirfnav-vimc-capture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_include_directories(pirfnav-vimc-capture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(pirfnav-vimc-capture PRIVATE pirfnav_port_libcamera)
 # With exceptions: alloc_count.h's operator new throws std::bad_alloc.
 target_compile_options(pirfnav-vimc-capture PRIVATE ${PIRFNAV_WARNINGS})

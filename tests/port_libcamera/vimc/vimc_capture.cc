@@ -39,7 +39,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "alloc_count.h"  // counting malloc & co. (tests/port_libcamera)
+#include "alloc_count.h"  // counting malloc & co. (tests/alloc_count.h)
 #include "pirfnav/port/libcamera_source.h"
 
 namespace {
