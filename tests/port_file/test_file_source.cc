@@ -668,6 +668,42 @@ TEST_CASE("corrupt JPEG (garbage after a valid header) is skipped") {
   ExpectSkippedBetweenGoodFiles("m_corrupt.jpg", jpeg, {StatusCode::kDataLoss});
 }
 
+// Webcam MJPEG frames are often padded between the scan and EOI; libjpeg
+// warns "N extraneous bytes before marker 0xd9". The image is whole.
+TEST_CASE("JPEG padded before its end marker decodes, the same pixels as unpadded") {
+  const int w = 64, h = 48;
+  const Bytes plain = MakeJpeg(w, h, Gradient(w, h));
+  REQUIRE(plain[plain.size() - 2] == 0xFF);
+  REQUIRE(plain[plain.size() - 1] == 0xD9);
+  Bytes padded(plain.begin(), plain.end() - 2);
+  for (int k = 0; k < 40; ++k) padded.push_back(static_cast<std::uint8_t>(k * 7 + 1));
+  padded.push_back(0xFF);
+  padded.push_back(0xD9);
+  const Decoded a = DecodeBytes(plain);
+  const Decoded b = DecodeBytes(padded);
+  INFO(b.status.message());
+  REQUIRE(a.status.ok());
+  REQUIRE(b.status.ok());
+  CHECK(Pixels(a.view) == Pixels(b.view));
+}
+
+// The same bytes before a restart marker are inside the image data.
+TEST_CASE("JPEG with bytes before a restart marker is skipped") {
+  pirfnav_test::JpegSpec spec;
+  spec.width = 64;
+  spec.height = 64;
+  spec.components = 1;
+  spec.sampling[0][0] = spec.sampling[0][1] = 1;
+  spec.restart_interval = 4;
+  const Bytes gray = Gradient(64, 64);
+  Bytes jpeg = pirfnav_test::EncodeJpeg(spec, gray.data());
+  REQUIRE(DecodeBytes(jpeg).status.ok());
+  const std::size_t rst = FindMarker(jpeg, 0xD0);
+  const Bytes extra = {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x01, 0x02, 0x03, 0x04, 0x05};
+  jpeg.insert(jpeg.begin() + static_cast<std::ptrdiff_t>(rst), extra.begin(), extra.end());
+  ExpectSkippedBetweenGoodFiles("m_rst.jpg", jpeg, {StatusCode::kDataLoss});
+}
+
 TEST_CASE("truncated JPEG is skipped") {
   Bytes jpeg = MakeJpeg(64, 64, Gradient(64, 64));
   jpeg.resize(jpeg.size() * 6 / 10);

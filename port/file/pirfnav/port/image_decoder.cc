@@ -196,8 +196,17 @@ JpegDecoderState* StateOf(j_common_ptr cinfo) {
 // a half-gray frame must not reach the map (TurboJPEG's
 // TJFLAG_STOPONWARNING did the same). Trace messages (msg_level >= 0) are
 // dropped. Nothing is ever printed.
+// One warning is not damage: bytes between the last scan and the end
+// marker ("N extraneous bytes before marker 0xd9"). Many UVC webcams pad
+// their MJPEG frames so; libjpeg only sees them after the scan has ended,
+// when every MCU is decoded, so the image is whole. Stopping there would
+// drop every frame of such a camera. Extraneous bytes before any other
+// marker (RSTn, a second SOS) lie inside the image data: still a stop.
 void JpegEmitMessage(j_common_ptr cinfo, int msg_level) {
   if (msg_level >= 0) return;
+  if (cinfo->err->msg_code == JWRN_EXTRANEOUS_DATA && cinfo->err->msg_parm.i[1] == 0xD9) {
+    return;
+  }
   JpegDecoderState* j = StateOf(cinfo);
   (*cinfo->err->format_message)(cinfo, j->message);
   StopJpeg(j, JpegStop::kWarning);
