@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "pirfnav/pirf/frame_window.h"  // sizeof(WindowFrame): the Budget test
 #include "pirfnav/pirfnav.h"
 #include "test_util.h"
 
@@ -28,10 +29,16 @@ TEST_CASE("Budget: hand-computed byte counts") {
   Result<MemoryBudget> b = PirfNav::Budget(c);
   REQUIRE(b.ok());
   // Every Take pads by 64 in the sizing pass.
-  // window: 5 WindowFrame (40 B) = 200 + 64; per slot (1500 features):
-  //   descriptors 768000 + 64, match_prev 6000 + 64, match_cos 6000 + 64,
-  //   chain_len 1500 + 64 = 781756; 264 + 5 * 781756 = 3909044.
-  CHECK(b.value().window == 3909044u);
+  // window: 5 WindowFrame = 5 x 40 B + 64 on a 64-bit target (four
+  //   pointers and two ints; 24 B on 32-bit Arm: the one pointer-sized
+  //   part of the budget);
+  //   per slot (1500 features): descriptors 768000 + 64, match_prev
+  //   6000 + 64, match_cos 6000 + 64, chain_len 1500 + 64 = 781756;
+  //   264 + 5 * 781756 = 3909044 on 64-bit.
+  const std::size_t frames_bytes = 5 * sizeof(WindowFrame) + 64;
+  const std::size_t window = frames_bytes + 5 * 781756u;
+  if (sizeof(void*) == 8) CHECK(window == 3909044u);
+  CHECK(b.value().window == window);
   // map: Location (16 B) x 4000 = 64000 + 64, group_begin 4001 x 4 = 16004
   //   + 64, ordinals 4000 x 4 = 16000 + 64, scores 120000 x 2 = 240000 + 64,
   //   PIRFs 120000 x 512 = 61440000 + 64 -> 61776324, reported as
@@ -48,7 +55,7 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   128256, its own search 165888 -> 444736; M_t 150 x 512 + 64 = 76864.
   //   Total 699552 (no forgetting scratch: forget_policy 0).
   CHECK(b.value().scratch == 699552u);
-  CHECK(b.value().total == 3909044u + 61776324u + 1563256u + 699552u);
+  CHECK(b.value().total == window + 61776324u + 1563256u + 699552u);
   CHECK(b.value().window + b.value().locations + b.value().pirf_store +
             b.value().virtual_location + b.value().scratch ==
         b.value().total);
