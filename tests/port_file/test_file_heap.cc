@@ -71,6 +71,15 @@ Run Stream(FileSource* source) {
   return run;
 }
 
+// The folder as a file source sized for 640x480 frames, streamed.
+Run Stream640(const TempDir& dir, FileSource* source) {
+  FileSourceOptions options;
+  options.max_width = 640;
+  options.max_height = 480;
+  REQUIRE(source->Open(dir.path().c_str(), options).ok());
+  return Stream(source);
+}
+
 }  // namespace
 
 TEST_CASE("heap: the counter sees allocations") {
@@ -96,12 +105,8 @@ TEST_CASE("heap: JPEG files make no allocation from the first frame") {
   WriteFile(dir / "c_restarts.jpg", Encode(restarts, 3));
   WriteFile(dir / "d_gray.jpg", Encode(Spec640(1, 1, 1), 4));
   WriteFile(dir / "e_truncated.jpg", truncated);
-  FileSourceOptions options;
-  options.max_width = 640;
-  options.max_height = 480;
   FileSource source;
-  REQUIRE(source.Open(dir.path().c_str(), options).ok());
-  const Run run = Stream(&source);
+  const Run run = Stream640(dir, &source);
   CHECK(run.ok == kFrames * 4 / 5);
   CHECK(run.lost == kFrames / 5);
   MESSAGE("allocations per JPEG file frame: "
@@ -118,12 +123,8 @@ TEST_CASE("heap: progressive JPEG files still allocate inside libjpeg") {
   JpegSpec progressive = Spec640(2, 2);
   progressive.progressive = true;
   WriteFile(dir / "p.jpg", Encode(progressive, 5));
-  FileSourceOptions options;
-  options.max_width = 640;
-  options.max_height = 480;
   FileSource source;
-  REQUIRE(source.Open(dir.path().c_str(), options).ok());
-  const Run run = Stream(&source);
+  const Run run = Stream640(dir, &source);
   CHECK(run.ok == kFrames);
   MESSAGE("allocations per progressive JPEG frame: "
           << static_cast<double>(run.allocations) / kFrames);
