@@ -18,6 +18,7 @@ add_library(pirfnav_core STATIC
   pirfnav/map/virtual_location.cc
   pirfnav/decision/frame_result.cc
   pirfnav/decision/loop_detector.cc
+  pirfnav/geometry/two_view.cc
   pirfnav/index/compact.cc
   pirfnav/index/pirf_index.cc
   pirfnav/index/compact_sequential.cc

@@ -1,6 +1,7 @@
 #include "evaluation.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <cstring>
 
@@ -8,8 +9,31 @@
 
 namespace pirfnav {
 
+namespace {
+
+// "query,reference", letter case and blanks ignored.
+bool IsHeaderLine(const char* text) {
+  static const char kHeader[] = "query,reference";
+  const char* h = kHeader;
+  for (const char* p = text; *p != '\0'; ++p) {
+    if (*p == ' ' || *p == '\t') continue;
+    if (*h == '\0' ||
+        std::tolower(static_cast<unsigned char>(*p)) != static_cast<unsigned char>(*h)) {
+      return false;
+    }
+    ++h;
+  }
+  return *h == '\0';
+}
+
+}  // namespace
+
 Status GroundTruth::Load(const char* path) {
+  bool first = true;
   return ForEachTextLine(path, "ground truth", [&](int line_no, char* text) {
+    const bool header_allowed = first;
+    first = false;
+    if (header_allowed && IsHeaderLine(text)) return Status::Ok();
     char* end = nullptr;
     const long q = std::strtol(text, &end, 10);
     if (end == text || *end != ',') {
@@ -50,10 +74,9 @@ Outcome ToOutcome(const FrameResult& r) {
   Outcome o;
   o.frame = r.frame;
   o.reported = r.decision == Decision::kLoopClosure ? r.matched_frame : -1;
-  o.in_sweep = r.has_score && (r.reason == Reason::kAccepted ||
-                               r.reason == Reason::kRejectedByTau2);
-  o.candidate = r.decision == Decision::kLoopClosure ? r.matched_frame
-                                                     : r.candidate_frame;
+  o.in_sweep = r.in_sweep;
+  // candidate_frame is the frame the decision reports when it accepts.
+  o.candidate = r.candidate_frame;
   o.score = r.score;
   return o;
 }
@@ -71,23 +94,36 @@ std::vector<Outcome> OutcomesOf(const std::vector<FrameResult>& results,
   return outcomes;
 }
 
+namespace {
+
+// One positive report (query -> reported frame) into m.
+void Count(const GroundTruth& gt, const GroundTruth* near_miss, int tolerance,
+           int query, int reported, Metrics* m) {
+  if (gt.Matches(query, reported, tolerance)) {
+    ++m->true_positives;
+  } else if (near_miss != nullptr && near_miss->Matches(query, reported, tolerance)) {
+    ++m->near_misses;
+  } else {
+    ++m->false_positives;
+  }
+}
+
+}  // namespace
+
 Metrics Evaluate(const std::vector<Outcome>& outcomes, const GroundTruth& gt,
-                 int tolerance) {
+                 int tolerance, const GroundTruth* near_miss) {
   Metrics m;
   for (const Outcome& o : outcomes) {
     if (gt.has_references(o.frame)) ++m.queries;
     if (o.reported < 0) continue;
-    if (gt.Matches(o.frame, o.reported, tolerance)) {
-      ++m.true_positives;
-    } else {
-      ++m.false_positives;
-    }
+    Count(gt, near_miss, tolerance, o.frame, o.reported, &m);
   }
   return m;
 }
 
 std::vector<SweepPoint> SweepScore(const std::vector<Outcome>& outcomes,
-                                   const GroundTruth& gt, int tolerance) {
+                                   const GroundTruth& gt, int tolerance,
+                                   const GroundTruth* near_miss) {
   std::vector<double> thresholds;
   for (const Outcome& o : outcomes) {
     if (o.in_sweep) thresholds.push_back(o.score);
@@ -103,11 +139,7 @@ std::vector<SweepPoint> SweepScore(const std::vector<Outcome>& outcomes,
     for (const Outcome& o : outcomes) {
       if (gt.has_references(o.frame)) ++p.metrics.queries;
       if (!o.in_sweep || o.score < t) continue;
-      if (gt.Matches(o.frame, o.candidate, tolerance)) {
-        ++p.metrics.true_positives;
-      } else {
-        ++p.metrics.false_positives;
-      }
+      Count(gt, near_miss, tolerance, o.frame, o.candidate, &p.metrics);
     }
     sweep.push_back(p);
   }
@@ -124,6 +156,20 @@ double BestRecallAtFullPrecision(const std::vector<SweepPoint>& sweep,
     }
   }
   return best;
+}
+
+double PrecisionRecallAuc(const std::vector<SweepPoint>& sweep) {
+  // Highest threshold first: recall grows (never shrinks) along the walk.
+  double auc = 0.0;
+  double previous_recall = 0.0;
+  for (auto it = sweep.rbegin(); it != sweep.rend(); ++it) {
+    const double recall = it->metrics.recall();
+    if (recall > previous_recall) {
+      auc += (recall - previous_recall) * it->metrics.precision();
+      previous_recall = recall;
+    }
+  }
+  return auc;
 }
 
 double Percentile(std::vector<double> values, double p) {

@@ -73,9 +73,10 @@ std::string PrecisionRecallSvg(const RunPlotInput& in) {
     curve.push_back({it->metrics.recall(), it->metrics.precision()});
     lowest = std::min(lowest, it->metrics.precision());
   }
-  SvgPlot plot("Precision–recall over the τ2 sweep", "recall", "precision");
-  plot.set_subtitle(StrFormat("scores β_j − T of %zu frames past step 1 · %d ground-truth "
-                           "revisits · tolerance %d frames",
+  SvgPlot plot("Precision–recall over the score sweep", "recall", "precision");
+  plot.set_subtitle(StrFormat("%zu thresholds over the frames the score alone decides "
+                           "(verified inliers with geom_verify, else β_j − T past step 1) · "
+                           "%d ground-truth revisits · tolerance %d frames",
                            sweep.size(), run.queries, in.tolerance));
   // Recall over its whole range; precision from the tenth below the lowest
   // point (at most 0.9), as the field draws it: the top is where it matters.
@@ -87,9 +88,9 @@ std::string PrecisionRecallSvg(const RunPlotInput& in) {
   SeriesStyle sweep_style = Line(kBlue, 2.0);
   sweep_style.marker = Marker::kCircle;
   sweep_style.marker_size = 2.5;
-  plot.AddSeries(sweep.empty() ? "sweep (no frame passed step 1)" : "sweep over τ2",
+  plot.AddSeries(sweep.empty() ? "sweep (no frame to score)" : "sweep over the score",
                  std::move(curve), sweep_style);
-  plot.AddSeries(StrFormat("this run, τ2 = %g: precision %.3f, recall %.3f", in.tau2,
+  plot.AddSeries(StrFormat("this run (τ2 = %g): precision %.3f, recall %.3f", in.tau2,
                         run.precision(), run.recall()),
                  {{run.recall(), run.precision()}}, Markers(kOrange, Marker::kSquare, 5.5, true));
   if (best_recall > 0.0) {
@@ -109,7 +110,9 @@ std::string ScoreTraceSvg(const RunPlotInput& in) {
     last = r.frame;
     if (!r.has_score) continue;
     ++scored;
-    const PlotPoint p{static_cast<double>(r.frame), r.score};
+    // beta_j - T, whatever `score` is (with geom_verify, the sweep's score
+    // is the verified inlier count; this trace shows step 3 against tau2).
+    const PlotPoint p{static_cast<double>(r.frame), r.tau2_margin};
     trace.push_back(p);
     if (r.decision == Decision::kLoopClosure) {
       const bool ok = in.ground_truth == nullptr ||

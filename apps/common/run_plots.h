@@ -1,10 +1,10 @@
 // The pictures of a PIRF-Nav run (`pirfnav-run --plot DIR`), as SVG:
 //
-//   precision_recall.svg  precision against recall over the tau2 sweep
+//   precision_recall.svg  precision against recall over the score sweep
 //                         (evaluation.h SweepScore), this run's operating
 //                         point and the best recall at precision 1 marked
 //                         (thesis Fig. 4.10). Needs ground truth.
-//   score_trace.svg       per-frame score beta_j - T of the frames that
+//   score_trace.svg       per-frame beta_j - T (tau2_margin) of the frames that
 //                         passed step 1, the tau2 line, accepted closures
 //                         (right / wrong when ground truth is known) and the
 //                         ground-truth revisits shaded.

@@ -11,6 +11,9 @@
 //      map, between CALLGRIND_START/STOP_INSTRUMENTATION, for instruction
 //      counts (valgrind --tool=callgrind --instr-atstart=no);
 //  (e) last line: one JSON object with the headline figures.
+//  (g) geometric verification alone: 150 correspondences at 0-100 %
+//      outliers, median ms per Verify (the decision runs it per verified
+//      location; table (a) has its median per verified frame).
 //
 // Single thread: OpenCV via SetFeatureThreads(1); Eigen is built without
 // OpenMP, so it is single-threaded already. Times are medians.
@@ -236,6 +239,7 @@ constexpr int kNumCoreVariants = sizeof kCoreVariants / sizeof kCoreVariants[0];
 struct SequenceRun {
   std::vector<FrameResult> results;
   std::vector<std::vector<Descriptor>> sift;    // per frame (keep_sift)
+  std::vector<std::vector<ImagePoint>> points;  // their positions (keep_sift)
   std::vector<std::vector<Descriptor>> models;  // per frame M_t (may be empty)
   std::vector<double> e2e_cpu_ms;  // thread CPU of decode + SIFT + core per frame
   int skipped = 0;
@@ -250,6 +254,7 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
   auto core = std::make_unique<PirfNav>();
   PIRFNAV_TRY(core->Init(config));
   std::vector<Descriptor> descriptors(static_cast<std::size_t>(config.max_keypoints));
+  std::vector<ImagePoint> points(descriptors.size());
   Rng rng(12345);
   for (int count = 0; max_frames < 0 || count < max_frames; ++count) {
     Frame frame;
@@ -261,17 +266,19 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
       continue;
     }
     const Clock::time_point t0 = Clock::now();
-    Result<int> n = sift.Extract(frame.image, descriptors.data());
+    Result<int> n = sift.Extract(frame.image, descriptors.data(), points.data());
     const double features_ms = MsBetween(t0, Clock::now());
     const int n_desc = n.ok() ? n.value() : 0;
     FrameResult r;
-    PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), n_desc, &r));
+    PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), points.data(),
+                                   n_desc, &r));
     run->e2e_cpu_ms.push_back(ThreadCpuMs() - cpu0);
     r.time.decode_ms = frame.decode_ms;
     r.time.features_ms = features_ms;
     run->results.push_back(r);
     if (keep_sift) {
       run->sift.emplace_back(descriptors.begin(), descriptors.begin() + n_desc);
+      run->points.emplace_back(points.begin(), points.begin() + n_desc);
     } else {
       std::vector<Descriptor> sub;
       for (int k = 0; k < sift_sample && n_desc > 0; ++k) {
@@ -290,19 +297,24 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
 
 double CoreMs(const FrameResult& r) {
   return r.time.sequential_ms + r.time.pirf_ms + r.time.step1_ms +
-         r.time.steps24_ms;
+         r.time.steps24_ms + r.time.geometry_ms;
 }
 
 struct StageMedians {
   double decode = 0, features = 0, sequential = 0, pirf = 0, step1 = 0,
          steps24 = 0, core = 0, core_step1 = 0, total = 0;
-  int frames = 0, step1_frames = 0;
+  // Geometric verification: over the frames it ran on (steps 1-4 accepted),
+  // and over all frames (0 where it did not run).
+  double geometry_verified = 0, geometry_all = 0;
+  int frames = 0, step1_frames = 0, verified_frames = 0;
 };
 
 StageMedians Medians(const std::vector<FrameResult>& results) {
   std::vector<double> t[8];
-  std::vector<double> core_step1;
+  std::vector<double> core_step1, geometry_verified, geometry_all;
   for (const FrameResult& r : results) {
+    geometry_all.push_back(r.time.geometry_ms);
+    if (r.verified) geometry_verified.push_back(r.time.geometry_ms);
     const double v[8] = {r.time.decode_ms,     r.time.features_ms,
                          r.time.sequential_ms, r.time.pirf_ms,
                          r.time.step1_ms,      r.time.steps24_ms,
@@ -320,6 +332,9 @@ StageMedians Medians(const std::vector<FrameResult>& results) {
   m.core = Median(t[6]);
   m.total = Median(t[7]);
   m.core_step1 = Median(core_step1);
+  m.geometry_verified = Median(geometry_verified);
+  m.geometry_all = Median(geometry_all);
+  m.verified_frames = static_cast<int>(geometry_verified.size());
   m.frames = static_cast<int>(results.size());
   m.step1_frames = static_cast<int>(core_step1.size());
   return m;
@@ -327,10 +342,13 @@ StageMedians Medians(const std::vector<FrameResult>& results) {
 
 void PrintMedians(const char* label, const StageMedians& m) {
   std::printf("  %-28s decode %.2f features %.2f sequential %.2f pirf %.2f "
-              "step1 %.2f steps2-4 %.3f | core %.2f (step-1 frames %.2f) "
+              "step1 %.2f steps2-4 %.3f geometry %.3f | core %.2f (step-1 frames %.2f) "
               "total %.2f  [%d frames]\n",
               label, m.decode, m.features, m.sequential, m.pirf, m.step1,
-              m.steps24, m.core, m.core_step1, m.total, m.frames);
+              m.steps24, m.geometry_all, m.core, m.core_step1, m.total, m.frames);
+  std::printf("  %-28s geometric verification: median %.3f ms over the %d "
+              "verified frames (%.3f over all)\n",
+              "", m.geometry_verified, m.verified_frames, m.geometry_all);
 }
 
 // Accuracy of a run against ground truth. Frames are shifted by `offset`
@@ -359,9 +377,11 @@ Accuracy Score(const std::vector<FrameResult>& results, const GroundTruth& gt,
 
 // Core only (cached SIFT), optionally behind a preloaded map of distractor
 // locations. Returns the per-frame results.
+// points: each frame's keypoint positions (for geometric verification).
 Status RunCore(const Config& config,
                const std::vector<std::vector<Descriptor>>& distractors,
-               const std::vector<std::vector<Descriptor>>& frames, int offset,
+               const std::vector<std::vector<Descriptor>>& frames,
+               const std::vector<std::vector<ImagePoint>>& points, int offset,
                std::vector<FrameResult>* results, std::vector<double>* cpu_ms) {
   auto core = std::make_unique<PirfNav>();
   PIRFNAV_TRY(core->Init(config));
@@ -375,6 +395,7 @@ Status RunCore(const Config& config,
     FrameResult r;
     const double c0 = ThreadCpuMs();
     PIRFNAV_TRY(core->ProcessFrame(offset + static_cast<int>(f), frames[f].data(),
+                                   points[f].data(),
                                    static_cast<int>(frames[f].size()), &r));
     const double c1 = ThreadCpuMs();
     results->push_back(r);
@@ -683,6 +704,8 @@ struct Headline {
   double e2e_ms_realtime = -1;  // realtime profile, 640x480 (wall)
   double e2e_cpu_realtime = -1;  // the same, thread CPU
   double core_cpu_10k = -1, core_cpu_100k = -1, exact_cpu_100k = -1;
+  double geometry_ms = -1;  // verification, median over verified frames
+  double geometry_150_ms = -1;  // table (g): 150 pairs, 50 % outliers
 };
 
 void PrintJsonNumber(const char* key, double v, bool last) {
@@ -690,6 +713,60 @@ void PrintJsonNumber(const char* key, double v, bool last) {
     std::printf("\"%s\": null%s", key, last ? "" : ", ");
   } else {
     std::printf("\"%s\": %.4g%s", key, v, last ? "" : ", ");
+  }
+}
+
+// Table (g): TwoViewVerifier on kMaxPirfsPerImageCap correspondences, a
+// planar view pair (x2 = H x1, 0.3 px noise) with a share of outliers
+// (uniform pairs); 100 % outliers is the worst case (both models run to
+// geom_max_iterations). Median ms over 101 sets per row.
+void GeometryTable(const Config& config, double* ms_at_half) {
+  std::printf("\n(g) geometric verification, %d correspondences, 640x480, "
+              "max %d iterations per model: median ms per Verify\n",
+              kMaxPirfsPerImageCap, config.geom_max_iterations);
+  std::printf("  %9s %9s %9s %9s %11s\n", "outliers", "ms", "inliers", "samples", "model");
+  Arena arena;
+  TwoViewVerifier verifier;
+  arena.BeginSizing();
+  verifier.Init(&arena, kMaxPirfsPerImageCap);
+  if (!arena.Allocate(arena.used()).ok() || !verifier.Init(&arena, kMaxPirfsPerImageCap)) return;
+  GeometryParams params;
+  params.max_error_px = config.geom_max_error_px;
+  params.max_iterations = config.geom_max_iterations;
+  params.confidence = config.geom_confidence;
+  params.homography_ratio = config.geom_homography_ratio;
+  // A wall seen from two places: a mild projective map.
+  const double h[9] = {0.92, 0.05, 30.0, -0.04, 0.97, 12.0, 1.5e-4, -0.8e-4, 1.0};
+  Rng rng(2024);
+  std::vector<PointPair> pairs(kMaxPirfsPerImageCap);
+  const int shares[] = {0, 30, 50, 70, 100};
+  for (int share : shares) {
+    std::vector<double> ms;
+    GeometryResult last;
+    for (int trial = 0; trial < 101; ++trial) {
+      for (int i = 0; i < kMaxPirfsPerImageCap; ++i) {
+        const float x = static_cast<float>(rng.Below(640)), y = static_cast<float>(rng.Below(480));
+        PointPair& p = pairs[static_cast<std::size_t>(i)];
+        p.x1 = x;
+        p.y1 = y;
+        if (static_cast<int>(rng.Below(100)) < share) {
+          p.x2 = static_cast<float>(rng.Below(640));
+          p.y2 = static_cast<float>(rng.Below(480));
+          continue;
+        }
+        const double w = h[6] * x + h[7] * y + h[8];
+        p.x2 = static_cast<float>((h[0] * x + h[1] * y + h[2]) / w + 0.3 * Normal(&rng));
+        p.y2 = static_cast<float>((h[3] * x + h[4] * y + h[5]) / w + 0.3 * Normal(&rng));
+      }
+      params.seed = static_cast<std::uint64_t>(trial) + 1;
+      const Clock::time_point t0 = Clock::now();
+      last = verifier.Verify(pairs.data(), kMaxPirfsPerImageCap, params);
+      ms.push_back(MsBetween(t0, Clock::now()));
+    }
+    const double median = Median(ms);
+    std::printf("  %8d%% %9.3f %9d %9d %11s\n", share, median, last.inliers,
+                last.iterations, GeometryModelName(last.model));
+    if (share == 50) *ms_at_half = median;
   }
 }
 
@@ -731,6 +808,7 @@ int RunCallgrind(const Options& o, const Config& config) {
   for (std::size_t f = 0; f < run.sift.size(); ++f) {
     FrameResult r;
     if (core->ProcessFrame(offset + static_cast<int>(f), run.sift[f].data(),
+                           run.points[f].data(),
                            static_cast<int>(run.sift[f].size()), &r).ok()) {
       ++processed;
     }
@@ -784,7 +862,9 @@ int main(int argc, char** argv) {
       return 1;
     }
     have_sample = true;
-    PrintMedians("rtabmap-samples 512x384", Medians(sample.results));
+    const StageMedians m = Medians(sample.results);
+    PrintMedians("rtabmap-samples 512x384", m);
+    h.geometry_ms = m.geometry_verified;
   } else {
     std::printf("  rtabmap-samples: not found under %s (set PIRFNAV_DATA_DIR "
                 "or --data); skipped\n",
@@ -808,6 +888,7 @@ int main(int argc, char** argv) {
     }
     const StageMedians m = Medians(gen.results);
     PrintMedians("generated 640x480", m);
+    if (h.geometry_ms < 0) h.geometry_ms = m.geometry_verified;
     std::vector<double> e2e;
     for (const FrameResult& r : gen.results) e2e.push_back(r.time.total());
     h.e2e_ms_640x480 = Median(e2e);
@@ -887,7 +968,7 @@ int main(int argc, char** argv) {
         const int offset = load > 0 ? static_cast<int>(distractors.size()) + 100 : 0;
         std::vector<FrameResult> results;
         std::vector<double> cpu;
-        Status s = RunCore(c, distractors, acc_run.sift, offset, &results, &cpu);
+        Status s = RunCore(c, distractors, acc_run.sift, acc_run.points, offset, &results, &cpu);
         if (!s.ok()) {
           std::fprintf(stderr, "pirfnav-bench: %s\n", s.message());
           return 1;
@@ -1000,6 +1081,9 @@ int main(int argc, char** argv) {
     }
   }
 
+  // ---- (g) geometric verification alone ----
+  GeometryTable(defaults, &h.geometry_150_ms);
+
   // ---- (e) the headline figures, machine-readable ----
   std::printf("{");
   PrintJsonNumber("core_ms_10k", h.core_ms_10k, false);
@@ -1016,7 +1100,9 @@ int main(int argc, char** argv) {
   PrintJsonNumber("e2e_cpu_ms_640x480_realtime", h.e2e_cpu_realtime, false);
   PrintJsonNumber("core_cpu_ms_10k", h.core_cpu_10k, false);
   PrintJsonNumber("core_cpu_ms_100k", h.core_cpu_100k, false);
-  PrintJsonNumber("exact_cpu_ms_100k", h.exact_cpu_100k, true);
+  PrintJsonNumber("exact_cpu_ms_100k", h.exact_cpu_100k, false);
+  PrintJsonNumber("geometry_ms", h.geometry_ms, false);
+  PrintJsonNumber("geometry_150_ms", h.geometry_150_ms, true);
   std::printf("}\n");
   return 0;
 }

@@ -49,6 +49,10 @@ void PrintHelp() {
       "  --ground-truth FILE   CSV 'query,reference' (0-based, # comments)\n"
       "  --tolerance K         a reported frame within K of a reference is\n"
       "                        correct (default 0)\n"
+      "  --near-miss FILE      a looser ground truth (same format): a reported\n"
+      "                        frame that is not correct but within K of one of\n"
+      "                        its references is a near miss, neither true nor\n"
+      "                        false positive (needs ground truth)\n"
       "  --profile NAME        starting parameters: thesis (default) or\n"
       "                        realtime (SIFT at half size, PIRF index; README)\n"
       "  --config FILE         'name = value' lines for any parameter below\n"
@@ -87,6 +91,7 @@ struct Options {
   const char* frames = nullptr;
   const char* out = nullptr;
   const char* ground_truth = nullptr;
+  const char* near_miss = nullptr;
   const char* right = nullptr;
   const char* write_generated_gt = nullptr;
   const char* write_generated = nullptr;
@@ -144,6 +149,7 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     auto take = [](bool ok) { return ok ? ArgUse::kTaken : ArgUse::kBadValue; };
     if (!std::strcmp(a, "--out")) o->out = v;
     else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
+    else if (!std::strcmp(a, "--near-miss")) o->near_miss = v;
     else if (!std::strcmp(a, "--right")) o->right = v;
     else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
     else if (!std::strcmp(a, "--write-generated")) o->write_generated = v;
@@ -177,14 +183,16 @@ void WriteCsvHeader(std::FILE* f) {
       "frame,match,candidate,score,decision,reason,store,matched_location,"
       "candidate_location,n_keypoints,n_seq_matches,n_pirf,window,"
       "n_candidates,n_locations,n_stored_pirfs,s_best,s_virtual,m_best,"
-      "decode_ms,features_ms,sequential_ms,pirf_ms,step1_ms,steps24_ms\n",
+      "decode_ms,features_ms,sequential_ms,pirf_ms,step1_ms,steps24_ms,"
+      "tau2_margin,verified,geom_locations,correspondences,inliers,model,"
+      "geom_reason,geometry_ms\n",
       f);
 }
 
 void WriteCsvRow(std::FILE* f, const FrameResult& r) {
   std::fprintf(f,
                "%d,%d,%d,%.4f,%s,%s,%s,%d,%d,%d,%d,%d,%d,%d,%d,%u,%.4f,%.4f,%d,"
-               "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
+               "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%d,%d,%d,%d,%s,%s,%.3f\n",
                r.frame,
                r.decision == Decision::kLoopClosure ? r.matched_frame : -1,
                r.candidate_frame, r.has_score ? r.score : 0.0,
@@ -195,19 +203,30 @@ void WriteCsvRow(std::FILE* f, const FrameResult& r) {
                r.n_stored_pirfs, r.best_step1_score, r.virtual_step1_score,
                r.best_step1_matches, r.time.decode_ms, r.time.features_ms,
                r.time.sequential_ms, r.time.pirf_ms, r.time.step1_ms,
-               r.time.steps24_ms);
+               r.time.steps24_ms, r.has_score ? r.tau2_margin : 0.0,
+               r.verified ? 1 : 0, r.geom_locations, r.geom_correspondences,
+               r.geom_inliers, GeometryModelName(r.geom_model),
+               r.verified ? GeometryReasonName(r.geom_reason) : "-",
+               r.time.geometry_ms);
 }
 
 void WriteSkippedRow(std::FILE* f, int frame, double decode_ms) {
   std::fprintf(f,
                "%d,-1,-1,0.0000,skipped,decode_error,not_stored,-1,-1,0,0,0,0,"
-               "0,0,0,0,0,0,%.3f,0,0,0,0,0\n",
+               "0,0,0,0,0,0,%.3f,0,0,0,0,0,0.0000,0,0,0,0,none,-,0\n",
                frame, decode_ms);
 }
 
+// With ground truth, the last line is one machine-readable line (tools/
+// eval-suite reads it; keep its keys):
+//   eval: precision=P recall=R sweep_recall_p1=S sweep_threshold=T pr_auc=A
+//         tp=N fp=N near=N queries=N frames=N skipped=N tolerance=K median_ms=M
+// (one line; fp = wrong places, near = near misses, 0 without --near-miss;
+// median_ms = median total ms per processed frame).
 void PrintSummary(const std::vector<FrameResult>& results,
                   const std::vector<int>& skipped_frames,
-                  const GroundTruth* gt, int tolerance) {
+                  const GroundTruth* gt, int tolerance,
+                  const GroundTruth* near_miss) {
   const int skipped = static_cast<int>(skipped_frames.size());
   int loops = 0, bad = 0, new_places = 0, full = 0;
   int reasons[8] = {};
@@ -246,23 +265,37 @@ void PrintSummary(const std::vector<FrameResult>& results,
   if (gt == nullptr) return;
 
   const std::vector<Outcome> outcomes = OutcomesOf(results, skipped_frames);
-  const Metrics m = Evaluate(outcomes, *gt, tolerance);
+  const Metrics m = Evaluate(outcomes, *gt, tolerance, near_miss);
   std::printf("ground truth (tolerance %d): %d queries, %d true positives, "
               "%d false positives\n",
               tolerance, m.queries, m.true_positives, m.false_positives);
+  if (near_miss != nullptr) {
+    std::printf("near misses (loose ground truth): %d, counted as neither; "
+                "the false positives above are wrong places\n",
+                m.near_misses);
+  }
   std::printf("precision %.3f  recall %.3f\n", m.precision(), m.recall());
-  const std::vector<SweepPoint> sweep = SweepScore(outcomes, *gt, tolerance);
+  const std::vector<SweepPoint> sweep = SweepScore(outcomes, *gt, tolerance, near_miss);
   double threshold = 0.0;
   const double best = BestRecallAtFullPrecision(sweep, &threshold);
+  const double auc = PrecisionRecallAuc(sweep);
   std::printf("sweep over score (frames past step 1): best recall at "
               "precision 1.00 = %.3f (score >= %.3f)\n",
               best, threshold);
+  std::printf("sweep: PR-AUC (average precision) %.3f over %zu thresholds\n",
+              auc, sweep.size());
   std::printf("sweep: threshold precision recall\n");
   const std::size_t stride = sweep.size() > 12 ? sweep.size() / 12 : 1;
   for (std::size_t i = 0; i < sweep.size(); i += stride) {
     std::printf("  %8.3f %.3f %.3f\n", sweep[i].threshold,
                 sweep[i].metrics.precision(), sweep[i].metrics.recall());
   }
+  std::printf("eval: precision=%.4f recall=%.4f sweep_recall_p1=%.4f "
+              "sweep_threshold=%.4f pr_auc=%.4f tp=%d fp=%d near=%d queries=%d "
+              "frames=%zu skipped=%d tolerance=%d median_ms=%.3f\n",
+              m.precision(), m.recall(), best, threshold, auc, m.true_positives,
+              m.false_positives, m.near_misses, m.queries, results.size(),
+              skipped, tolerance, Median(stage[6]));
 }
 
 // --write-generated: the generated sequence as files, so that the file
@@ -393,6 +426,18 @@ int main(int argc, char** argv) {
     }
     have_gt = true;
   }
+  GroundTruth near_miss;
+  if (o.near_miss != nullptr) {
+    if (!have_gt) {
+      std::fprintf(stderr, "pirfnav-run: --near-miss needs ground truth (--ground-truth)\n");
+      return kExitUsage;
+    }
+    Status s = near_miss.Load(o.near_miss);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-run: --near-miss: %s\n", s.message());
+      return kExitInput;
+    }
+  }
 
   Pipeline pipeline;
   Status init = pipeline.Init(config);
@@ -476,7 +521,8 @@ int main(int argc, char** argv) {
     }
   }
   if (out) std::fclose(out);
-  PrintSummary(results, skipped, have_gt ? &gt : nullptr, o.tolerance);
+  PrintSummary(results, skipped, have_gt ? &gt : nullptr, o.tolerance,
+               o.near_miss != nullptr ? &near_miss : nullptr);
   if (o.save_map != nullptr) {
     const auto t0 = std::chrono::steady_clock::now();
     Status s = map_file.Save(pipeline.core(), o.save_map);

@@ -29,7 +29,7 @@ class Pipeline {
 
   const PirfNav& core() const { return core_; }
   PirfNav& core() { return core_; }
-  // Bytes of the core plus the descriptor buffer (OpenCV's own working
+  // Bytes of the core plus the descriptor and position buffers (OpenCV's own working
   // memory is not included: it is allocated inside OpenCV per call).
   std::size_t fixed_bytes() const;
 
@@ -37,6 +37,7 @@ class Pipeline {
   SiftExtractor sift_;
   PirfNav core_;
   Descriptor* descriptors_ = nullptr;  // max_keypoints
+  ImagePoint* points_ = nullptr;       // max_keypoints
   int capacity_ = 0;
 };
 

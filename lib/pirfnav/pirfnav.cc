@@ -57,6 +57,11 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   model_ = arena->Take<Descriptor>(
       static_cast<std::size_t>(config_.max_pirfs_per_image));
   ok = model_ != nullptr && ok;
+  points_ = arena->Take<ImagePoint>(static_cast<std::size_t>(config_.max_keypoints));
+  model_features_ = arena->Take<int>(static_cast<std::size_t>(config_.max_pirfs_per_image));
+  model_points_ = arena->Take<ImagePoint>(static_cast<std::size_t>(config_.max_pirfs_per_image));
+  stored_points_ = arena->Take<StoredPoint>(static_cast<std::size_t>(config_.max_pirfs_per_image));
+  ok = points_ && model_features_ && model_points_ && stored_points_ && ok;
   merge_ = nullptr;
   if (config_.model_update) {
     merge_ = arena->Take<Descriptor>(
@@ -144,6 +149,11 @@ void PirfNav::Reset() {
 
 Status PirfNav::AddLocation(int source_frame, const Descriptor* pirfs,
                             int n_pirf) {
+  return AddLocation(source_frame, pirfs, nullptr, n_pirf);
+}
+
+Status PirfNav::AddLocation(int source_frame, const Descriptor* pirfs,
+                            const ImagePoint* points, int n_pirf) {
   if (!initialised_) {
     return Status::Error(StatusCode::kFailedPrecondition,
                          "PirfNav::AddLocation called before Init");
@@ -159,22 +169,27 @@ Status PirfNav::AddLocation(int source_frame, const Descriptor* pirfs,
                          config_.max_pirfs_per_image);
   }
   FrameResult scratch;
-  if (!StoreModel(source_frame, pirfs, n_pirf, &scratch)) {
+  if (!StoreModel(source_frame, pirfs, points, n_pirf, &scratch)) {
     return map_.Add(source_frame, pirfs, n_pirf);  // says which store is full
   }
   last_frame_ = source_frame;
   return Status::Ok();
 }
 
-bool PirfNav::StoreModel(int source_frame, const Descriptor* pirfs, int n,
-                         FrameResult* result) {
+bool PirfNav::StoreModel(int source_frame, const Descriptor* pirfs,
+                         const ImagePoint* points, int n, FrameResult* result) {
   if (!map_.Fits(n) && forgetting_.enabled()) {
     const ForgetOutcome f = forgetting_.MakeRoom(n, &map_, &virtual_);
     result->forgotten_locations = f.locations;
     result->removed_pirfs = f.pirfs;
     detector_.InvalidateVirtualCache();  // M_0 slots and store ids changed
   }
-  if (!map_.Add(source_frame, pirfs, n).ok()) {
+  const StoredPoint* stored = nullptr;
+  if (points != nullptr) {
+    for (int k = 0; k < n; ++k) stored_points_[k] = StoredPoint::From(points[k]);
+    stored = stored_points_;
+  }
+  if (!map_.Add(source_frame, pirfs, stored, n).ok()) {
     result->store = StoreOutcome::kStoreFull;
     return false;
   }
@@ -213,6 +228,12 @@ void PirfNav::OnLoopClosure(int frame, int j, int n_pirf, FrameResult* result) {
 
 Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                              int n, FrameResult* result) {
+  return ProcessFrame(frame_index, descriptors, nullptr, n, result);
+}
+
+Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
+                             const ImagePoint* points, int n,
+                             FrameResult* result) {
   if (!initialised_) {
     return Status::Error(StatusCode::kFailedPrecondition,
                          "PirfNav::ProcessFrame called before Init");
@@ -259,6 +280,12 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   current.count = n < config_.max_keypoints ? n : config_.max_keypoints;
   std::memcpy(static_cast<void*>(current.descriptors), descriptors,
               static_cast<std::size_t>(current.count) * sizeof(Descriptor));
+  // Only I_t's positions are needed: a PIRF's keypoint is where its chain
+  // ends, in the newest frame.
+  have_points_ = points != nullptr;
+  if (have_points_) {
+    std::memcpy(points_, points, static_cast<std::size_t>(current.count) * sizeof(ImagePoint));
+  }
   const WindowFrame* previous = window_.size() > 1 ? &window_.Back(1) : nullptr;
   result->n_keypoints = current.count;
   const float lone_angle =
@@ -276,7 +303,11 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   start = std::chrono::steady_clock::now();
   const PirfExtraction pirfs = extractor_.Extract(
       window_, config_.window_persist ? last_window_ : config_.window_initial,
-      model_);
+      model_, model_features_);
+  for (int k = 0; k < pirfs.n_pirf; ++k) {
+    model_points_[k] = have_points_ ? points_[model_features_[k]] : ImagePoint{-1.f, -1.f};
+  }
+  const ImagePoint* model_points = have_points_ ? model_points_ : nullptr;
   last_window_ = pirfs.window;
   result->window = pirfs.window;
   result->n_pirf = pirfs.n_pirf;
@@ -289,21 +320,62 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     result->time.step1_ms = MsSince(start);
 
     start = std::chrono::steady_clock::now();
-    detector_.Steps24(step1, map_, result);
+    detector_.Steps24(step1, map_, model_points, frame_index, result);
     if (result->decision == Decision::kLoopClosure) {
       OnLoopClosure(frame_index, result->matched_location, pirfs.n_pirf, result);
     } else {
-      StoreModel(frame_index, model_, pirfs.n_pirf, result);
+      StoreModel(frame_index, model_, model_points, pirfs.n_pirf, result);
     }
   } else {
     start = std::chrono::steady_clock::now();
     result->decision = Decision::kBadImage;
     result->reason = Reason::kNotEnoughPirfs;
     result->store = StoreOutcome::kNotStored;
+    if (config_.bad_image_query && config_.geom_verify && have_points_ &&
+        current.count >= config_.geom_min_inliers) {
+      QueryBadImage(frame_index, current, result);
+    }
   }
 
   FinishFrame(result, start);
   return Status::Ok();
+}
+
+void PirfNav::QueryBadImage(int frame_index, const WindowFrame& current,
+                            FrameResult* result) {
+  // Too few PIRFs to be a location (an abrupt turn cuts the chains), but
+  // the frame may still show a known place: its raw keypoints go through
+  // steps 1-4 and geometry as M_t would. Up to max_pirfs_per_image of them,
+  // the longest chains first (the most stable), then in the extractor's
+  // order. Nothing is stored whatever the answer: a bad image never
+  // becomes a location (thesis 4.2).
+  int n = 0;
+  for (int len = config_.window_max; len >= 1 && n < config_.max_pirfs_per_image; --len) {
+    for (int f = 0; f < current.count && n < config_.max_pirfs_per_image; ++f) {
+      if (current.chain_len[f] != len) continue;
+      model_[n] = current.descriptors[f];
+      model_points_[n] = points_[f];
+      ++n;
+    }
+  }
+  const auto step1_start = std::chrono::steady_clock::now();
+  const Step1Result step1 = detector_.Step1(frame_index, model_, n, map_, &virtual_);
+  result->time.step1_ms = MsSince(step1_start);
+  detector_.Steps24(step1, map_, model_points_, frame_index, result);
+  result->raw_query = true;
+  if (result->decision == Decision::kLoopClosure) {
+    UpdatePirfScores(&map_, detector_.match_ids(), detector_.n_match_ids(),
+                     result->matched_location, config_.omega);
+    map_.MarkSeen(result->matched_location, frame_index);
+    result->store = StoreOutcome::kNotStored;
+    return;
+  }
+  // Not a closure: a bad image, as without the query (its reason kept in
+  // raw_query_reason for diagnosis).
+  result->raw_query_reason = result->reason;
+  result->decision = Decision::kBadImage;
+  result->reason = Reason::kNotEnoughPirfs;
+  result->store = StoreOutcome::kNotStored;
 }
 
 void PirfNav::FinishFrame(FrameResult* result,
@@ -315,7 +387,7 @@ void PirfNav::FinishFrame(FrameResult* result,
   }
   result->n_locations = map_.size();
   result->n_stored_pirfs = map_.stored_pirfs();
-  result->time.steps24_ms = MsSince(start);
+  result->time.steps24_ms = MsSince(start) - result->time.geometry_ms;
 }
 
 }  // namespace pirfnav

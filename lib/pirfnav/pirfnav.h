@@ -60,6 +60,12 @@ class PirfNav {
   // time.decode_ms and time.features_ms, which belong to the caller.
   Status ProcessFrame(int frame_index, const Descriptor* descriptors, int n,
                       FrameResult* result);
+  // The same with each keypoint's position in pixels (index for index with
+  // the descriptors), which geometric verification needs: without positions
+  // (the overload above, or points == nullptr) no closure can be verified,
+  // so with geom_verify every candidate is rejected_by_geometry.
+  Status ProcessFrame(int frame_index, const Descriptor* descriptors,
+                      const ImagePoint* points, int n, FrameResult* result);
 
   // Adds a location to the map as if frame `source_frame` had been a new
   // place (M_0 samples included): for loading a map built elsewhere or for
@@ -68,6 +74,9 @@ class PirfNav {
   // in [1, max_pirfs_per_image]. ResourceExhausted when the map is full
   // (with a forget_policy, forgetting makes room first, as for a frame).
   Status AddLocation(int source_frame, const Descriptor* pirfs, int n_pirf);
+  // The same with each PIRF's keypoint position (nullptr: unknown).
+  Status AddLocation(int source_frame, const Descriptor* pirfs,
+                     const ImagePoint* points, int n_pirf);
 
   // Forgets everything learnt (map, M_0, window, PRNG reset to the seed);
   // keeps the memory.
@@ -80,8 +89,9 @@ class PirfNav {
   const LoopDetector& detector() const { return detector_; }
   const Forgetting& forgetting() const { return forgetting_; }
   const MemoryBudget& budget() const { return budget_; }
-  // M_t of the last processed frame.
+  // M_t of the last processed frame, and its PIRFs' keypoint positions.
   const Descriptor* last_model() const { return model_; }
+  const ImagePoint* last_model_points() const { return model_points_; }
   int frames_processed() const { return frames_processed_; }
   // Index of the last frame processed or added (-1: none yet); the next
   // ProcessFrame() index must exceed it.
@@ -100,8 +110,11 @@ class PirfNav {
                    std::chrono::steady_clock::time_point start);
   // Adds M_t (n PIRFs) as a location, forgetting first if the policy
   // says so; fills the store outcome.
-  bool StoreModel(int source_frame, const Descriptor* pirfs, int n,
-                  FrameResult* result);
+  bool StoreModel(int source_frame, const Descriptor* pirfs,
+                  const ImagePoint* points, int n, FrameResult* result);
+  // A bad image queried with its raw keypoints (Config::bad_image_query).
+  void QueryBadImage(int frame_index, const WindowFrame& current,
+                     FrameResult* result);
   // Loop closure to location j: scores, hits, and model_update's merge.
   void OnLoopClosure(int frame, int j, int n_pirf, FrameResult* result);
 
@@ -118,6 +131,11 @@ class PirfNav {
   Forgetting forgetting_;
   Descriptor* model_ = nullptr;  // M_t, max_pirfs_per_image
   Descriptor* merge_ = nullptr;  // model_update: M_t's new PIRFs
+  ImagePoint* points_ = nullptr;        // I_t's keypoints, max_keypoints
+  bool have_points_ = false;            // the caller gave them for I_t
+  int* model_features_ = nullptr;       // I_t's feature of each PIRF of M_t
+  ImagePoint* model_points_ = nullptr;  // position of each PIRF of M_t
+  StoredPoint* stored_points_ = nullptr;  // the same as the map keeps them
   int last_window_ = 0;
   int last_frame_ = -1;
   int frames_processed_ = 0;

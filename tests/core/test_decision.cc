@@ -212,6 +212,7 @@ Config DetectorConfig() {
   c.virtual_samples_per_model = 5;
   c.max_pirfs_per_image = 150;
   c.exclusion_window = 10;
+  c.geom_verify = false;  // steps 1-4 as the thesis has them (no positions here)
   return c;
 }
 
@@ -308,9 +309,15 @@ TEST_CASE("Step 1 -> steps 2-4 on the three-location map: plateau, tau1, tau2") 
     CHECK(r.detector.beta()[1] == Approx(6.3613414));
     CHECK(r.detector.beta()[2] == Approx(5.3234701));
     CHECK(fr.has_score);
-    CHECK(fr.candidate_location == 1);
-    CHECK(fr.candidate_frame == 1);
-    CHECK(fr.score == Approx(-0.0273950).epsilon(1e-4));
+    // The candidate is what a closure would report: the re-localised j'.
+    // On this plateau every C = 1, so every C' is the same and the first
+    // location, 0, is kept (as in the "tau2 below the score" case below),
+    // not argmax beta = 1.
+    CHECK(fr.candidate_location == 0);
+    CHECK(fr.candidate_frame == 0);
+    CHECK(fr.tau2_margin == Approx(-0.0273950).epsilon(1e-4));
+    CHECK(fr.score == fr.tau2_margin);  // without geometry
+    CHECK(fr.in_sweep);  // past step 1
     CHECK(fr.reason == Reason::kRejectedByTau2);
     CHECK(fr.decision == Decision::kNewPlace);
     CHECK(fr.matched_location == -1);
@@ -469,6 +476,7 @@ TEST_CASE("Steps 2-4: a clear peak is accepted and re-localised") {
   CHECK(r.detector.normalised()[5] == 1.0);
   CHECK(fr.score == Approx(8.8564402));
   CHECK(fr.candidate_location == 7);
+  CHECK_FALSE(fr.verified);
   CHECK(fr.decision == Decision::kLoopClosure);
   CHECK(fr.reason == Reason::kAccepted);
   CHECK(fr.matched_location == 7);

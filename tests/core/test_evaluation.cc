@@ -41,8 +41,33 @@ TEST_CASE("GroundTruth: Load, references, Matches with tolerance") {
   CHECK_FALSE(gt.Matches(4, 4, 100));  // no references at all
 }
 
+TEST_CASE("GroundTruth: an optional 'query,reference' header line first") {
+  for (const char* text : {"query,reference\n3,1\n5,0\n",
+                           "# comment first\n\nquery,reference\r\n3,1\n5,0\n",
+                           "  Query , Reference  # the city files' header\n3,1\n5,0\n",
+                           "3,1\n5,0\n"}) {
+    CAPTURE(text);
+    const std::string path = WriteTemp(text);
+    GroundTruth gt;
+    REQUIRE(gt.Load(path.c_str()).ok());
+    std::remove(path.c_str());
+    CHECK(gt.references(3) == std::vector<int>{1});
+    CHECK(gt.references(5) == std::vector<int>{0});
+    CHECK(gt.max_frame() == 5);
+  }
+  // Only a header: an empty ground truth.
+  const std::string path = WriteTemp("query,reference\n");
+  GroundTruth gt;
+  CHECK(gt.Load(path.c_str()).ok());
+  std::remove(path.c_str());
+  CHECK(gt.max_frame() == -1);
+}
+
 TEST_CASE("GroundTruth: malformed lines are DataLoss with the line number") {
-  for (const char* text : {"1,2\nx,1\n", "1,2\n3;1\n", "1,2\n-1,2\n", "1,2\n4,\n"}) {
+  for (const char* text : {"1,2\nx,1\n", "1,2\n3;1\n", "1,2\n-1,2\n", "1,2\n4,\n",
+                           // the header only as the first non-comment line
+                           "1,2\nquery,reference\n", "query,reference\nquery,reference\n",
+                           "1,2\nquery,reference,extra\n", "# c\nquery,ref\n"}) {
     CAPTURE(text);
     const std::string path = WriteTemp(text);
     GroundTruth gt;
@@ -55,14 +80,15 @@ TEST_CASE("GroundTruth: malformed lines are DataLoss with the line number") {
   CHECK(gt.Load("/nonexistent/gt.csv").code() == StatusCode::kNotFound);
 }
 
-TEST_CASE("ToOutcome: reported only for loop closures, sweep membership") {
+TEST_CASE("ToOutcome: reported only for loop closures, sweep membership from the result") {
   FrameResult lc;
   lc.frame = 10;
   lc.decision = Decision::kLoopClosure;
   lc.reason = Reason::kAccepted;
   lc.matched_frame = 3;
-  lc.candidate_frame = 4;  // re-localisation moved the match
+  lc.candidate_frame = 3;  // the detector reports its candidate when it accepts
   lc.has_score = true;
+  lc.in_sweep = true;
   lc.score = 5.0;
   const Outcome a = ToOutcome(lc);
   CHECK(a.frame == 10);
@@ -74,16 +100,18 @@ TEST_CASE("ToOutcome: reported only for loop closures, sweep membership") {
   FrameResult rej;
   rej.frame = 11;
   rej.decision = Decision::kNewPlace;
-  rej.reason = Reason::kRejectedByTau2;
+  rej.reason = Reason::kRejectedByGeometry;
   rej.candidate_frame = 6;
   rej.has_score = true;
-  rej.score = 1.0;
+  rej.in_sweep = true;  // verified: its inliers decide it
+  rej.score = 9.0;
   const Outcome b = ToOutcome(rej);
   CHECK(b.reported == -1);
   CHECK(b.candidate == 6);
   CHECK(b.in_sweep);
+  CHECK(b.score == 9.0);
 
-  rej.reason = Reason::kVirtualWon;  // failed step 1: not in the tau2 sweep
+  rej.in_sweep = false;  // stopped before the score decides (e.g. M_0 won)
   CHECK_FALSE(ToOutcome(rej).in_sweep);
   FrameResult bad;  // defaults: bad image
   CHECK_FALSE(ToOutcome(bad).in_sweep);
@@ -137,6 +165,146 @@ TEST_CASE("Evaluate, SweepScore and BestRecallAtFullPrecision by hand") {
   const Metrics none;
   CHECK(none.precision() == 1.0);
   CHECK(none.recall() == 0.0);
+  CHECK(none.near_misses == 0);
+
+  // No near-miss truth given or an empty one: the same numbers.
+  const GroundTruth empty;
+  const Metrics same = Evaluate(o, gt, 1, &empty);
+  CHECK(same.true_positives == 1);
+  CHECK(same.false_positives == 2);
+  CHECK(same.near_misses == 0);
+  CHECK(m.near_misses == 0);
+
+  // PR-AUC, highest threshold first: t=6 (R 1/3, P 1), t=5 and t=4 (no
+  // recall gained), t=2 (R 2/3, P 1/2): 1/3 * 1 + 1/3 * 1/2 = 1/2.
+  CHECK(PrecisionRecallAuc(sweep) == doctest::Approx(0.5));
+}
+
+TEST_CASE("Evaluate with near misses: neither true nor false positives") {
+  GroundTruth gt;  // strict
+  gt.Add(10, 2);
+  gt.Add(11, 3);
+  gt.Add(12, 4);
+  GroundTruth loose;  // a superset, wider
+  loose.Add(10, 2);
+  loose.Add(10, 6);
+  loose.Add(11, 3);
+  loose.Add(11, 7);
+  loose.Add(13, 5);  // only loose references: not a query
+  loose.Add(14, 0);  // only loose references, not reported
+  // 10 -> 2: TP. 11 -> 8: near miss (loose 7, tolerance 1). 12 -> 9: FP
+  // (no loose references at all). 13 -> 5: near miss. 15 -> 1: FP (no
+  // references anywhere). 14 reports nothing.
+  std::vector<Outcome> o(6);
+  o[0] = {10, 2, 2, true, 9.0};
+  o[1] = {11, 8, 8, true, 8.0};
+  o[2] = {12, 9, 9, true, 7.0};
+  o[3] = {13, 5, 5, true, 6.0};
+  o[4] = {15, 1, 1, true, 5.0};
+  o[5] = {14, -1, 0, true, 4.0};  // rejected; its candidate 0 is loose
+
+  const Metrics plain = Evaluate(o, gt, 1);
+  CHECK(plain.queries == 3);
+  CHECK(plain.true_positives == 1);
+  CHECK(plain.false_positives == 4);
+  CHECK(plain.near_misses == 0);
+
+  const Metrics m = Evaluate(o, gt, 1, &loose);
+  CHECK(m.queries == 3);  // 10, 11, 12: loose-only 13 and 14 are not queries
+  CHECK(m.true_positives == 1);
+  CHECK(m.near_misses == 2);      // 11 -> 8, 13 -> 5
+  CHECK(m.false_positives == 2);  // 12 -> 9, 15 -> 1
+  CHECK(m.precision() == doctest::Approx(1.0 / 3.0));  // 1 / (1 + 2)
+  CHECK(m.recall() == doctest::Approx(1.0 / 3.0));
+
+  // Tolerance 0: 11 -> 8 is no longer within a loose reference (7): FP.
+  const Metrics exact = Evaluate(o, gt, 0, &loose);
+  CHECK(exact.true_positives == 1);
+  CHECK(exact.near_misses == 1);
+  CHECK(exact.false_positives == 3);
+
+  // A report that is a true positive is never a near miss, even when the
+  // loose truth also holds it.
+  GroundTruth also;
+  also.Add(10, 2);
+  const Metrics tp = Evaluate({o[0]}, gt, 0, &also);
+  CHECK(tp.true_positives == 1);
+  CHECK(tp.near_misses == 0);
+}
+
+TEST_CASE("SweepScore with near misses, and PR-AUC by hand") {
+  GroundTruth gt;
+  gt.Add(10, 2);
+  gt.Add(11, 3);
+  gt.Add(12, 4);
+  gt.Add(16, 1);
+  GroundTruth loose;
+  loose.Add(11, 7);
+  loose.Add(14, 0);
+  // In-sweep, by descending score, judged by candidate:
+  //   9: 10 -> 2 TP;  8: 14 -> 0 near miss;  7: 12 -> 9 FP;
+  //   6: 11 -> 3 TP (rejected, but its candidate is right);  5: 15 -> 1 FP.
+  // 16 failed step 1 (not in the sweep) although its candidate is right.
+  std::vector<Outcome> o(6);
+  o[0] = {10, 2, 2, true, 9.0};
+  o[1] = {14, 0, 0, true, 8.0};
+  o[2] = {12, 9, 9, true, 7.0};
+  o[3] = {11, -1, 3, true, 6.0};
+  o[4] = {15, -1, 1, true, 5.0};
+  o[5] = {16, -1, 1, false, 0.0};
+  const std::vector<SweepPoint> sweep = SweepScore(o, gt, 0, &loose);
+  REQUIRE(sweep.size() == 5);  // thresholds 5, 6, 7, 8, 9
+  // threshold: TP, FP, near; precision; recall (4 queries)
+  //   9: 1 0 0  P 1    R 1/4
+  //   8: 1 0 1  P 1    R 1/4   (the near miss costs no precision)
+  //   7: 1 1 1  P 1/2  R 1/4
+  //   6: 2 1 1  P 2/3  R 2/4
+  //   5: 2 2 1  P 1/2  R 2/4
+  const int tp[5] = {2, 2, 1, 1, 1}, fp[5] = {2, 1, 1, 0, 0}, near[5] = {1, 1, 1, 1, 0};
+  for (int i = 0; i < 5; ++i) {
+    CAPTURE(i);
+    CHECK(sweep[i].threshold == 5.0 + i);
+    CHECK(sweep[i].metrics.queries == 4);
+    CHECK(sweep[i].metrics.true_positives == tp[i]);
+    CHECK(sweep[i].metrics.false_positives == fp[i]);
+    CHECK(sweep[i].metrics.near_misses == near[i]);
+  }
+  double threshold = -1.0;
+  CHECK(BestRecallAtFullPrecision(sweep, &threshold) == doctest::Approx(0.25));
+  CHECK(threshold == 8.0);  // the lowest threshold reaching it (9 gives the same)
+  // PR-AUC: t=9 +1/4 * 1, t=8 and t=7 nothing, t=6 +1/4 * 2/3, t=5 nothing.
+  CHECK(PrecisionRecallAuc(sweep) == doctest::Approx(0.25 + 0.25 * 2.0 / 3.0));
+
+  // Without the near-miss truth, 14 -> 0 is a false positive: at 8 the
+  // precision drops to 1/2 and the best recall at precision 1 is still 1/4.
+  const std::vector<SweepPoint> plain = SweepScore(o, gt, 0);
+  REQUIRE(plain.size() == 5);
+  CHECK(plain[3].metrics.false_positives == 1);
+  CHECK(plain[3].metrics.near_misses == 0);
+  CHECK(PrecisionRecallAuc(plain) == doctest::Approx(0.25 + 0.25 * 2.0 / 4.0));
+}
+
+TEST_CASE("PrecisionRecallAuc: perfect, empty and near-miss-only points") {
+  CHECK(PrecisionRecallAuc({}) == 0.0);
+  GroundTruth gt;
+  gt.Add(10, 0);
+  gt.Add(11, 1);
+  // Both queries found, ranked above a wrong one: area 1.
+  std::vector<Outcome> o = {{10, 0, 0, true, 3.0}, {11, 1, 1, true, 2.0},
+                            {12, 5, 5, true, 1.0}};
+  CHECK(PrecisionRecallAuc(SweepScore(o, gt, 0)) == doctest::Approx(1.0));
+  // The wrong one ranked first: 1/2 * 1/2 + 1/2 * 2/3.
+  o[2].score = 4.0;
+  CHECK(PrecisionRecallAuc(SweepScore(o, gt, 0)) ==
+        doctest::Approx(0.5 * 0.5 + 0.5 * 2.0 / 3.0));
+  // A point that admits only a near miss (TP + FP = 0, precision 1 by
+  // convention) gains no recall, so it adds nothing.
+  GroundTruth loose;
+  loose.Add(12, 5);
+  CHECK(PrecisionRecallAuc(SweepScore(o, gt, 0, &loose)) == doctest::Approx(1.0));
+  // No queries at all: recall 0 everywhere.
+  GroundTruth none;
+  CHECK(PrecisionRecallAuc(SweepScore(o, none, 0)) == 0.0);
 }
 
 TEST_CASE("Median and Percentile interpolate linearly") {

@@ -3,6 +3,7 @@
 // every kind of frame.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <algorithm>
 #include <cstdlib>
@@ -41,21 +42,27 @@ TEST_CASE("Budget: hand-computed byte counts") {
   CHECK(b.value().window == window);
   // map: Location (16 B) x 4000 = 64000 + 64, group_begin 4001 x 4 = 16004
   //   + 64, ordinals 4000 x 4 = 16000 + 64, scores 120000 x 2 = 240000 + 64,
-  //   PIRFs 120000 x 512 = 61440000 + 64 -> 61776324, reported as
+  //   keypoint positions 120000 x 4 = 480000 + 64,
+  //   PIRFs 120000 x 512 = 61440000 + 64 -> 62256388, reported as
   //   locations = 4000 x (16 + 4 + 4) + 4 = 96004 and pirf_store = the rest.
   CHECK(b.value().locations == 96004u);
-  CHECK(b.value().pirf_store == 61776324u - 96004u);
+  CHECK(b.value().pirf_store == 62256388u - 96004u);
   // M_0: 3000 x 512 + 64, 3000 x 4 + 64 (source frames), 3000 x 4 + 64
   //   (store ids), 3000 x 1 + 64 = 1563256.
   CHECK(b.value().virtual_location == 1563256u);
   // scratch: search (160 x 256 floats = 163840 + 64; 160 NearestTwo x 12 =
   //   1920 + 64) = 165888; extractor candidates 1500 x 8 + 64 = 12064;
   //   detector: matched bits 4000 x 3 x 8 + 64 = 96064, match_count 16064,
-  //   matched store ids 9600 x 4 + 64 = 38464, 4 x (4000 doubles + 64) =
-  //   128256, its own search 165888 -> 444736; M_t 150 x 512 + 64 = 76864.
-  //   Total 699552 (no forgetting scratch: forget_policy 0).
-  CHECK(b.value().scratch == 699552u);
-  CHECK(b.value().total == window + 61776324u + 1563256u + 699552u);
+  //   matched store ids 9600 x 4 + 64 = 38464 and their PIRFs of M_t
+  //   9600 + 64 = 9664, 4 x (4000 doubles + 64) = 128256, its own search
+  //   165888, geometry: 150 point pairs x 16 + 64 = 2464 and the verifier's
+  //   scratch (4 masks 4 x (150 + 64), points 150 x 4 doubles + 64, two
+  //   index lists 2 x (600 + 64)) = 7048 -> 463912; M_t 150 x 512 + 64 =
+  //   76864; I_t's keypoint positions 1500 x 8 + 64 = 12064, M_t's feature
+  //   indices 600 + 64, positions 1200 + 64 and stored positions 600 + 64
+  //   = 2592. Total 733384 (no forgetting scratch: forget_policy 0).
+  CHECK(b.value().scratch == 733384u);
+  CHECK(b.value().total == window + 62256388u + 1563256u + 733384u);
   CHECK(b.value().window + b.value().locations + b.value().pirf_store +
             b.value().virtual_location + b.value().scratch ==
         b.value().total);
@@ -138,22 +145,42 @@ struct RunLog {
   std::vector<int> n_locations;
 };
 
+// The thesis's decision alone (steps 1-4): geometric verification is
+// tested below with positions.
 Config RouteConfig() {
   Config c;
   c.max_keypoints = 256;
   c.max_locations = 500;
   c.max_stored_pirfs = 30000;
+  c.geom_verify = false;
   return c;
 }
 
-RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0) {
+// How RunRoute gives keypoint positions to the core.
+enum class Positions { kNone, kRoute, kScrambled };
+
+RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
+                Positions positions = Positions::kNone) {
   test::Route route;
   RunLog log;
   std::vector<Descriptor> d(route.per_frame);
+  std::vector<ImagePoint> p(route.per_frame);
+  Rng scramble(77);
   for (int t = first_frame; t < first_frame + frames; ++t) {
     route.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
+    route.Points(t % route.length(), 1000u + static_cast<std::uint64_t>(t), p.data());
+    if (positions == Positions::kScrambled) {
+      // Same features, but where they lie is unrelated from frame to frame:
+      // what a repeated texture elsewhere looks like to step 1.
+      for (ImagePoint& q : p) {
+        q = ImagePoint{static_cast<float>(scramble.Below(640)),
+                       static_cast<float>(scramble.Below(480))};
+      }
+    }
     FrameResult r;
-    REQUIRE(nav->ProcessFrame(t, d.data(), route.per_frame, &r).ok());
+    REQUIRE(nav->ProcessFrame(t, d.data(),
+                              positions == Positions::kNone ? nullptr : p.data(),
+                              route.per_frame, &r).ok());
     log.results.push_back(r);
     log.n_locations.push_back(nav->map().size());
   }
@@ -316,6 +343,104 @@ TEST_CASE("PirfNav: identical runs are identical, Reset forgets everything") {
     }
   }
   CHECK(diffs2 == 0);
+}
+
+// Geometric verification in the decision (lib/pirfnav/geometry): the same
+// route, with keypoint positions that one camera motion explains.
+TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their inliers") {
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  PirfNav nav;
+  REQUIRE(nav.Init(c).ok());
+  const RunLog log = RunRoute(&nav, 120, 0, Positions::kRoute);
+  const auto& r = log.results;
+  int accepted = 0;
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    if (r[t].decision != Decision::kLoopClosure) continue;
+    ++accepted;
+    CHECK(r[t].verified);
+    CHECK(r[t].geom_inliers >= c.geom_min_inliers);
+    CHECK(r[t].geom_inliers <= r[t].geom_correspondences);
+    CHECK(r[t].geom_model != GeometryModel::kNone);
+    // The reported location is the candidate, and the score is its inliers.
+    CHECK(r[t].candidate_location == r[t].matched_location);
+    CHECK(r[t].candidate_frame == r[t].matched_frame);
+    CHECK(r[t].score == doctest::Approx(r[t].geom_inliers));
+    CHECK(r[t].in_sweep);
+    const int d = std::abs(r[t].matched_frame - t % 60);
+    CHECK(std::min(d, 60 - d) < 8);
+  }
+  CHECK(accepted >= 55);  // lap 2, as without geometry
+  // Frames rejected before verification never ran it.
+  for (int t = 12; t <= 45; ++t) {
+    CHECK_FALSE(r[t].verified);
+    CHECK(r[t].geom_locations == 0);
+  }
+}
+
+TEST_CASE("PirfNav run with geometry: matching features in unrelated places are rejected_by_geometry") {
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  PirfNav nav;
+  REQUIRE(nav.Init(c).ok());
+  const RunLog log = RunRoute(&nav, 120, 0, Positions::kScrambled);
+  int verified = 0;
+  for (const FrameResult& r : log.results) {
+    CAPTURE(r.frame);
+    CHECK(r.decision != Decision::kLoopClosure);
+    if (r.verified) {
+      ++verified;
+      CHECK(r.reason == Reason::kRejectedByGeometry);
+      CHECK(r.geom_inliers < c.geom_min_inliers);
+      CHECK(r.store == StoreOutcome::kAdded);  // a new place after all
+    }
+  }
+  CHECK(verified >= 55);  // steps 1-4 accepted them, geometry vetoed
+}
+
+TEST_CASE("PirfNav run with geometry but no positions: nothing can be verified") {
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  PirfNav nav;
+  REQUIRE(nav.Init(c).ok());
+  const RunLog log = RunRoute(&nav, 120, 0, Positions::kNone);
+  int verified = 0;
+  for (const FrameResult& r : log.results) {
+    CHECK(r.decision != Decision::kLoopClosure);
+    if (!r.verified) continue;
+    ++verified;
+    CHECK(r.reason == Reason::kRejectedByGeometry);
+    CHECK(r.geom_correspondences == 0);
+    CHECK(r.geom_reason == GeometryReason::kTooFewCorrespondences);
+  }
+  CHECK(verified >= 55);
+}
+
+TEST_CASE("PirfNav run with geometry: the map keeps each PIRF's keypoint position") {
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  PirfNav nav;
+  REQUIRE(nav.Init(c).ok());
+  RunRoute(&nav, 20, 0, Positions::kRoute);
+  // Location 0 is frame 1's model: 54 PIRFs whose keypoints are those of
+  // frame 1 (route position 1) on the grid of test::Route::Points.
+  REQUIRE(nav.map().size() > 0);
+  const Location& loc = nav.map().location(0);
+  REQUIRE(loc.source_frame == 1);
+  test::Route route;
+  std::vector<ImagePoint> p(route.per_frame);
+  route.Points(1, 1001u, p.data());
+  for (std::uint32_t id = loc.first_pirf; id < loc.first_pirf + loc.n_pirf; ++id) {
+    const StoredPoint s = nav.map().points()[id];
+    REQUIRE(s.known());
+    const ImagePoint q = s.ToImage();
+    bool found = false;
+    for (const ImagePoint& k : p) {
+      found = found || (std::fabs(k.x - q.x) <= 0.0625f && std::fabs(k.y - q.y) <= 0.0625f);
+    }
+    CHECK(found);
+  }
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "pirfnav/core/arena.h"
 #include "pirfnav/core/descriptor.h"
+#include "pirfnav/core/image_point.h"
 #include "pirfnav/core/rng.h"
 
 namespace pirfnav::test {
@@ -102,6 +103,18 @@ struct Route {
       const int f = (pos * shift + i) % pool_size;
       out[i] = Observe(WorldFeature(world + static_cast<std::uint64_t>(f)),
                        sigma, &noise);
+    }
+  }
+  // Keypoint positions of Frame(pos): feature i of the frame at
+  // (20 + 10 i, 40 + 53 (f mod 7)) px plus ~0.2 px of noise, so the frame
+  // is a picture of a wall seen square on: moving on by d positions shifts
+  // it by 60 d px (one homography between any two views, F degenerate).
+  void Points(int pos, std::uint64_t noise_seed, ImagePoint* out) const {
+    Rng noise(noise_seed ^ 0x5bd1e995u);
+    for (int i = 0; i < per_frame; ++i) {
+      const int f = (pos * shift + i) % pool_size;
+      out[i] = ImagePoint{20.f + 10.f * static_cast<float>(i) + 0.2f * Gaussian(&noise),
+                          40.f + 53.f * static_cast<float>(f % 7) + 0.2f * Gaussian(&noise)};
     }
   }
 };

@@ -1,6 +1,6 @@
-// Helpers of the map-file tests: descriptor sequences (synthetic route,
-// generated images, the real sample), runs of the core over them, the
-// decisions they give, and a map as bytes.
+// Helpers of the map-file tests: descriptor sequences with their keypoint
+// positions (synthetic route, generated images, the real sample), runs of
+// the core over them, the decisions they give, and a map as bytes.
 #pragma once
 
 #include <sys/stat.h>
@@ -23,8 +23,34 @@
 
 namespace pirfnav::test {
 
-// The descriptors of every frame of a sequence (index = frame).
-using Sequence = std::vector<std::vector<Descriptor>>;
+// One frame's features: descriptors and, index for index, their keypoint
+// positions (empty: unknown; with geom_verify no closure is then accepted).
+struct FrameFeatures {
+  std::vector<Descriptor> descriptors;
+  std::vector<ImagePoint> points;
+  std::size_t size() const { return descriptors.size(); }
+  void resize(std::size_t n) {
+    descriptors.resize(n);
+    if (!points.empty()) points.resize(n);
+  }
+};
+// The features of every frame of a sequence (index = frame).
+using Sequence = std::vector<FrameFeatures>;
+
+// Keypoint positions of route frame `pos` (Route::Points: one homography
+// between any two views of a place, so true revisits verify), except that
+// every 29th world feature is at an unknown position (outside the image):
+// maps then hold unknown positions too.
+inline void RoutePoints(const Route& route, int pos, std::uint64_t seed,
+                        std::vector<ImagePoint>* out) {
+  out->resize(static_cast<std::size_t>(route.per_frame));
+  route.Points(pos, seed, out->data());
+  for (int i = 0; i < route.per_frame; ++i) {
+    const std::uint64_t f = route.world +
+        static_cast<std::uint64_t>((pos * route.shift + i) % route.pool_size);
+    if (f % 29 == 3) (*out)[static_cast<std::size_t>(i)] = ImagePoint{-1.f, -1.f};
+  }
+}
 
 // Two laps of a synthetic route with a detour between them, noise per
 // observation: revisits, new places and (with small capacities) M_0
@@ -39,16 +65,20 @@ inline Sequence RouteSequence(bool non_negative = false, int laps = 2) {
   std::uint64_t seed = 7;
   for (int lap = 0; lap < laps; ++lap) {
     for (int p = 0; p < route.length(); ++p) {
-      seq.emplace_back(static_cast<std::size_t>(route.per_frame));
-      route.Frame(p, ++seed, seq.back().data());
+      seq.emplace_back();
+      seq.back().descriptors.resize(static_cast<std::size_t>(route.per_frame));
+      route.Frame(p, ++seed, seq.back().descriptors.data());
+      RoutePoints(route, p, seed, &seq.back().points);
     }
     for (int p = 0; lap == 0 && p < 15; ++p) {
-      seq.emplace_back(static_cast<std::size_t>(detour.per_frame));
-      detour.Frame(p, ++seed, seq.back().data());
+      seq.emplace_back();
+      seq.back().descriptors.resize(static_cast<std::size_t>(detour.per_frame));
+      detour.Frame(p, ++seed, seq.back().descriptors.data());
+      RoutePoints(detour, p, seed, &seq.back().points);
     }
   }
-  for (std::vector<Descriptor>& frame : seq) {
-    for (Descriptor& d : frame) {
+  for (FrameFeatures& frame : seq) {
+    for (Descriptor& d : frame.descriptors) {
       if (!non_negative) break;
       for (float& x : d.v) x = std::fabs(x);
       d.Normalize();
@@ -57,12 +87,13 @@ inline Sequence RouteSequence(bool non_negative = false, int laps = 2) {
   return seq;
 }
 
-// SIFT descriptors of every frame of `source` (a frame the source cannot
-// deliver is an empty frame).
+// SIFT descriptors and keypoint positions of every frame of `source` (a
+// frame the source cannot deliver is an empty frame).
 inline Status ExtractSequence(FrameSource* source, const Config& config, Sequence* out) {
   SiftExtractor sift;
   PIRFNAV_TRY(sift.Init(config));
   std::vector<Descriptor> buffer(static_cast<std::size_t>(config.max_keypoints));
+  std::vector<ImagePoint> points(buffer.size());
   for (;;) {
     Frame frame;
     Status s = source->Next(&frame);
@@ -71,35 +102,44 @@ inline Status ExtractSequence(FrameSource* source, const Config& config, Sequenc
       out->resize(static_cast<std::size_t>(frame.index) + 1);
     }
     if (!s.ok()) continue;
-    Result<int> n = sift.Extract(frame.image, buffer.data());
+    Result<int> n = sift.Extract(frame.image, buffer.data(), points.data());
     if (!n.ok()) continue;
-    (*out)[static_cast<std::size_t>(frame.index)].assign(buffer.begin(),
-                                                          buffer.begin() + n.value());
+    FrameFeatures& features = (*out)[static_cast<std::size_t>(frame.index)];
+    features.descriptors.assign(buffer.begin(), buffer.begin() + n.value());
+    features.points.assign(points.begin(), points.begin() + n.value());
   }
 }
 
-// Frames [begin, end) of seq through nav; appends one result per frame.
+// Frames [begin, end) of seq through nav (with their keypoint positions
+// when the sequence has them); appends one result per frame.
 inline Status Run(PirfNav* nav, const Sequence& seq, int begin, int end,
                   std::vector<FrameResult>* results) {
   for (int f = begin; f < end; ++f) {
-    const std::vector<Descriptor>& d = seq[static_cast<std::size_t>(f)];
+    const FrameFeatures& d = seq[static_cast<std::size_t>(f)];
+    const ImagePoint* points = d.points.size() == d.size() ? d.points.data() : nullptr;
     FrameResult r;
-    PIRFNAV_TRY(nav->ProcessFrame(f, d.data(), static_cast<int>(d.size()), &r));
+    PIRFNAV_TRY(nav->ProcessFrame(f, d.descriptors.data(), points,
+                                  static_cast<int>(d.size()), &r));
     results->push_back(r);
   }
   return Status::Ok();
 }
 
-// What a frame decided, timing aside; equal means the same decision.
+// What a frame decided, timing aside; equal means the same decision
+// (geometric verification's outcome included).
 inline std::string DecisionLine(const FrameResult& r) {
-  char line[360];
+  char line[480];
   std::snprintf(line, sizeof line,
-                "%d %s %s %s m%d c%d s%.17g b%.17g v%.17g bm%d p%d w%d n%d l%d %u f%d r%u g%d",
+                "%d %s %s %s m%d c%d s%.17g t%.17g b%.17g v%.17g bm%d p%d w%d n%d l%d %u f%d "
+                "r%u g%d | %s%d gl%d gc%d gi%d %s %s",
                 r.frame, DecisionName(r.decision), ReasonName(r.reason),
                 StoreOutcomeName(r.store), r.matched_frame, r.candidate_frame, r.score,
-                r.best_step1_score, r.virtual_step1_score, r.best_step1_matches, r.n_pirf,
-                r.window, r.n_candidates, r.n_locations, r.n_stored_pirfs,
-                r.forgotten_locations, static_cast<unsigned>(r.removed_pirfs), r.merged_pirfs);
+                r.tau2_margin, r.best_step1_score, r.virtual_step1_score, r.best_step1_matches,
+                r.n_pirf, r.window, r.n_candidates, r.n_locations, r.n_stored_pirfs,
+                r.forgotten_locations, static_cast<unsigned>(r.removed_pirfs), r.merged_pirfs,
+                r.verified ? "verified" : "unverified", r.in_sweep ? 1 : 0, r.geom_locations,
+                r.geom_correspondences, r.geom_inliers, GeometryModelName(r.geom_model),
+                GeometryReasonName(r.geom_reason));
   return line;
 }
 

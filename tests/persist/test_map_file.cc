@@ -23,6 +23,9 @@ using persist::StoreLe16;
 using persist::StoreLe32;
 using persist::StoreLe64;
 
+// Positions of the sections in a file without INDX (format version 2).
+constexpr std::size_t kPirf = 4, kPscr = 5, kPpos = 6, kVloc = 7, kWind = 9;
+
 // A map of the synthetic route's first 80 frames (float store; the resume
 // tests cover the compact one), and a PirfNav with another state to load
 // into.
@@ -91,7 +94,7 @@ TEST_CASE("map file: header, sections in order, little-endian fields") {
   CHECK(LoadLe64(f.data() + 24) == f.size());
   std::string tags;
   for (const SectionAt& s : Sections(f)) tags += s.tag + " ";
-  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR VLOC VSID WIND FGST ");
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VLOC VSID WIND FGST ");
   // STAT: last frame 79, 80 frames processed.
   const SectionAt stat = Sections(f)[1];
   CHECK(static_cast<std::int32_t>(LoadLe32(f.data() + stat.payload)) == 79);
@@ -160,7 +163,7 @@ TEST_CASE("map file: wrong magic, foreign versions, wrong endianness") {
     StoreLe32(bad.data() + 8, MapFile::kFormatVersion + 1);
     FixHeaderCrc(&bad);
     CHECK(fx.Refused(bad, MapError::kVersion) == StatusCode::kFailedPrecondition);
-    CHECK(fx.message.find("version 2") != std::string::npos);
+    CHECK(fx.message.find("format version 3; this build reads version 2") != std::string::npos);
   }
   {
     std::vector<std::uint8_t> bad = fx.map;
@@ -178,7 +181,8 @@ TEST_CASE("map file: wrong magic, foreign versions, wrong endianness") {
   {
     // A required section this build does not know ...
     std::vector<std::uint8_t> bad = fx.map;
-    const SectionAt wind = Sections(bad)[8];
+    const SectionAt wind = Sections(bad)[kWind];
+    REQUIRE(wind.tag == "WIND");
     bad[wind.header + 3] = 'X';
     FixSectionCrcs(&bad, wind);
     fx.Refused(bad, MapError::kVersion);
@@ -231,6 +235,9 @@ TEST_CASE("map file: saved with another config") {
 TEST_CASE("map file: consistent checksums, inconsistent content") {
   Fixture fx;
   const std::vector<SectionAt> sec = Sections(fx.map);
+  REQUIRE(sec.size() == 11);
+  CHECK(sec[kPpos].tag == "PPOS");
+  CHECK(sec[kWind].tag == "WIND");
   auto patched = [&](int section, std::size_t offset, std::uint32_t value) {
     std::vector<std::uint8_t> bad = fx.map;
     StoreLe32(bad.data() + sec[static_cast<std::size_t>(section)].payload + offset, value);
@@ -245,14 +252,15 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
   fx.Refused(patched(3, 4, 0), MapError::kMalformed);           // LSTA: next ordinal
   fx.Refused(patched(4, 4, 7), MapError::kMalformed);           // PIRF: count
   fx.Refused(patched(5, 0, 7), MapError::kMalformed);           // PSCR: count
-  fx.Refused(patched(6, 0, 61), MapError::kMalformed);          // VLOC: above capacity
-  fx.Refused(patched(7, 4, 1u << 31), MapError::kMalformed);    // VSID: id past the store
-  fx.Refused(patched(8, 4, 9), MapError::kMalformed);           // WIND: more than window_max
+  fx.Refused(patched(6, 0, 7), MapError::kMalformed);           // PPOS: count
+  fx.Refused(patched(7, 0, 61), MapError::kMalformed);          // VLOC: above capacity
+  fx.Refused(patched(8, 4, 1u << 31), MapError::kMalformed);    // VSID: id past the store
+  fx.Refused(patched(9, 4, 9), MapError::kMalformed);           // WIND: more than window_max
   {
     // WIND: the newest frame's first link points past the frame before it.
     const std::vector<std::uint8_t>& f = fx.map;
-    std::size_t pos = sec[8].payload + 8;
-    const std::uint32_t frames = LoadLe32(f.data() + sec[8].payload + 4);
+    std::size_t pos = sec[kWind].payload + 8;
+    const std::uint32_t frames = LoadLe32(f.data() + sec[kWind].payload + 4);
     REQUIRE(frames >= 2);
     std::uint32_t count = 0;
     for (std::uint32_t k = 0; k < frames; ++k) {
@@ -261,8 +269,8 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
       pos += 8 + count * (512 + 4 + 4) + (k == 0 ? count : 0);
     }
     REQUIRE(count > 0);
-    const std::size_t link = pos + 8 + count * 512 - sec[8].payload;
-    fx.Refused(patched(8, link, 100000), MapError::kMalformed);
+    const std::size_t link = pos + 8 + count * 512 - sec[kWind].payload;
+    fx.Refused(patched(kWind, link, 100000), MapError::kMalformed);
   }
   {
     // Bytes after the end the header gives.
@@ -277,22 +285,249 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
     // NaN, ~9.2e30, 1.5:
     for (const std::uint32_t bits : {0x7fc00000u, 0x72e90000u, 0x3fc00000u}) {
       CAPTURE(bits);
-      for (std::size_t section : {4u, 6u, 8u}) {  // PIRF, VLOC, WIND
+      for (std::size_t section : {kPirf, kVloc, kWind}) {
         CAPTURE(section);
         std::vector<std::uint8_t> bad = fx.map;
         const SectionAt at = Sections(bad)[section];
         // Past the section's counts (VLOC: and its frames), in its first
         // descriptor.
         const std::size_t offset =
-            section == 4   ? 8
-            : section == 6 ? 28 + 4 * LoadLe32(bad.data() + at.payload)
-                           : 16;
+            section == kPirf   ? 8
+            : section == kVloc ? 28 + 4 * LoadLe32(bad.data() + at.payload)
+                               : 16;
         StoreLe32(bad.data() + at.payload + offset + 4 * 77, bits);
         FixSectionCrcs(&bad, at);
         fx.Refused(bad, MapError::kMalformed);
       }
     }
   }
+}
+
+// The file f with section s's payload replaced by `payload` (lengths, CRCs
+// and the file size made right).
+std::vector<std::uint8_t> WithPayload(const std::vector<std::uint8_t>& f, const SectionAt& s,
+                                      const std::vector<std::uint8_t>& payload) {
+  std::vector<std::uint8_t> out(f.begin(), f.begin() + static_cast<long>(s.payload));
+  out.insert(out.end(), payload.begin(), payload.end());
+  out.insert(out.end(), f.begin() + static_cast<long>(s.payload + s.bytes), f.end());
+  SectionAt changed = s;
+  changed.bytes = payload.size();
+  StoreLe64(out.data() + s.header + 8, payload.size());
+  FixSectionCrcs(&out, changed);
+  StoreLe64(out.data() + 24, out.size());
+  FixHeaderCrc(&out);
+  return out;
+}
+
+// The file f without section s (the section count, file size and header
+// CRC made right).
+std::vector<std::uint8_t> WithoutSection(const std::vector<std::uint8_t>& f, const SectionAt& s) {
+  std::vector<std::uint8_t> out(f.begin(), f.begin() + static_cast<long>(s.header));
+  out.insert(out.end(), f.begin() + static_cast<long>(s.payload + s.bytes), f.end());
+  StoreLe32(out.data() + 16, LoadLe32(out.data() + 16) - 1);
+  StoreLe64(out.data() + 24, out.size());
+  FixHeaderCrc(&out);
+  return out;
+}
+
+TEST_CASE("map file: keypoint positions (PPOS) load bit-identical, known and unknown") {
+  // Float store; then the PIRF index with forgetting (Compact moves the
+  // positions) and model update (MergeInto: merged PIRFs have none).
+  for (bool reshaped : {false, true}) {
+    CAPTURE(reshaped);
+    Config config;
+    config.virtual_capacity = 60;
+    config.max_keypoints = 200;
+    if (reshaped) {
+      config.pirf_index = true;
+      config.max_stored_pirfs = 2500;
+      config.forget_policy = 1;
+      config.model_update = true;
+    }
+    const Sequence seq = RouteSequence(reshaped);
+    PirfNav source;
+    REQUIRE(source.Init(config).ok());
+    std::vector<FrameResult> results;
+    REQUIRE(Run(&source, seq, 0, static_cast<int>(seq.size()), &results).ok());
+    const LocationMap& map = source.map();
+    const std::uint32_t n = map.stored_pirfs();
+    int known = 0, merged = 0, closures = 0;
+    for (std::uint32_t i = 0; i < n; ++i) known += map.points()[i].known();
+    for (const FrameResult& r : results) {
+      merged += r.merged_pirfs;
+      closures += r.decision == Decision::kLoopClosure;
+    }
+    MESSAGE(n << " PIRFs stored, " << known << " at known positions; " << closures
+              << " loop closures, " << merged << " PIRFs merged, "
+              << source.forgetting().events() << " forgetting events");
+    CHECK(known > 0);
+    CHECK(static_cast<std::uint32_t>(known) < n);  // unknown ones too
+    if (reshaped) {
+      CHECK(source.forgetting().events() > 0);
+      CHECK(merged > 0);
+    }
+    // A known position is one of the keypoints of the location's source
+    // frame (Compact and MergeInto kept each with its PIRF).
+    int misplaced = 0;
+    for (int l = 0; l < map.size(); ++l) {
+      const Location& loc = map.location(l);
+      const FrameFeatures& frame = seq[static_cast<std::size_t>(loc.source_frame)];
+      for (std::uint32_t k = 0; k < loc.n_pirf; ++k) {
+        const StoredPoint p = map.points()[loc.first_pirf + k];
+        if (!p.known()) continue;
+        bool found = false;
+        for (const ImagePoint& q : frame.points) {
+          const StoredPoint s = StoredPoint::From(q);
+          found |= s.x == p.x && s.y == p.y;
+        }
+        misplaced += !found;
+      }
+    }
+    CHECK(misplaced == 0);
+
+    const std::string dir = TempDir();
+    const std::vector<std::uint8_t> bytes = StateBytes(source, dir);
+    REQUIRE(!bytes.empty());
+    // PPOS: the count, then x, y of each stored PIRF, little-endian.
+    const std::vector<SectionAt> sections = Sections(bytes);
+    const SectionAt ppos = sections[kPpos];
+    REQUIRE(ppos.tag == "PPOS");
+    REQUIRE(ppos.bytes == 4 + 4 * static_cast<std::size_t>(n));
+    CHECK(LoadLe32(bytes.data() + ppos.payload) == n);
+    int differing = 0;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const std::uint8_t* e = bytes.data() + ppos.payload + 4 + 4 * i;
+      differing += LoadLe16(e) != map.points()[i].x || LoadLe16(e + 2) != map.points()[i].y;
+    }
+    CHECK(differing == 0);
+
+    // Loaded into a PirfNav that held another map: the very positions.
+    PirfNav target;
+    REQUIRE(target.Init(config).ok());
+    std::vector<FrameResult> other;
+    REQUIRE(Run(&target, seq, 0, 31, &other).ok());
+    MapFile file;
+    const Status s = file.LoadFromMemory(bytes.data(), bytes.size(), &target);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    REQUIRE(target.map().stored_pirfs() == n);
+    CHECK(std::memcmp(target.map().points(), map.points(), n * sizeof(StoredPoint)) == 0);
+    CHECK(StateBytes(target, dir) == bytes);
+  }
+}
+
+TEST_CASE("map file: any PPOS value loads as it is (unknown, limits, half unknown)") {
+  Fixture fx;
+  const SectionAt ppos = Sections(fx.map)[kPpos];
+  REQUIRE(ppos.tag == "PPOS");
+  const std::uint32_t n = LoadLe32(fx.map.data() + ppos.payload);
+  REQUIRE(n >= 6);
+  const std::uint16_t values[6][2] = {{0, 0},           {0xfffe, 0xfffe}, {0xffff, 0xffff},
+                                      {0x1234, 0xffff}, {0xffff, 0x0001}, {0x8001, 0x7ffe}};
+  std::vector<std::uint8_t> f = fx.map;
+  const std::size_t first = n - 6;  // the last six entries
+  for (std::size_t k = 0; k < 6; ++k) {
+    StoreLe16(f.data() + ppos.payload + 4 + 4 * (first + k), values[k][0]);
+    StoreLe16(f.data() + ppos.payload + 4 + 4 * (first + k) + 2, values[k][1]);
+  }
+  FixSectionCrcs(&f, ppos);
+  const Status s = fx.Load(f);
+  REQUIRE_MESSAGE(s.ok(), s.message());
+  const StoredPoint* p = fx.target.map().points();
+  for (std::size_t k = 0; k < 6; ++k) {
+    CAPTURE(k);
+    CHECK(p[first + k].x == values[k][0]);
+    CHECK(p[first + k].y == values[k][1]);
+  }
+  CHECK(p[first + 2].known() == false);
+  CHECK(p[first + 3].known() == false);
+  CHECK(p[first + 5].known() == true);
+  CHECK(StateBytes(fx.target, fx.dir) == f);
+}
+
+TEST_CASE("map file: a version-1 file (before PPOS) is refused by its version, named") {
+  Fixture fx;
+  const std::string want =
+      "format version 1 (written before keypoint positions were stored, which geometric "
+      "verification needs); this build reads version 2: rebuild the map from its frames";
+  // This build's file with the version field set to 1 (the header CRC made
+  // right, so the version, not the CRC, refuses it) ...
+  std::vector<std::uint8_t> v1 = fx.map;
+  StoreLe32(v1.data() + 8, 1);
+  StoreLe32(v1.data() + 36, Crc32(0, v1.data(), 36));
+  CHECK(fx.Refused(v1, MapError::kVersion) == StatusCode::kFailedPrecondition);
+  CHECK_MESSAGE(fx.message.find(want) != std::string::npos, fx.message);
+  CHECK(fx.message.find("unsupported version") != std::string::npos);
+  // ... and laid out as version 1 was (no PPOS): the version, not the
+  // missing section, is what it is refused for.
+  std::vector<std::uint8_t> old = WithoutSection(fx.map, Sections(fx.map)[kPpos]);
+  StoreLe32(old.data() + 8, 1);
+  FixHeaderCrc(&old);
+  CHECK(fx.Refused(old, MapError::kVersion) == StatusCode::kFailedPrecondition);
+  CHECK_MESSAGE(fx.message.find(want) != std::string::npos, fx.message);
+  // From a file too.
+  const std::string path = fx.dir + "/v1.map";
+  REQUIRE(WriteAll(path, old));
+  const Status s = fx.file.Load(path.c_str(), &fx.target);
+  CHECK(s.code() == StatusCode::kFailedPrecondition);
+  CHECK(fx.file.last_error() == MapError::kVersion);
+  CHECK(std::strstr(s.message(), want.c_str()) != nullptr);
+  CHECK(StateBytes(fx.target, fx.dir) == fx.before);
+  // Other versions keep their message; version 0 too.
+  std::vector<std::uint8_t> v0 = fx.map;
+  StoreLe32(v0.data() + 8, 0);
+  FixHeaderCrc(&v0);
+  fx.Refused(v0, MapError::kVersion);
+  CHECK(fx.message.find("format version 0; this build reads version 2") != std::string::npos);
+  // The version-2 file itself still loads.
+  REQUIRE(fx.Load(fx.map).ok());
+  CHECK(StateBytes(fx.target, fx.dir) == fx.map);
+}
+
+TEST_CASE("map file: a PPOS count other than the PIRF count, or no PPOS, is refused") {
+  Fixture fx;
+  const SectionAt ppos = Sections(fx.map)[kPpos];
+  REQUIRE(ppos.tag == "PPOS");
+  const std::uint32_t n = LoadLe32(fx.map.data() + ppos.payload);
+  const std::vector<std::uint8_t> payload(fx.map.begin() + static_cast<long>(ppos.payload),
+                                          fx.map.begin() + static_cast<long>(ppos.payload + ppos.bytes));
+  // Count and entries consistent with each other, one fewer / one more
+  // than the PIRFs: refused by the count, by name.
+  {
+    std::vector<std::uint8_t> fewer(payload.begin(), payload.end() - 4);
+    StoreLe32(fewer.data(), n - 1);
+    CHECK(fx.Refused(WithPayload(fx.map, ppos, fewer), MapError::kMalformed) ==
+          StatusCode::kDataLoss);
+    CHECK_MESSAGE(fx.message.find("section PPOS: " + std::to_string(n - 1) + " positions for " +
+                                  std::to_string(n) + " PIRFs") != std::string::npos,
+                  fx.message);
+  }
+  {
+    std::vector<std::uint8_t> more = payload;
+    for (int i = 0; i < 4; ++i) more.push_back(0x11);
+    StoreLe32(more.data(), n + 1);
+    fx.Refused(WithPayload(fx.map, ppos, more), MapError::kMalformed);
+    CHECK(fx.message.find("section PPOS") != std::string::npos);
+  }
+  {
+    // Zero positions for a map with PIRFs; and a count the payload does
+    // not hold.
+    fx.Refused(WithPayload(fx.map, ppos, {0, 0, 0, 0}), MapError::kMalformed);
+    std::vector<std::uint8_t> big = payload;
+    StoreLe32(big.data(), 0xffffffffu);
+    fx.Refused(WithPayload(fx.map, ppos, big), MapError::kMalformed);
+  }
+  {
+    // The right count, the payload cut short or too long.
+    std::vector<std::uint8_t> cut(payload.begin(), payload.end() - 2);
+    fx.Refused(WithPayload(fx.map, ppos, cut), MapError::kMalformed);
+    CHECK(fx.message.find("ends early") != std::string::npos);
+    std::vector<std::uint8_t> longer = payload;
+    longer.push_back(0);
+    fx.Refused(WithPayload(fx.map, ppos, longer), MapError::kMalformed);
+  }
+  // No PPOS in a version-2 file: the section is required.
+  fx.Refused(WithoutSection(fx.map, ppos), MapError::kMalformed);
+  CHECK(fx.message.find("section PPOS missing") != std::string::npos);
 }
 
 // Offsets of the INDX payload's parts (FORMAT.md), found by walking it.
@@ -332,12 +567,12 @@ IndxLayout WalkIndx(const std::vector<std::uint8_t>& f, const SectionAt& s) {
   return x;
 }
 
-TEST_CASE("map file: INDX holds the index tree; a map without it rebuilds the index") {
+TEST_CASE("map file: INDX holds the index tree, a map without it rebuilds the index") {
   Fixture fx(true);
   const std::vector<SectionAt> sections = Sections(fx.map);
   std::string tags;
   for (const SectionAt& s : sections) tags += s.tag + " ";
-  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR VLOC VSID WIND FGST INDX ");
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VLOC VSID WIND FGST INDX ");
   const SectionAt indx = sections.back();
   const IndxLayout x = WalkIndx(fx.map, indx);
   CHECK(x.end == indx.payload + indx.bytes);  // the layout FORMAT.md gives

@@ -101,6 +101,25 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "E: locations created within the last E frames are not candidates")        \
   X(double, relocalise_pad, 1.0, -1e6, 1e6, "decision",                         \
     "value of C_k outside the map in re-localisation (eq. 4.8); 1 = neutral")   \
+  /* ---- geometric verification (lib/pirfnav/geometry; not in the thesis) */ \
+  X(bool, geom_verify, true, 0, 1, "geometry",                                  \
+    "accept a loop closure only when F or H by RANSAC explains its PIRF matches") \
+  X(int, geom_min_inliers, 12, 5, 150, "geometry",                              \
+    "inliers the verified model needs for a loop closure")                      \
+  X(double, geom_min_inlier_ratio, 0.0, 0.0, 1.0, "geometry",                  \
+    "inliers / correspondences the verified model needs")                      \
+  X(double, geom_max_error_px, 2.0, 0.1, 100.0, "geometry",                    \
+    "inlier threshold in input pixels (Sampson distance for F, transfer for H)") \
+  X(int, geom_max_iterations, 1000, 1, 100000, "geometry",                      \
+    "RANSAC samples per model at most (adaptive stop below this)")              \
+  X(double, geom_confidence, 0.999, 0.5, 0.999999, "geometry",                  \
+    "RANSAC adaptive stop: probability of one all-inlier sample")              \
+  X(double, geom_homography_ratio, 0.8, 0.0, 1.0, "geometry",                   \
+    "report H when its inliers reach this fraction of F's (F degenerate)")     \
+  X(int, geom_neighbours, 3, 0, 100, "geometry",                                \
+    "locations each side of the re-localised match also verified; best agrees") \
+  X(bool, bad_image_query, false, 0, 1, "geometry",                             \
+    "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \
   X(bool, compact_store, false, 0, 1, "search",                                 \
     "store PIRFs (map and M_0) as uint8 = 512 v and search with int kernels")  \

@@ -20,6 +20,7 @@ const char* ReasonName(Reason r) {
     case Reason::kBelowTau1: return "below_tau1";
     case Reason::kRejectedByTau2: return "rejected_by_tau2";
     case Reason::kFeatureError: return "feature_error";
+    case Reason::kRejectedByGeometry: return "rejected_by_geometry";
   }
   return "?";
 }

@@ -4,6 +4,8 @@
 
 #include <cstdint>
 
+#include "pirfnav/geometry/two_view.h"
+
 namespace pirfnav {
 
 enum class Decision : std::uint8_t {
@@ -20,7 +22,10 @@ enum class Reason : std::uint8_t {
   kBelowTau1,        // best step-1 score (or match count) below tau1
   kRejectedByTau2,   // beta_j - T <= tau2
   kFeatureError,     // the feature step failed (message in the Status)
+  kRejectedByGeometry,  // steps 1-4 accepted, but no location of the
+                        // neighbourhood passed geometric verification
 };
+inline constexpr int kReasonCount = 8;
 
 enum class StoreOutcome : std::uint8_t {
   kAdded,       // M_t became a new location
@@ -41,10 +46,12 @@ struct StageTimes {
   double sequential_ms = 0;  // I_t vs I_{t-1}
   double pirf_ms = 0;        // chains, adaptive window, averaging
   double step1_ms = 0;       // M_t vs every model and M_0
-  double steps24_ms = 0;     // neighbours, normalisation, decision, map update
+  double steps24_ms = 0;     // neighbours, normalisation, decision, map
+                             // update (geometry excluded)
+  double geometry_ms = 0;    // geometric verification of the candidates
   double total() const {
     return decode_ms + features_ms + sequential_ms + pirf_ms + step1_ms +
-           steps24_ms;
+           steps24_ms + geometry_ms;
   }
 };
 
@@ -54,12 +61,37 @@ struct FrameResult {
   Reason reason = Reason::kNotEnoughPirfs;
   StoreOutcome store = StoreOutcome::kNotStored;
 
-  int matched_location = -1;  // accepted loop closure (after re-localisation)
+  int matched_location = -1;  // accepted loop closure (after re-localisation
+                              // and, with geom_verify, verification)
   int matched_frame = -1;     // the frame that created matched_location
-  int candidate_location = -1;  // best candidate j of step 3, even if rejected
+  // The location that would be reported if the closure were accepted: the
+  // re-localised j' (eq. 4.8-4.9), or the neighbour of j' that geometry
+  // verified best when verification ran. Equals matched_location on
+  // accepted frames, so a sweep over `score` scores the decision's frame.
+  int candidate_location = -1;
   int candidate_frame = -1;
   bool has_score = false;     // steps 2-3 ran
-  double score = 0.0;         // beta_j - T for the candidate (eq. 4.5-4.6)
+  // What a precision-recall sweep thresholds (see ScoreOf in the README):
+  // with geom_verify, the verified inliers of candidate_location (frames
+  // that reached verification, `verified`); without, beta_j - T of step 3.
+  double score = 0.0;
+  // Whether `score` alone decides this frame, so a threshold sweep over it
+  // is the decision's own curve: past step 1 (M_0, tau1) without geometry,
+  // past steps 1-4 (verified) with it.
+  bool in_sweep = false;
+  double tau2_margin = 0.0;   // beta_j - T of step 3 (eq. 4.5-4.6)
+  // Geometric verification (geom_verify; zeros when it did not run).
+  bool verified = false;      // steps 1-4 accepted, so verification ran
+  int geom_locations = 0;     // locations verified (j' and its neighbours)
+  int geom_correspondences = 0;  // of candidate_location
+  int geom_inliers = 0;          // of candidate_location's model
+  GeometryModel geom_model = GeometryModel::kNone;
+  GeometryReason geom_reason = GeometryReason::kTooFewCorrespondences;
+  // A bad image queried with its raw keypoints (Config::bad_image_query):
+  // decision kLoopClosure if verified, else kBadImage with the reason the
+  // query stopped at in raw_query_reason.
+  bool raw_query = false;
+  Reason raw_query_reason = Reason::kNotEnoughPirfs;
   double best_step1_score = 0.0;     // max_i s_i over candidate locations
   double virtual_step1_score = 0.0;  // s_0
   int best_step1_matches = 0;        // matched PIRFs of that best location

@@ -1,6 +1,7 @@
 #include "pirfnav/decision/loop_detector.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 
@@ -12,6 +13,10 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   matched_ = arena->Take<std::uint64_t>(n * kWords);
   match_count_ = arena->Take<int>(n);
   match_ids_ = arena->Take<std::uint32_t>(kMaxMatchIds);
+  static_assert(kMaxPirfsPerImageCap <= 256, "match_query_ holds a PIRF index in a byte");
+  match_query_ = arena->Take<std::uint8_t>(kMaxMatchIds);
+  pairs_ = arena->Take<PointPair>(kMaxPirfsPerImageCap);
+  const bool geometry_ok = verifier_.Init(arena, kMaxPirfsPerImageCap);
   s_ = arena->Take<double>(n);
   beta_ = arena->Take<double>(n);
   c_ = arena->Take<double>(n);
@@ -71,8 +76,8 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
     index_scratch_bytes_ = arena->used() - before;
   }
   InvalidateVirtualCache();
-  return scratch_.Init(arena) && matched_ && match_count_ && match_ids_ && s_ && beta_ &&
-         c_ && c_prime_ && ok;
+  return scratch_.Init(arena) && matched_ && match_count_ && match_ids_ &&
+         match_query_ && pairs_ && geometry_ok && s_ && beta_ && c_ && c_prime_ && ok;
 }
 
 void LoopDetector::InvalidateVirtualCache() {
@@ -148,6 +153,7 @@ void LoopDetector::RecordMatch(int g, int q, int store_id) {
   matched_[static_cast<std::size_t>(g) * kWords + q / 64] |= std::uint64_t{1}
                                                              << (q % 64);
   if (n_match_ids_ < kMaxMatchIds) {
+    match_query_[n_match_ids_] = static_cast<std::uint8_t>(q);
     match_ids_[n_match_ids_++] = static_cast<std::uint32_t>(store_id);
   } else {
     ++lost_match_ids_;
@@ -451,7 +457,77 @@ int LoopDetector::Relocalise(const double* c, int n, int omega,
   return best;
 }
 
+int LoopDetector::Correspondences(int g, const LocationMap& map,
+                                  const ImagePoint* query_points,
+                                  PointPair* pairs) const {
+  if (query_points == nullptr) return 0;
+  const std::uint32_t begin = map.group_begin()[g], end = map.group_begin()[g + 1];
+  const StoredPoint* stored = map.points();
+  int n = 0;
+  // Step 1 records at most one match per (location, PIRF of M_t), so a
+  // location yields at most kMaxPirfsPerImageCap pairs.
+  for (int e = 0; e < n_match_ids_ && n < kMaxPirfsPerImageCap; ++e) {
+    const std::uint32_t id = match_ids_[e];
+    if (id < begin || id >= end || !stored[id].known()) continue;
+    const ImagePoint& q = query_points[match_query_[e]];
+    const ImagePoint s = stored[id].ToImage();
+    pairs[n++] = PointPair{q.x, q.y, s.x, s.y};
+  }
+  return n;
+}
+
+bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
+                                       const ImagePoint* query_points,
+                                       int frame, FrameResult* result) {
+  GeometryParams params;
+  params.max_error_px = config_.geom_max_error_px;
+  params.max_iterations = config_.geom_max_iterations;
+  params.confidence = config_.geom_confidence;
+  params.homography_ratio = config_.geom_homography_ratio;
+  const std::uint32_t* ordinal = map.ordinals();
+  const int reach = config_.geom_neighbours;
+  int best = -1;
+  GeometryResult best_fit;
+  // j first, then outwards, so that a tie keeps the nearer location.
+  for (int d = 0; d <= reach; ++d) {
+    for (int side = 0; side < (d == 0 ? 1 : 2); ++side) {
+      const int k = side == 0 ? j + d : j - d;
+      if (k < 0 || k >= n) continue;
+      if (Gap(ordinal, k, j) > reach) continue;
+      if (k != j && match_count_[k] < config_.geom_min_inliers) continue;
+      const int n_pairs = Correspondences(k, map, query_points, pairs_);
+      // Same input, same answer: the seed depends on the frame and the
+      // location only, never on what ran before (resume stays exact).
+      params.seed = static_cast<std::uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
+                    (static_cast<std::uint64_t>(frame) << 20) ^
+                    static_cast<std::uint64_t>(map.location(k).source_frame);
+      const GeometryResult fit = verifier_.Verify(pairs_, n_pairs, params);
+      ++result->geom_locations;
+      if (best < 0 || fit.inliers > best_fit.inliers) {
+        best = k;
+        best_fit = fit;
+      }
+    }
+  }
+  result->verified = true;
+  result->in_sweep = true;
+  result->candidate_location = best;
+  result->candidate_frame = map.location(best).source_frame;
+  result->geom_correspondences = best_fit.correspondences;
+  result->geom_inliers = best_fit.inliers;
+  result->geom_model = best_fit.model;
+  result->geom_reason = best_fit.reason;
+  result->score = best_fit.inliers;
+  const double ratio = best_fit.correspondences > 0
+                           ? static_cast<double>(best_fit.inliers) / best_fit.correspondences
+                           : 0.0;
+  return best_fit.model != GeometryModel::kNone &&
+         best_fit.inliers >= config_.geom_min_inliers &&
+         ratio >= config_.geom_min_inlier_ratio;
+}
+
 void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
+                           const ImagePoint* query_points, int frame,
                            FrameResult* result) {
   result->n_candidates = step1.n_candidates;
   result->best_step1_score = step1.best_score;
@@ -464,13 +540,17 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
     return;
   }
 
-  // Step 2 and 3 always run, for the reported candidate and score.
+  // Steps 2-4 always run, for the reported candidate and score.
   SmoothNeighbours(s_, n, config_.omega, kernel_, beta_, map.ordinals());
   const Normalisation norm = Normalise(beta_, n, config_.l_n, c_, map.ordinals());
+  // Re-localisation (eq. 4.8-4.9): the location a closure would report.
+  const int j = Relocalise(c_, n, config_.omega, kernel_,
+                           config_.relocalise_pad, c_prime_, map.ordinals());
   result->has_score = true;
-  result->candidate_location = norm.j;
-  result->candidate_frame = map.location(norm.j).source_frame;
-  result->score = beta_[norm.j] - norm.T;
+  result->candidate_location = j;
+  result->candidate_frame = map.location(j).source_frame;
+  result->tau2_margin = beta_[norm.j] - norm.T;
+  result->score = config_.geom_verify ? 0.0 : result->tau2_margin;
 
   const double tau1_value = config_.tau1_on_matches
                                 ? static_cast<double>(step1.best_matches)
@@ -483,17 +563,27 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
     result->reason = Reason::kBelowTau1;
     return;
   }
-  if (!(result->score > config_.tau2)) {
+  result->in_sweep = !config_.geom_verify;
+  if (!(result->tau2_margin > config_.tau2)) {
     result->reason = Reason::kRejectedByTau2;
     return;
   }
-  // Step 4 accepted: re-localise (eq. 4.8-4.9).
-  const int j = Relocalise(c_, n, config_.omega, kernel_,
-                           config_.relocalise_pad, c_prime_, map.ordinals());
+  if (config_.geom_verify) {
+    const auto start = std::chrono::steady_clock::now();
+    const bool confirmed =
+        VerifyNeighbourhood(j, n, map, query_points, frame, result);
+    result->time.geometry_ms = std::chrono::duration<double, std::milli>(
+                                   std::chrono::steady_clock::now() - start)
+                                   .count();
+    if (!confirmed) {
+      result->reason = Reason::kRejectedByGeometry;
+      return;
+    }
+  }
   result->decision = Decision::kLoopClosure;
   result->reason = Reason::kAccepted;
-  result->matched_location = j;
-  result->matched_frame = map.location(j).source_frame;
+  result->matched_location = result->candidate_location;
+  result->matched_frame = result->candidate_frame;
 }
 
 }  // namespace pirfnav

@@ -33,15 +33,32 @@
 //  - Step 1 remembers which stored PIRF each match hit (the nearest in
 //    M_i), up to kMaxMatchIds per frame, for the usefulness scores of
 //    thesis 3.3.4.1 (see UpdatePirfScores in map/forgetting.h).
-//  - Steps 2-3 run even when step 1 already rejected, so that every frame
-//    with candidates reports its best candidate and beta_j - T (for
-//    precision-recall sweeps); only the decision uses the rejection.
+//  - Steps 2-4 run even when step 1 already rejected, so that every frame
+//    with candidates reports the location it would report (the re-localised
+//    j') and beta_j - T; only the decision uses the rejection.
+//
+// Geometric verification (Config::geom_verify; the thesis's future work):
+// once steps 1-4 accept, the re-localised j' and the locations within
+// geom_neighbours creation ordinals of it are verified (pirfnav/geometry):
+// their correspondences are step 1's own matches (PIRF q of M_t -> the
+// nearest stored PIRF of that location, with both keypoint positions), no
+// second descriptor search. A neighbour is only tried when it has at least
+// geom_min_inliers matches (it could not pass otherwise); j' always is. The
+// location with the most inliers is the reported one (ties: nearer to j'),
+// and the closure is accepted when its model has geom_min_inliers inliers
+// and geom_min_inlier_ratio of its correspondences; otherwise the frame is
+// rejected_by_geometry. Steps 1-4 keep their role: they choose where to
+// look; geometry only vetoes. A frame's `score` is then its verified
+// inlier count, which ranks right closures above wrong ones where beta_j - T
+// cannot (repeated facades score high in step 1 but fit no single motion).
 #pragma once
 
 #include <cstdint>
 
 #include "pirfnav/core/config.h"
+#include "pirfnav/core/image_point.h"
 #include "pirfnav/decision/frame_result.h"
+#include "pirfnav/geometry/two_view.h"
 #include "pirfnav/index/compact_search.h"
 #include "pirfnav/map/location_map.h"
 #include "pirfnav/map/virtual_location.h"
@@ -101,10 +118,25 @@ class LoopDetector {
 
   Step1Result Step1(int frame, const Descriptor* m_t, int n_pirf,
                     const LocationMap& map, VirtualLocation* virtual_location);
-  // Steps 2-4 on the scores of the last Step1(); fills the decision fields
-  // of `result` (not the store outcome).
+  // Steps 2-4 on the scores of the last Step1(), then geometric
+  // verification of the accepted neighbourhood; fills the decision fields
+  // of `result` (not the store outcome). query_points: the keypoint
+  // position of each PIRF of M_t in the query frame (nullptr: unknown, so
+  // nothing can be verified). `frame` seeds the verifier's PRNG.
   void Steps24(const Step1Result& step1, const LocationMap& map,
-               FrameResult* result);
+               const ImagePoint* query_points, int frame, FrameResult* result);
+  // Without positions (tests of steps 2-4 with geom_verify off).
+  void Steps24(const Step1Result& step1, const LocationMap& map,
+               FrameResult* result) {
+    Steps24(step1, map, nullptr, 0, result);
+  }
+  // The correspondences of location g from the last step 1: PIRF q of M_t
+  // (position query_points[q]) and the stored PIRF it matched (with a known
+  // position). Writes at most kMaxPirfsPerImageCap pairs; returns how many.
+  int Correspondences(int g, const LocationMap& map,
+                      const ImagePoint* query_points, PointPair* pairs) const;
+  // The geometry of the last verified location (inlier mask and all).
+  const TwoViewVerifier& verifier() const { return verifier_; }
 
   // Per-candidate scores of the last frame (valid up to n_candidates).
   const double* step1_scores() const { return s_; }
@@ -151,6 +183,12 @@ class LoopDetector {
 
   // Marks PIRF q of M_t as matched in candidate g / in M_0.
   void RecordMatch(int g, int q, int store_id);
+  // Geometric verification of the neighbourhood of j (see the class
+  // comment); fills the geometry fields and candidate of `result`.
+  // Returns whether the closure is confirmed.
+  bool VerifyNeighbourhood(int j, int n, const LocationMap& map,
+                           const ImagePoint* query_points, int frame,
+                           FrameResult* result);
   void RecordVirtualMatch(int q);
   // Step 1's two exhaustive searches, once for both stores: the n
   // candidates (a group per location) and M_0 (one group over its samples,
@@ -200,6 +238,9 @@ class LoopDetector {
   static constexpr std::uint32_t kNoId = 0xffffffffu;
   std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits
   std::uint32_t* match_ids_ = nullptr;  // kMaxMatchIds
+  std::uint8_t* match_query_ = nullptr;  // PIRF of M_t of each match id
+  TwoViewVerifier verifier_;
+  PointPair* pairs_ = nullptr;           // kMaxPirfsPerImageCap
   int n_match_ids_ = 0;
   int lost_match_ids_ = 0;
   int* match_count_ = nullptr;        // per location

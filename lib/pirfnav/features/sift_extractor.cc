@@ -58,7 +58,7 @@ Status SiftExtractor::Init(const Config& config) {
 }
 
 Result<int> SiftExtractor::Extract(const GrayImageView& image,
-                                   Descriptor* out) {
+                                   Descriptor* out, ImagePoint* points) {
   if (impl_ == nullptr) {
     return Status::Error(StatusCode::kFailedPrecondition,
                          "SiftExtractor::Extract before Init");
@@ -68,6 +68,8 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
                          "SIFT: empty image (%dx%d, stride %td)", image.width,
                          image.height, image.stride);
   }
+  // Input pixels per SIFT pixel (pixel centres: x_in + 0.5 = s (x + 0.5)).
+  float to_input = 1.f;
   try {
     const cv::Mat gray(image.height, image.width, CV_8UC1,
                        const_cast<std::uint8_t*>(image.data),
@@ -86,6 +88,7 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
                                 static_cast<std::ptrdiff_t>(impl_->scaled.step[0])},
                   impl_->acc.data());
       input = &impl_->scaled;
+      to_input = static_cast<float>(image.width) / static_cast<float>(w);
     }
     impl_->keypoints.clear();
     impl_->sift->detectAndCompute(*input, cv::noArray(), impl_->keypoints,
@@ -101,6 +104,11 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
     return Status::Error(StatusCode::kInternal,
                          "SIFT: unexpected descriptor layout (%d cols)", d.cols);
   }
+  if (points != nullptr && impl_->keypoints.size() < static_cast<std::size_t>(n)) {
+    return Status::Error(StatusCode::kInternal,
+                         "SIFT: %zu keypoints for %d descriptors",
+                         impl_->keypoints.size(), n);
+  }
   int written = 0;
   for (int i = 0; i < n; ++i) {
     std::memcpy(out[written].v, d.ptr<float>(i), sizeof(Descriptor));
@@ -114,7 +122,14 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
       }
     }
     // A zero descriptor (flat patch) has no direction: drop it.
-    if (out[written].Normalize()) ++written;
+    if (!out[written].Normalize()) continue;
+    if (points != nullptr) {
+      // detectAndCompute keeps descriptor rows in keypoint order.
+      const cv::Point2f& pt = impl_->keypoints[static_cast<std::size_t>(i)].pt;
+      points[written] = ImagePoint{(pt.x + 0.5f) * to_input - 0.5f,
+                                   (pt.y + 0.5f) * to_input - 0.5f};
+    }
+    ++written;
   }
   return written;
 }

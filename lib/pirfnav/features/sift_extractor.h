@@ -11,6 +11,7 @@
 #include "pirfnav/core/config.h"
 #include "pirfnav/core/descriptor.h"
 #include "pirfnav/core/image.h"
+#include "pirfnav/core/image_point.h"
 #include "pirfnav/core/status.h"
 
 namespace pirfnav {
@@ -26,8 +27,11 @@ class SiftExtractor {
 
   // Writes at most config.max_keypoints unit-length descriptors to out and
   // returns how many. Descriptors are L2-normalised so that a dot product
-  // is a cosine (thesis 4.2).
-  Result<int> Extract(const GrayImageView& image, Descriptor* out);
+  // is a cosine (thesis 4.2). With `points`, also each keypoint's position
+  // in pixels of `image` (scaled back when the frame was reduced for SIFT),
+  // index for index with the descriptors, for geometric verification.
+  Result<int> Extract(const GrayImageView& image, Descriptor* out,
+                      ImagePoint* points = nullptr);
 
  private:
   struct Impl;

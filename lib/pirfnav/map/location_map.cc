@@ -18,6 +18,7 @@ bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
   group_begin_ = arena->Take<std::uint32_t>(n_loc + 1);
   ordinal_ = arena->Take<std::uint32_t>(n_loc);
   scores_ = arena->Take<std::int16_t>(static_cast<std::size_t>(max_stored_pirfs));
+  points_ = arena->Take<StoredPoint>(static_cast<std::size_t>(max_stored_pirfs));
   pirfs_ = nullptr;
   compact_ = nullptr;
   bool store = false;
@@ -37,7 +38,7 @@ bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
   }
   size_ = 0;
   next_ordinal_ = 0;
-  return locations_ && group_begin_ && ordinal_ && scores_ && store;
+  return locations_ && group_begin_ && ordinal_ && scores_ && points_ && store;
 }
 
 Descriptor LocationMap::pirf(std::uint32_t i) const {
@@ -78,7 +79,8 @@ bool LocationMap::Fits(int n_pirf) const {
          group_begin_[size_] + static_cast<std::uint32_t>(n_pirf) <= max_pirfs_;
 }
 
-void LocationMap::StorePirfs(std::uint32_t at, const Descriptor* pirfs, int n) {
+void LocationMap::StorePirfs(std::uint32_t at, const Descriptor* pirfs,
+                             const StoredPoint* points, int n) {
   if (compact_ != nullptr) {
     for (int k = 0; k < n; ++k) Quantise(pirfs[k], compact_ + at + k);
     if (has_index_) {
@@ -91,6 +93,11 @@ void LocationMap::StorePirfs(std::uint32_t at, const Descriptor* pirfs, int n) {
                 static_cast<std::size_t>(n) * sizeof(Descriptor));
   }
   std::fill(scores_ + at, scores_ + at + n, std::int16_t{0});
+  if (points != nullptr) {
+    std::memcpy(points_ + at, points, static_cast<std::size_t>(n) * sizeof(StoredPoint));
+  } else {
+    std::fill(points_ + at, points_ + at + n, StoredPoint{});
+  }
 }
 
 void LocationMap::MovePirfs(std::uint32_t to, std::uint32_t from,
@@ -103,10 +110,16 @@ void LocationMap::MovePirfs(std::uint32_t to, std::uint32_t from,
                  n * sizeof(Descriptor));
   }
   std::memmove(scores_ + to, scores_ + from, n * sizeof(std::int16_t));
+  std::memmove(points_ + to, points_ + from, n * sizeof(StoredPoint));
 }
 
 Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
                         int n_pirf) {
+  return Add(source_frame, pirfs, nullptr, n_pirf);
+}
+
+Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
+                        const StoredPoint* points, int n_pirf) {
   if (size_ == max_locations_) {
     return Status::Error(StatusCode::kResourceExhausted,
                          "location store full (%d locations)", max_locations_);
@@ -117,7 +130,7 @@ Status LocationMap::Add(int source_frame, const Descriptor* pirfs,
                          "PIRF store full (%u of %u used, %d more needed)",
                          begin, max_pirfs_, n_pirf);
   }
-  StorePirfs(begin, pirfs, n_pirf);
+  StorePirfs(begin, pirfs, points, n_pirf);
   AppendRecord(source_frame, n_pirf);
   return Status::Ok();
 }
@@ -197,7 +210,7 @@ void LocationMap::MergeInto(int i, const Descriptor* pirfs, int n) {
   for (int k = i + 1; k < size_; ++k) locations_[k].first_pirf += un;
   for (int k = i + 1; k <= size_; ++k) group_begin_[k] += un;
   locations_[i].n_pirf = static_cast<std::uint16_t>(locations_[i].n_pirf + n);
-  StorePirfs(at, pirfs, n);
+  StorePirfs(at, pirfs, nullptr, n);
 }
 
 void LocationMap::MarkSeen(int i, int frame) {

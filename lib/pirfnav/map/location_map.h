@@ -17,7 +17,10 @@
 // gap instead of pulling the places either side of it together.
 //
 // Every stored PIRF carries a usefulness score (thesis 3.3.4.1, updated by
-// UpdatePirfScores in forgetting.h), moved with it by Compact/MergeInto.
+// UpdatePirfScores in forgetting.h) and the position of its keypoint in the
+// location's source frame (for geometric verification; StoredPoint::kUnknown
+// when added without positions or merged from another frame), both moved
+// with it by Compact/MergeInto.
 //
 // The store holds floats (pirfs()) or, with MapStoreOptions::compact, 128
 // bytes per PIRF (compact_pirfs(), see pirfnav/index/compact.h); pirf(i)
@@ -28,6 +31,7 @@
 
 #include "pirfnav/core/arena.h"
 #include "pirfnav/core/descriptor.h"
+#include "pirfnav/core/image_point.h"
 #include "pirfnav/core/status.h"
 #include "pirfnav/index/compact.h"
 #include "pirfnav/index/pirf_index.h"
@@ -57,6 +61,9 @@ class LocationMap {
             const MapStoreOptions& options);
 
   Status Add(int source_frame, const Descriptor* pirfs, int n_pirf);
+  // The same with each PIRF's keypoint position (nullptr: unknown).
+  Status Add(int source_frame, const Descriptor* pirfs,
+             const StoredPoint* points, int n_pirf);
   // Whether Add() of n_pirf PIRFs would find room.
   bool Fits(int n_pirf) const;
   void Clear();
@@ -68,7 +75,8 @@ class LocationMap {
   // for the removed; the index follows. Returns the PIRFs removed.
   std::uint32_t Compact(const std::uint8_t* drop_pirf,
                         const std::uint8_t* drop_location, std::uint32_t* new_id);
-  // Appends n PIRFs to location i's model (score 0), moving the models
+  // Appends n PIRFs to location i's model (score 0, position unknown: they
+  // were seen from another frame than the location's), moving the models
   // after it up in place; ids >= the insertion point shift by n (the index
   // follows; callers holding store ids shift them too). The caller checks
   // room (store and per-image cap).
@@ -79,6 +87,9 @@ class LocationMap {
   // Usefulness score of each stored PIRF (stored_pirfs() entries).
   const std::int16_t* scores() const { return scores_; }
   std::int16_t* mutable_scores() { return scores_; }
+  // Keypoint position of each stored PIRF (stored_pirfs() entries).
+  const StoredPoint* points() const { return points_; }
+  StoredPoint* mutable_points() { return points_; }
   // Creation ordinal of each location (size() entries, increasing).
   const std::uint32_t* ordinals() const { return ordinal_; }
   std::uint32_t locations_added() const { return next_ordinal_; }
@@ -110,7 +121,7 @@ class LocationMap {
 
   // Persistence hooks (lib/pirfnav/persist), for records the loader has
   // already validated (frames and ordinals increasing, counts within
-  // capacity): append a location whose n_pirf PIRFs (and scores) the loader
+  // capacity): append a location whose n_pirf PIRFs (scores, points) the loader
   // writes into the store itself, set its forgetting record and the next
   // ordinal, then rebuild the index from the store in id order (maps
   // without a saved tree; with one the loader fills mutable_index()).
@@ -130,7 +141,8 @@ class LocationMap {
   int CandidateCount(int frame, int exclusion_window) const;
 
  private:
-  void StorePirfs(std::uint32_t at, const Descriptor* pirfs, int n);
+  void StorePirfs(std::uint32_t at, const Descriptor* pirfs,
+                  const StoredPoint* points, int n);
   // The record of a new last location whose PIRFs are in the store.
   void AppendRecord(int source_frame, int n_pirf);
   void MovePirfs(std::uint32_t to, std::uint32_t from, std::uint32_t n);
@@ -139,6 +151,7 @@ class LocationMap {
   std::uint32_t* ordinal_ = nullptr;
   std::uint32_t next_ordinal_ = 0;
   std::int16_t* scores_ = nullptr;
+  StoredPoint* points_ = nullptr;
   std::uint32_t* group_begin_ = nullptr;
   Descriptor* pirfs_ = nullptr;
   CompactDescriptor* compact_ = nullptr;

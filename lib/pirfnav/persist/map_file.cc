@@ -34,12 +34,17 @@ constexpr std::uint32_t Tag(const char (&s)[5]) {
 // The sections, in file order. A new kind of state is a new entry here
 // (a new tag; kSectionOptional if older readers may ignore it), a change
 // of an existing payload a new version of its section.
-enum Section { kConf, kStat, kLocs, kLsta, kPirf, kPscr, kVloc, kVsid, kWind, kFgst, kIndx, kSectionCount };
+enum Section {
+  kConf, kStat, kLocs, kLsta, kPirf, kPscr, kPpos, kVloc, kVsid, kWind, kFgst, kIndx,
+  kSectionCount
+};
 // Forgetting (map/forgetting.h) added LSTA, PSCR, VSID (needed to resume
 // exactly: required) and FGST (counters for reports only: optional).
 // INDX (the PIRF index's tree, written when pirf_index is on) is optional:
 // without it the loader rebuilds the index by re-insertion (older files;
 // exact unless forgetting or model update reshaped the tree).
+// Format version 2 added PPOS (each stored PIRF's keypoint position, for
+// geometric verification): required, and version-1 files are refused.
 struct SectionSpec {
   std::uint32_t tag;
   std::uint16_t version;  // the version this build writes and the highest it reads
@@ -50,6 +55,7 @@ constexpr SectionSpec kSections[kSectionCount] = {
     {Tag("CONF"), 1, 0, "CONF"}, {Tag("STAT"), 1, 0, "STAT"},
     {Tag("LOCS"), 1, 0, "LOCS"}, {Tag("LSTA"), 1, 0, "LSTA"},
     {Tag("PIRF"), 1, 0, "PIRF"}, {Tag("PSCR"), 1, 0, "PSCR"},
+    {Tag("PPOS"), 1, 0, "PPOS"},
     {Tag("VLOC"), 1, 0, "VLOC"}, {Tag("VSID"), 1, 0, "VSID"},
     {Tag("WIND"), 1, 0, "WIND"}, {Tag("FGST"), 1, kSectionOptional, "FGST"},
     {Tag("INDX"), 1, kSectionOptional, "INDX"},
@@ -185,6 +191,7 @@ struct Loader {
   Status ParseLsta(RangeReader* r);
   Status ParsePirf(RangeReader* r);
   Status ParsePscr(RangeReader* r);
+  Status ParsePpos(RangeReader* r);
   Status ParseVloc(RangeReader* r);
   Status ParseVsid(RangeReader* r);
   Status ParseWind(RangeReader* r);
@@ -241,6 +248,16 @@ Status Loader::Scan() {
                 kEndianMarker);
   }
   const std::uint32_t version = LoadLe32(h + 8);
+  if (version == 1) {
+    // Not migrated: a version-1 map has no keypoint positions, so no loop
+    // closure to any of its locations could ever pass geometric
+    // verification (FORMAT.md, Version history).
+    return Fail(error, MapError::kVersion,
+                "format version 1 (written before keypoint positions were stored, which "
+                "geometric verification needs); this build reads version %u: rebuild the "
+                "map from its frames",
+                MapFile::kFormatVersion);
+  }
   if (version != MapFile::kFormatVersion) {
     return Fail(error, MapError::kVersion, "format version %u; this build reads version %u",
                 version, MapFile::kFormatVersion);
@@ -355,6 +372,7 @@ Status Loader::ParseSection(int s, RangeReader* r) {
     case kLsta: return ParseLsta(r);
     case kPirf: return ParsePirf(r);
     case kPscr: return ParsePscr(r);
+    case kPpos: return ParsePpos(r);
     case kVloc: return ParseVloc(r);
     case kVsid: return ParseVsid(r);
     case kWind: return ParseWind(r);
@@ -598,6 +616,27 @@ Status Loader::ParsePscr(RangeReader* r) {
   return Status::Ok();
 }
 
+Status Loader::ParsePpos(RangeReader* r) {
+  std::uint32_t n = 0;
+  if (!r->U32(&n)) return Status::Ok();
+  if (n != total_pirfs) return Bad(kPpos, "%u positions for %u PIRFs", n, total_pirfs);
+  // Any u16 pair is a position (1/8 px fixed point; 0xffff unknown, see
+  // core/image_point.h); little-endian x then y.
+  std::uint8_t* bytes = scratch;
+  StoredPoint* dst = commit ? map->mutable_points() : nullptr;
+  const std::size_t chunk = scratch_capacity / 4;
+  for (std::uint32_t done = 0; done < n;) {
+    const std::uint32_t k = static_cast<std::uint32_t>(n - done < chunk ? n - done : chunk);
+    if (!r->Read(bytes, static_cast<std::size_t>(k) * 4)) return Status::Ok();
+    for (std::uint32_t i = 0; dst != nullptr && i < k; ++i) {
+      dst[done + i].x = LoadLe16(bytes + 4 * i);
+      dst[done + i].y = LoadLe16(bytes + 4 * i + 2);
+    }
+    done += k;
+  }
+  return Status::Ok();
+}
+
 Status Loader::ParseVsid(RangeReader* r) {
   std::uint32_t n = 0;
   if (!r->U32(&n)) return Status::Ok();
@@ -825,6 +864,15 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   w.BeginSection(kSections[kPscr].tag, kSections[kPscr].version, 0);
   w.U32(count);
   for (std::uint32_t i = 0; i < count; ++i) w.U16(static_cast<std::uint16_t>(map.scores()[i]));
+  w.EndSection();
+
+  w.BeginSection(kSections[kPpos].tag, kSections[kPpos].version, 0);
+  w.U32(count);
+  const StoredPoint* points = map.points();
+  for (std::uint32_t i = 0; i < count; ++i) {
+    w.U16(points[i].x);
+    w.U16(points[i].y);
+  }
   w.EndSection();
 
   const VirtualLocation& v = nav.virtual_;

@@ -10,7 +10,8 @@
 //     section's CRC-32;
 //  2. every section's content, parsed without writing (counts against the
 //     capacities of the PirfNav's config, frames increasing, chain links in
-//     range, floats finite, the config itself field by field);
+//     range, floats finite, one score and one keypoint position per stored
+//     PIRF, the config itself field by field);
 //  3. only then the same parse again, writing into the stores PirfNav took
 //     at Init (no other memory is used); the PIRF index's tree is filled
 //     from the INDX section (checked in step 2 to be well formed), or
@@ -58,7 +59,10 @@ struct MapFileStats {
 
 class MapFile {
  public:
-  static constexpr std::uint32_t kFormatVersion = 1;
+  // 2: PPOS (each stored PIRF's keypoint position) added. Version-1 files
+  // are refused (kVersion), not migrated: they hold no positions, so no
+  // closure to their locations could be verified (FORMAT.md).
+  static constexpr std::uint32_t kFormatVersion = 2;
   static constexpr std::size_t kBufferBytes = 64 * 1024;
 
   Status Save(const PirfNav& nav, const char* path);

@@ -18,7 +18,8 @@ int PirfExtractor::CountTracked(const WindowFrame& newest, int w) {
 }
 
 PirfExtraction PirfExtractor::Extract(const FrameWindow& window,
-                                      int start_window, Descriptor* out) {
+                                      int start_window, Descriptor* out,
+                                      int* features) {
   PirfExtraction result;
   const WindowFrame& newest = window.Back(0);
   // Counts per window size from one histogram of chain lengths, so each
@@ -72,6 +73,7 @@ PirfExtraction PirfExtractor::Extract(const FrameWindow& window,
   for (int p = 0; p < keep; ++p) {
     Descriptor& pirf = out[p];
     int feature = candidates_[p].feature;
+    if (features != nullptr) features[p] = feature;
     pirf = window.Back(0).descriptors[feature];
     for (int k = 1; k < w; ++k) {
       feature = window.Back(k - 1).match_prev[feature];

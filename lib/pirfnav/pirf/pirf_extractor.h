@@ -36,9 +36,10 @@ class PirfExtractor {
   bool Init(Arena* arena, const Config& config);
 
   // Extracts M_t from the newest frame of `window` into out (capacity
-  // config.max_pirfs_per_image).
+  // config.max_pirfs_per_image). With `features`, also the newest frame's
+  // feature index of each PIRF (where its keypoint lies in I_t).
   PirfExtraction Extract(const FrameWindow& window, int start_window,
-                         Descriptor* out);
+                         Descriptor* out, int* features = nullptr);
 
   // Number of features of the newest frame tracked through >= w frames.
   static int CountTracked(const WindowFrame& newest, int w);
