@@ -104,6 +104,9 @@ TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
 TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
   Config config;  // the defaults but for:
   config.virtual_capacity = 500;
+  // Bad images are queried with their raw keypoints too (geometry on both
+  // paths).
+  config.bad_image_query = true;
   REQUIRE(Validate(config).ok());
   constexpr int kPositions = 320, kPerFrame = 360, kShift = 85;
   constexpr int kPool = kPositions * kShift;  // 27200 world features
@@ -112,6 +115,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
   std::vector<Descriptor> world(kPool);
   for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
   std::vector<Descriptor> frame(kPerFrame);
+  std::vector<ImagePoint> points(kPerFrame);
 
   PirfNav nav;
   const Snapshot before_init = Take();
@@ -124,7 +128,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
 
   long allocating_calls = 0, total_mallocs = 0, total_news = 0;
   long in_use_changes = 0;
-  int accepted = 0, rejected = 0, bad = 0;
+  int accepted = 0, rejected = 0, bad = 0, verified = 0;
   std::uint64_t max_replacements = 0;
   for (int t = 0; t < kFrames; ++t) {
     const int pos = t % kPositions;
@@ -132,9 +136,10 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
     for (int i = 0; i < kPerFrame; ++i) {
       frame[i] = test::Observe(world[(pos * kShift + i) % kPool], 0.02f, &noise);
     }
+    test::WallPoints(kPerFrame, pos * kShift, kPool, 1.7f, &noise, points.data());
     FrameResult r;
     const Snapshot a = Take();
-    const Status s = nav.ProcessFrame(t, frame.data(), kPerFrame, &r);
+    const Status s = nav.ProcessFrame(t, frame.data(), points.data(), kPerFrame, &r);
     const Snapshot b = Take();
     REQUIRE(s.ok());
     const long m = b.mallocs - a.mallocs, n = b.news - a.news;
@@ -145,14 +150,17 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
     if (r.decision == Decision::kLoopClosure) ++accepted;
     if (r.decision == Decision::kNewPlace && r.reason != Reason::kNoCandidates) ++rejected;
     if (r.decision == Decision::kBadImage) ++bad;
+    verified += r.verified;
     max_replacements = std::max(max_replacements, nav.virtual_location().replacements());
   }
   MESSAGE("frames " << kFrames << ": accepted " << accepted << ", rejected " << rejected
                     << ", bad " << bad << ", locations " << nav.map().size()
                     << ", M_0 rebuilds " << nav.virtual_location().rebuilds()
-                    << ", M_0 replacements " << max_replacements);
+                    << ", M_0 replacements " << max_replacements
+                    << ", verified " << verified);
   // The scenario exercised what it claims.
   CHECK(accepted > 0);
+  CHECK(verified > 0);
   CHECK(rejected > 0);
   CHECK(bad >= 1);  // frame 0
   CHECK(nav.virtual_location().rebuilds() == 3);  // frames 300, 600, 900
@@ -288,6 +296,7 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
   std::vector<Descriptor> world(kPool);
   for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
   std::vector<Descriptor> frame(kPerFrame);
+  std::vector<ImagePoint> points(kPerFrame);
   for (int policy = 1; policy <= 3; ++policy) {
     for (int variant = 0; variant < 2; ++variant) {
       CAPTURE(policy);
@@ -318,9 +327,12 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
           const int f = t < 2 * kLoop ? (pos * kShift + i) % (kLoop * kShift) : pos * kShift + i;
           frame[i] = test::Observe(world[f], 0.02f, &noise);
         }
+        const int first = t < 2 * kLoop ? (pos * kShift) % (kLoop * kShift) : pos * kShift;
+        test::WallPoints(kPerFrame, first, t < 2 * kLoop ? kLoop * kShift : kPool, 1.7f,
+                         &noise, points.data());
         FrameResult r;
         const Snapshot a = Take();
-        const Status s = nav.ProcessFrame(t, frame.data(), kPerFrame, &r);
+        const Status s = nav.ProcessFrame(t, frame.data(), points.data(), kPerFrame, &r);
         const Snapshot b = Take();
         REQUIRE(s.ok());
         if (b.mallocs != a.mallocs || b.news != a.news) ++allocating_calls;

@@ -366,7 +366,11 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
     // The reported location is the candidate, and the score is its inliers.
     CHECK(r[t].candidate_location == r[t].matched_location);
     CHECK(r[t].candidate_frame == r[t].matched_frame);
-    CHECK(r[t].score == doctest::Approx(r[t].geom_inliers));
+    CHECK(r[t].geom_share == doctest::Approx(static_cast<double>(r[t].geom_inliers) / r[t].n_pirf));
+    CHECK(r[t].score == doctest::Approx(std::min(
+                            static_cast<double>(r[t].geom_inliers) / c.geom_min_inliers,
+                            r[t].geom_share / c.geom_min_share)));
+    CHECK(r[t].score >= 1.0);
     CHECK(r[t].in_sweep);
     const int d = std::abs(r[t].matched_frame - t % 60);
     CHECK(std::min(d, 60 - d) < 8);
@@ -392,7 +396,7 @@ TEST_CASE("PirfNav run with geometry: matching features in unrelated places are 
     if (r.verified) {
       ++verified;
       CHECK(r.reason == Reason::kRejectedByGeometry);
-      CHECK(r.geom_inliers < c.geom_min_inliers);
+      CHECK(r.score < 1.0);
       CHECK(r.store == StoreOutcome::kAdded);  // a new place after all
     }
   }

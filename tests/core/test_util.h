@@ -105,18 +105,26 @@ struct Route {
                        sigma, &noise);
     }
   }
-  // Keypoint positions of Frame(pos): feature i of the frame at
-  // (20 + 10 i, 40 + 53 (f mod 7)) px plus ~0.2 px of noise, so the frame
-  // is a picture of a wall seen square on: moving on by d positions shifts
-  // it by 60 d px (one homography between any two views, F degenerate).
-  void Points(int pos, std::uint64_t noise_seed, ImagePoint* out) const {
-    Rng noise(noise_seed ^ 0x5bd1e995u);
-    for (int i = 0; i < per_frame; ++i) {
-      const int f = (pos * shift + i) % pool_size;
-      out[i] = ImagePoint{20.f + 10.f * static_cast<float>(i) + 0.2f * Gaussian(&noise),
-                          40.f + 53.f * static_cast<float>(f % 7) + 0.2f * Gaussian(&noise)};
-    }
-  }
+  // Keypoint positions of Frame(pos): see WallPoints.
+  void Points(int pos, std::uint64_t noise_seed, ImagePoint* out) const;
 };
+
+// Keypoint positions for a frame whose feature i is world feature
+// first + i (wrapping at pool): feature i at (20 + step i, 40 + 53 (f mod 7))
+// px plus ~0.2 px of noise, so the frame is a picture of a wall seen square
+// on, and a view moved on by d features is the same picture shifted by
+// step d px (one homography between any two views; F degenerate).
+inline void WallPoints(int n, int first, int pool, float step, Rng* noise, ImagePoint* out) {
+  for (int i = 0; i < n; ++i) {
+    const int f = (first + i) % pool;
+    out[i] = ImagePoint{20.f + step * static_cast<float>(i) + 0.2f * Gaussian(noise),
+                        40.f + 53.f * static_cast<float>(f % 7) + 0.2f * Gaussian(noise)};
+  }
+}
+
+inline void Route::Points(int pos, std::uint64_t noise_seed, ImagePoint* out) const {
+  Rng noise(noise_seed ^ 0x5bd1e995u);
+  WallPoints(per_frame, pos * shift, pool_size, 10.f, &noise, out);
+}
 
 }  // namespace pirfnav::test

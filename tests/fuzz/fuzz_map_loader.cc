@@ -15,12 +15,12 @@
 //   clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined \
 //     -fno-sanitize-recover=undefined -fno-exceptions -I lib -I /usr/include/eigen3 \
 //     tests/fuzz/fuzz_map_loader.cc lib/pirfnav/core/*.cc lib/pirfnav/pirf/*.cc \
-//     lib/pirfnav/map/*.cc lib/pirfnav/decision/*.cc lib/pirfnav/index/*.cc \
+//     lib/pirfnav/map/*.cc lib/pirfnav/decision/*.cc lib/pirfnav/geometry/*.cc lib/pirfnav/index/*.cc \
 //     lib/pirfnav/persist/*.cc lib/pirfnav/pirfnav.cc -lz -o fuzz_map_loader
 // Seed corpus (the same sources, -DPIRFNAV_MAP_SEEDS, no -fsanitize=fuzzer):
 //   clang++ -std=c++20 -O1 -DPIRFNAV_MAP_SEEDS -fno-exceptions -I lib \
 //     -I /usr/include/eigen3 tests/fuzz/fuzz_map_loader.cc lib/pirfnav/core/*.cc \
-//     lib/pirfnav/pirf/*.cc lib/pirfnav/map/*.cc lib/pirfnav/decision/*.cc \
+//     lib/pirfnav/pirf/*.cc lib/pirfnav/map/*.cc lib/pirfnav/decision/*.cc lib/pirfnav/geometry/*.cc \
 //     lib/pirfnav/index/*.cc lib/pirfnav/persist/*.cc lib/pirfnav/pirfnav.cc -lz \
 //     -o make_map_seeds && ./make_map_seeds corpus_map
 //   ./fuzz_map_loader -max_total_time=300 corpus_map

@@ -106,8 +106,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "accept a loop closure only when F or H by RANSAC explains its PIRF matches") \
   X(int, geom_min_inliers, 12, 5, 150, "geometry",                              \
     "inliers the verified model needs for a loop closure")                      \
-  X(double, geom_min_inlier_ratio, 0.0, 0.0, 1.0, "geometry",                  \
-    "inliers / correspondences the verified model needs")                      \
+  X(double, geom_min_share, 0.2, 0.0, 1.0, "geometry",                        \
+    "inliers / PIRFs of M_t: the share of the view one motion must explain")   \
   X(double, geom_max_error_px, 2.0, 0.1, 100.0, "geometry",                    \
     "inlier threshold in input pixels (Sampson distance for F, transfer for H)") \
   X(int, geom_max_iterations, 1000, 1, 100000, "geometry",                      \

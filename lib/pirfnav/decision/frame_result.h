@@ -71,9 +71,10 @@ struct FrameResult {
   int candidate_location = -1;
   int candidate_frame = -1;
   bool has_score = false;     // steps 2-3 ran
-  // What a precision-recall sweep thresholds (see ScoreOf in the README):
-  // with geom_verify, the verified inliers of candidate_location (frames
-  // that reached verification, `verified`); without, beta_j - T of step 3.
+  // What a precision-recall sweep thresholds: with geom_verify,
+  // min(geom_inliers / geom_min_inliers, geom_share / geom_min_share) of
+  // candidate_location (accepted iff >= 1; frames that reached
+  // verification, `verified`); without, beta_j - T of step 3.
   double score = 0.0;
   // Whether `score` alone decides this frame, so a threshold sweep over it
   // is the decision's own curve: past step 1 (M_0, tau1) without geometry,
@@ -85,6 +86,7 @@ struct FrameResult {
   int geom_locations = 0;     // locations verified (j' and its neighbours)
   int geom_correspondences = 0;  // of candidate_location
   int geom_inliers = 0;          // of candidate_location's model
+  double geom_share = 0.0;       // geom_inliers / PIRFs of M_t
   GeometryModel geom_model = GeometryModel::kNone;
   GeometryReason geom_reason = GeometryReason::kTooFewCorrespondences;
   // A bad image queried with its raw keypoints (Config::bad_image_query):

@@ -318,6 +318,7 @@ Step1Result LoopDetector::Step1(int frame, const Descriptor* m_t, int n_pirf,
                                 const LocationMap& map,
                                 VirtualLocation* virtual_location) {
   Step1Result r;
+  n_query_ = n_pirf;
   n_match_ids_ = 0;
   lost_match_ids_ = 0;
   r.n_candidates = map.CandidateCount(frame, config_.exclusion_window);
@@ -477,7 +478,7 @@ int LoopDetector::Correspondences(int g, const LocationMap& map,
 }
 
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
-                                       const ImagePoint* query_points,
+                                       const ImagePoint* query_points, int n_query,
                                        int frame, FrameResult* result) {
   GeometryParams params;
   params.max_error_px = config_.geom_max_error_px;
@@ -517,13 +518,20 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->geom_inliers = best_fit.inliers;
   result->geom_model = best_fit.model;
   result->geom_reason = best_fit.reason;
-  result->score = best_fit.inliers;
-  const double ratio = best_fit.correspondences > 0
-                           ? static_cast<double>(best_fit.inliers) / best_fit.correspondences
-                           : 0.0;
-  return best_fit.model != GeometryModel::kNone &&
-         best_fit.inliers >= config_.geom_min_inliers &&
-         ratio >= config_.geom_min_inlier_ratio;
+  // Two margins, each 1 at its threshold: enough inliers to be more than
+  // a chance fit, and a share of M_t's PIRFs large enough to be the view
+  // rather than one repeated object in it. The score is the weaker margin,
+  // so the decision is exactly score >= 1 and a sweep over the score moves
+  // both thresholds together.
+  result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
+  const double count_margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
+  const double share_margin = config_.geom_min_share > 0.0
+                                  ? result->geom_share / config_.geom_min_share
+                                  : count_margin;
+  result->score = best_fit.model == GeometryModel::kNone
+                      ? 0.0
+                      : std::min(count_margin, share_margin);
+  return result->score >= 1.0;
 }
 
 void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
@@ -571,7 +579,7 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
   if (config_.geom_verify) {
     const auto start = std::chrono::steady_clock::now();
     const bool confirmed =
-        VerifyNeighbourhood(j, n, map, query_points, frame, result);
+        VerifyNeighbourhood(j, n, map, query_points, n_query_, frame, result);
     result->time.geometry_ms = std::chrono::duration<double, std::milli>(
                                    std::chrono::steady_clock::now() - start)
                                    .count();

@@ -45,12 +45,18 @@
 // second descriptor search. A neighbour is only tried when it has at least
 // geom_min_inliers matches (it could not pass otherwise); j' always is. The
 // location with the most inliers is the reported one (ties: nearer to j'),
-// and the closure is accepted when its model has geom_min_inliers inliers
-// and geom_min_inlier_ratio of its correspondences; otherwise the frame is
-// rejected_by_geometry. Steps 1-4 keep their role: they choose where to
-// look; geometry only vetoes. A frame's `score` is then its verified
-// inlier count, which ranks right closures above wrong ones where beta_j - T
-// cannot (repeated facades score high in step 1 but fit no single motion).
+// and the closure is accepted when its model has at least geom_min_inliers
+// inliers and they are at least geom_min_share of M_t's PIRFs; otherwise
+// the frame is rejected_by_geometry. The count says the fit is more than
+// chance (F fits any 8 pairs, H any 4); the share says the motion explains
+// the view, not one object in it: a door or shopfront repeated in another
+// street gives a consistent but small set (measured on the synthetic
+// cities: wrong closures explain <= 0.21 of M_t, right ones 0.26 median).
+// Steps 1-4 keep their role: they choose where to look; geometry only
+// vetoes. A frame's `score` is then min(inliers / geom_min_inliers,
+// share / geom_min_share), the weaker of the two margins: accepted exactly
+// when score >= 1, and a sweep over it ranks right closures above wrong
+// ones where beta_j - T cannot.
 #pragma once
 
 #include <cstdint>
@@ -187,8 +193,8 @@ class LoopDetector {
   // comment); fills the geometry fields and candidate of `result`.
   // Returns whether the closure is confirmed.
   bool VerifyNeighbourhood(int j, int n, const LocationMap& map,
-                           const ImagePoint* query_points, int frame,
-                           FrameResult* result);
+                           const ImagePoint* query_points, int n_query,
+                           int frame, FrameResult* result);
   void RecordVirtualMatch(int q);
   // Step 1's two exhaustive searches, once for both stores: the n
   // candidates (a group per location) and M_0 (one group over its samples,
@@ -239,6 +245,7 @@ class LoopDetector {
   std::uint64_t* matched_ = nullptr;  // max_locations x kWords bits
   std::uint32_t* match_ids_ = nullptr;  // kMaxMatchIds
   std::uint8_t* match_query_ = nullptr;  // PIRF of M_t of each match id
+  int n_query_ = 0;                      // PIRFs of M_t at the last step 1
   TwoViewVerifier verifier_;
   PointPair* pairs_ = nullptr;           // kMaxPirfsPerImageCap
   int n_match_ids_ = 0;

@@ -166,8 +166,12 @@ struct Normaliser {
   }
 };
 
+// Fits n to points idx[0..count) of one image; false when they all
+// coincide. With `flat` given, also tells whether they lie about on a line:
+// the smaller eigenvalue of their 2x2 scatter under kFlatScatter of the
+// larger (RMS distance to their best line under 1% of their spread).
 bool FitNormaliser(const double* points, const int* idx, int count, int image,
-                   Normaliser* n) {
+                   Normaliser* n, bool* flat = nullptr) {
   const int off = 2 * image;
   double sx = 0.0, sy = 0.0;
   for (int k = 0; k < count; ++k) {
@@ -177,42 +181,24 @@ bool FitNormaliser(const double* points, const int* idx, int count, int image,
   }
   n->cx = sx / count;
   n->cy = sy / count;
-  double distance = 0.0;
+  double distance = 0.0, xx = 0.0, xy = 0.0, yy = 0.0;
   for (int k = 0; k < count; ++k) {
     const double* p = Pair(points, idx[k]) + off;
     const double dx = p[0] - n->cx, dy = p[1] - n->cy;
     distance += std::sqrt(dx * dx + dy * dy);
-  }
-  const double mean = distance / count;
-  if (!(mean > 0.0) || !std::isfinite(mean)) return false;
-  n->scale = std::sqrt(2.0) / mean;
-  return true;
-}
-
-// The sample's points in one image lie about on a line: the smaller
-// eigenvalue of their 2x2 scatter is tiny next to the larger.
-bool NearlyCollinear(const double* points, const int* idx, int count,
-                     int image) {
-  const int off = 2 * image;
-  double sx = 0.0, sy = 0.0;
-  for (int k = 0; k < count; ++k) {
-    const double* p = Pair(points, idx[k]) + off;
-    sx += p[0];
-    sy += p[1];
-  }
-  const double cx = sx / count, cy = sy / count;
-  double xx = 0.0, xy = 0.0, yy = 0.0;
-  for (int k = 0; k < count; ++k) {
-    const double* p = Pair(points, idx[k]) + off;
-    const double dx = p[0] - cx, dy = p[1] - cy;
     xx += dx * dx;
     xy += dx * dy;
     yy += dy * dy;
   }
-  const double half_trace = 0.5 * (xx + yy);
-  const double root = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
-  const double larger = half_trace + root, smaller = half_trace - root;
-  return !(smaller > kFlatScatter * larger);
+  const double mean = distance / count;
+  if (!(mean > 0.0) || !std::isfinite(mean)) return false;
+  n->scale = std::sqrt(2.0) / mean;
+  if (flat != nullptr) {
+    const double half_trace = 0.5 * (xx + yy);
+    const double root = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
+    *flat = !(half_trace - root > kFlatScatter * (half_trace + root));
+  }
+  return true;
 }
 
 // Twice the signed area of triangle a, b, c (x, y at a[0], a[1]).
@@ -299,43 +285,126 @@ inline void HomographyRows(double u1, double v1, double u2, double v2,
 
 // Null vector x of the 8x9 system a (overwritten) by Gaussian elimination
 // with complete pivoting; false when the rank is below 8, i.e. a pivot
-// vanishes next to the first one.
-bool NullVector8x9(double a[8][9], double x[9]) {
-  int col[9] = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+// vanishes next to the first one. Columns are swapped in place (unknown[]
+// remembers which unknown each holds) so every loop runs over contiguous
+// entries.
+bool NullVectorCompletePivoting(double a[8][9], double x[9]) {
+  int unknown[9] = {0, 1, 2, 3, 4, 5, 6, 7, 8};
   double first = 0.0;
   for (int k = 0; k < 8; ++k) {
-    int pivot_row = k, pivot_col = k;
-    double largest = 0.0;
+    // Largest entry of the remaining block: row maxima first, then the
+    // column within the winning row (few data-dependent branches: they
+    // mispredict half the time and would dominate the cost).
+    double row_max[8];
     for (int r = k; r < 8; ++r) {
-      for (int c = k; c < 9; ++c) {
-        const double v = std::fabs(a[r][col[c]]);
-        if (v > largest) {
-          largest = v;
-          pivot_row = r;
-          pivot_col = c;
-        }
-      }
+      double m = 0.0;
+      for (int c = k; c < 9; ++c) m = std::max(m, std::fabs(a[r][c]));
+      row_max[r] = m;
+    }
+    int pivot_row = k;
+    for (int r = k + 1; r < 8; ++r) {
+      pivot_row = row_max[r] > row_max[pivot_row] ? r : pivot_row;
+    }
+    const double largest = row_max[pivot_row];
+    int pivot_col = k;
+    while (pivot_col < 8 && std::fabs(a[pivot_row][pivot_col]) != largest) {
+      ++pivot_col;
     }
     if (k == 0) first = largest;
     if (!(largest > kPivotTolerance * first) || !(largest > 0.0)) return false;
     if (pivot_row != k) std::swap(a[k], a[pivot_row]);
-    std::swap(col[k], col[pivot_col]);
-    const double pivot = a[k][col[k]];
+    if (pivot_col != k) {
+      for (int r = 0; r < 8; ++r) std::swap(a[r][k], a[r][pivot_col]);
+      std::swap(unknown[k], unknown[pivot_col]);
+    }
+    const double inverse = 1.0 / a[k][k];
     for (int r = k + 1; r < 8; ++r) {
-      const double factor = a[r][col[k]] / pivot;
-      if (factor == 0.0) continue;
-      for (int c = k + 1; c < 9; ++c) a[r][col[c]] -= factor * a[k][col[c]];
+      const double factor = a[r][k] * inverse;
+      for (int c = k + 1; c < 9; ++c) a[r][c] -= factor * a[k][c];
     }
   }
-  // The free unknown (last column after pivoting) set to 1, the rest by
-  // back substitution.
-  x[col[8]] = 1.0;
+  // The free unknown (last column) set to 1, the rest by back substitution.
+  double y[9];
+  y[8] = 1.0;
   for (int k = 7; k >= 0; --k) {
     double sum = 0.0;
-    for (int c = k + 1; c < 9; ++c) sum += a[k][col[c]] * x[col[c]];
-    x[col[k]] = -sum / a[k][col[k]];
+    for (int c = k + 1; c < 9; ++c) sum += a[k][c] * y[c];
+    y[k] = -sum / a[k][k];
   }
+  for (int c = 0; c < 9; ++c) x[unknown[c]] = y[c];
   return true;
+}
+
+// The same by elimination with row pivoting only, the last unknown free:
+// a third of the cost (the complete pivot search is a long chain of
+// dependent compares). It needs the first 8 columns to be of full rank,
+// which fails when the last unknown of the null vector is about 0 (e.g.
+// F(2,2) in normalised coordinates for nearly affine views): a pivot then
+// vanishes and the caller falls back to complete pivoting.
+// Rows padded to 10 doubles so that whole-row loops have a fixed length the
+// compiler unrolls and vectorises; updating a row's already eliminated
+// columns too costs less than the bookkeeping of skipping them (they hold
+// zeros, or rounding-level values that are never read again).
+constexpr int kRowStride = 10;
+
+inline void SubtractScaledRow(double* __restrict target,
+                              const double* __restrict pivot, double factor) {
+  for (int c = 0; c < kRowStride; ++c) target[c] -= factor * pivot[c];
+}
+
+inline double RowDot(const double* __restrict row,
+                     const double* __restrict x) {
+  double sum = 0.0;
+  for (int c = 0; c < kRowStride; ++c) sum += row[c] * x[c];
+  return sum;
+}
+
+bool NullVectorRowPivoting(const double a[8][9], double x[9]) {
+  // Rows are swapped by pointer; a itself is only read from, so the
+  // fallback can start again from it.
+  alignas(16) double work[8][kRowStride];
+  double* row[8];
+  for (int r = 0; r < 8; ++r) {
+    for (int c = 0; c < 9; ++c) work[r][c] = a[r][c];
+    work[r][9] = 0.0;
+    row[r] = work[r];
+  }
+  double inverse[8];
+  double first = 0.0;
+  for (int k = 0; k < 8; ++k) {
+    int pivot_row = k;
+    double largest = std::fabs(row[k][k]);
+    for (int r = k + 1; r < 8; ++r) {
+      const double v = std::fabs(row[r][k]);
+      pivot_row = v > largest ? r : pivot_row;
+      largest = std::max(largest, v);
+    }
+    if (k == 0) first = largest;
+    if (!(largest > kPivotTolerance * first) || !(largest > 0.0)) return false;
+    std::swap(row[k], row[pivot_row]);
+    inverse[k] = 1.0 / row[k][k];
+    for (int r = k + 1; r < 8; ++r) {
+      SubtractScaledRow(row[r], row[k], row[r][k] * inverse[k]);
+    }
+  }
+  // Back substitution with the unknowns not yet solved held at 0, so each
+  // row's full dot product is its sum over the solved ones.
+  alignas(16) double solved[kRowStride] = {0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0};
+  for (int k = 7; k >= 0; --k) {
+    // Row k's own column is excluded: solved[k] is still 0 here.
+    solved[k] = -RowDot(row[k], solved) * inverse[k];
+  }
+  for (int c = 0; c < 9; ++c) x[c] = solved[c];
+  return true;
+}
+
+// Null vector of an 8x9 system: row pivoting, and complete pivoting when
+// that meets a vanishing pivot; false when the rank is below 8.
+bool NullVector8x9(const double a[8][9], double x[9]) {
+  if (NullVectorRowPivoting(a, x)) return true;
+  double work[8][9];
+  std::memcpy(work, a, sizeof work);
+  return NullVectorCompletePivoting(work, x);
 }
 
 // Smallest eigenvector of A^T A: the least-squares null vector of A, when
@@ -355,20 +424,51 @@ inline Mat3 FromRowMajor(const double* e) {
   return m;
 }
 
-// The rank-2 matrix nearest to f (Frobenius): f without its smallest
-// singular component.
-Mat3 NearestRank2(const Mat3& f) {
-  Eigen::SelfAdjointEigenSolver<Mat3> solver;
-  solver.computeDirect(f.transpose() * f);
-  const Vec3 v = solver.eigenvectors().col(0);  // smallest singular vector
-  return f - (f * v) * v.transpose();
-}
-
-// F in pixels from F fitted to normalised points: x2^T T2^T F T1 x1.
-bool FinishFundamental(const Mat3& normalised, const Normaliser& query,
-                       const Normaliser& stored, Mat3* f) {
-  *f = stored.Matrix().transpose() * NearestRank2(normalised) * query.Matrix();
-  return f->allFinite();
+// Unit eigenvector of the smallest eigenvalue of a symmetric positive
+// semi-definite 3x3 matrix. The eigenvalue by Newton's method on the
+// characteristic polynomial from 0, which climbs monotonically to the
+// smallest root (all roots are >= 0); the vector as the longest cross
+// product of two rows of M - lambda I, orthogonal to all of them. No
+// trigonometry: the closed-form solver's acos/cos cost as much as a whole
+// 8-point solve.
+Vec3 SmallestEigenvector(const Mat3& m) {
+  const double trace = m.trace();
+  if (!(trace > 0.0)) return Vec3::UnitZ();
+  const Mat3 n = m / trace;  // eigenvalues in [0, 1], summing to 1
+  const double c1 = n(0, 0) * n(1, 1) - n(0, 1) * n(1, 0) +
+                    n(0, 0) * n(2, 2) - n(0, 2) * n(2, 0) +
+                    n(1, 1) * n(2, 2) - n(1, 2) * n(2, 1);
+  const double c0 = n.determinant();
+  // det(N - l I) = -l^3 + l^2 - c1 l + c0
+  double lambda = 0.0;
+  for (int step = 0; step < 16; ++step) {
+    const double p = ((1.0 - lambda) * lambda - c1) * lambda + c0;
+    const double slope = (2.0 - 3.0 * lambda) * lambda - c1;
+    if (!(slope < 0.0)) break;
+    const double next = lambda - p / slope;
+    if (!(next > lambda)) break;  // rounding turned back: converged
+    const bool settled = next - lambda <= 1e-14 * next;
+    lambda = next;
+    if (settled) break;
+  }
+  const Mat3 shifted = n - lambda * Mat3::Identity();
+  const Vec3 r0 = shifted.row(0).transpose(), r1 = shifted.row(1).transpose(),
+             r2 = shifted.row(2).transpose();
+  Vec3 best = r0.cross(r1);
+  for (const Vec3& c : {r0.cross(r2), r1.cross(r2)}) {
+    if (c.squaredNorm() > best.squaredNorm()) best = c;
+  }
+  const double norm = best.norm();
+  if (norm > 1e-150) return best / norm;
+  // A repeated smallest eigenvalue: any unit vector orthogonal to the
+  // largest row lies in its eigenspace.
+  Vec3 row = r0;
+  if (r1.squaredNorm() > row.squaredNorm()) row = r1;
+  if (r2.squaredNorm() > row.squaredNorm()) row = r2;
+  if (!(row.squaredNorm() > 0.0)) return Vec3::UnitZ();
+  Eigen::Index axis = 0;
+  row.cwiseAbs().minCoeff(&axis);
+  return row.cross(Vec3::Unit(axis)).normalized();
 }
 
 // H in pixels from H fitted to normalised points: T2^-1 H T1.
@@ -431,6 +531,29 @@ double SampsonWeight(const Mat3& f, const double* p) {
   return g2 > 0.0 ? 1.0 / std::sqrt(g2) : 0.0;
 }
 
+// The rank-2 matrix nearest to f (Frobenius), f without its smallest
+// singular component: f - (f v) v^T, v the smallest eigenvector of f^T f.
+// f v is then the left null vector of the result (the epipole), since
+// (f v)^T (f - f v v^T) = lambda v^T - lambda v^T = 0.
+void NearestRank2(const Mat3& f, Mat3* rank2, Vec3* epipole) {
+  const Vec3 v = SmallestEigenvector(f.transpose() * f);
+  const Vec3 fv = f * v;
+  *rank2 = f - fv * v.transpose();
+  // f already (nearly) rank 2: f v is then rounding, take the columns.
+  *epipole = fv.squaredNorm() > 1e-16 * f.squaredNorm() ? fv
+                                                        : StoredEpipole(*rank2);
+}
+
+// F and its epipole in pixels from their normalised fit:
+// x2^T T2^T F T1 x1 = 0, and e = T2^-1 e' (sign kept: T2 is a similarity).
+bool Denormalise(const Mat3& rank2, const Vec3& epipole,
+                 const Normaliser& query, const Normaliser& stored,
+                 Epipolar* e) {
+  e->f = stored.Matrix().transpose() * rank2 * query.Matrix();
+  e->epipole = stored.Inverse() * epipole;
+  return e->f.allFinite() && e->epipole.allFinite();
+}
+
 // The least-squares refits and the scorers of both models. Count() scores
 // the first m usable pairs, writes their inlier flags when mask is given,
 // and gives up (returning a count no better than the best so far) once
@@ -442,38 +565,59 @@ struct FundamentalModel {
 
   static SampleFit FitSample(const double* points, const int* sample,
                              Epipolar* e) {
-    if (NearlyCollinear(points, sample, kSampleSize, 0) ||
-        NearlyCollinear(points, sample, kSampleSize, 1)) {
-      return SampleFit::kDegenerate;
-    }
     Normaliser query, stored;
-    if (!FitNormaliser(points, sample, kSampleSize, 0, &query) ||
-        !FitNormaliser(points, sample, kSampleSize, 1, &stored)) {
-      return SampleFit::kDegenerate;
+    bool query_flat = true, stored_flat = true;
+    if (!FitNormaliser(points, sample, kSampleSize, 0, &query, &query_flat) ||
+        query_flat ||
+        !FitNormaliser(points, sample, kSampleSize, 1, &stored, &stored_flat) ||
+        stored_flat) {
+      return SampleFit::kDegenerate;  // coincident or collinear points
     }
+    double normalised[kSampleSize][4];
     double a[8][9];
     for (int k = 0; k < kSampleSize; ++k) {
       const double* p = Pair(points, sample[k]);
-      FundamentalRow(query.X(p[0]), query.Y(p[1]), stored.X(p[2]),
-                     stored.Y(p[3]), a[k]);
+      double* q = normalised[k];
+      q[0] = query.X(p[0]);
+      q[1] = query.Y(p[1]);
+      q[2] = stored.X(p[2]);
+      q[3] = stored.Y(p[3]);
+      FundamentalRow(q[0], q[1], q[2], q[3], a[k]);
     }
     double x[9];
-    if (!NullVector8x9(a, x) ||
-        !FinishFundamental(FromRowMajor(x), query, stored, &e->f)) {
-      return SampleFit::kDegenerate;
-    }
-    // The sample's own pairs must agree on their side of the epipole.
-    e->epipole = StoredEpipole(e->f);
-    int positive = 0;
-    for (int k = 0; k < kSampleSize; ++k) {
-      if (Orientation(*e, Pair(points, sample[k])) > 0.0) ++positive;
-    }
-    if (positive == 0) {
-      e->epipole = -e->epipole;
-    } else if (positive != kSampleSize) {
+    if (!NullVector8x9(a, x)) return SampleFit::kDegenerate;
+    const Mat3 fitted = FromRowMajor(x);
+    // The sample's own pairs must agree on their side of the epipole; most
+    // samples with an outlier do not. A first test with the epipole of
+    // the raw fit (its columns' cross product, exact once it is rank 2,
+    // close for a sample of inliers whose fit nearly is) drops those
+    // before the rank-2 step; the survivors are tested again on the real
+    // F. Both in normalised coordinates: a similarity keeps every sign.
+    if (SampleSide(fitted, StoredEpipole(fitted), normalised) == 0) {
       return SampleFit::kRejected;
     }
-    return SampleFit::kFitted;
+    Mat3 rank2;
+    Vec3 epipole;
+    NearestRank2(fitted, &rank2, &epipole);
+    const int side = SampleSide(rank2, epipole, normalised);
+    if (side == 0) return SampleFit::kRejected;
+    if (side < 0) epipole = -epipole;
+    return Denormalise(rank2, epipole, query, stored, e) ? SampleFit::kFitted
+                                                         : SampleFit::kDegenerate;
+  }
+
+  // +1 or -1 when all sample pairs (normalised x1, y1, x2, y2) are on the
+  // same side of the epipole under f, 0 when they disagree.
+  static int SampleSide(const Mat3& f, const Vec3& epipole,
+                        const double normalised[][4]) {
+    int positive = 0;
+    for (int k = 0; k < kSampleSize; ++k) {
+      const double* q = normalised[k];
+      const Vec3 side = epipole.cross(Vec3(q[2], q[3], 1.0));
+      if (side.dot(f * Vec3(q[0], q[1], 1.0)) > 0.0) ++positive;
+    }
+    if (positive == kSampleSize) return 1;
+    return positive == 0 ? -1 : 0;
   }
 
   static bool FitAll(const double* points, const int* idx, int count,
@@ -493,12 +637,12 @@ struct FundamentalModel {
       ata.noalias() += (weight * weight) * (row * row.transpose());
     }
     Vec9 x;
-    if (!LeastSquaresNullVector(ata, &x) ||
-        !FinishFundamental(FromRowMajor(x.data()), query, stored, &e->f)) {
-      return false;
-    }
+    if (!LeastSquaresNullVector(ata, &x)) return false;
+    Mat3 rank2;
+    Vec3 epipole;
+    NearestRank2(FromRowMajor(x.data()), &rank2, &epipole);
+    if (!Denormalise(rank2, epipole, query, stored, e)) return false;
     // The side most of the pairs it was fitted to are on.
-    e->epipole = StoredEpipole(e->f);
     int positive = 0;
     for (int k = 0; k < count; ++k) {
       if (Orientation(*e, Pair(points, idx[k])) > 0.0) ++positive;
