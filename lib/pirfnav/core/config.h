@@ -118,6 +118,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "report H when its inliers reach this fraction of F's (F degenerate)")     \
   X(int, geom_neighbours, 3, 0, 100, "geometry",                                \
     "locations each side of the re-localised match also verified; best agrees") \
+  X(int, geom_top_matches, 3, 0, 16, "geometry",                               \
+    "also verify this many locations with the most step-1 matches elsewhere in the map") \
   X(bool, bad_image_query, false, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \

@@ -489,6 +489,20 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   const int reach = config_.geom_neighbours;
   int best = -1;
   GeometryResult best_fit;
+  auto verify = [&](int k) {
+    const int n_pairs = Correspondences(k, map, query_points, pairs_);
+    // Same input, same answer: the seed depends on the frame and the
+    // location only, never on what ran before (resume stays exact).
+    params.seed = static_cast<std::uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
+                  (static_cast<std::uint64_t>(frame) << 20) ^
+                  static_cast<std::uint64_t>(map.location(k).source_frame);
+    const GeometryResult fit = verifier_.Verify(pairs_, n_pairs, params);
+    ++result->geom_locations;
+    if (best < 0 || fit.inliers > best_fit.inliers) {
+      best = k;
+      best_fit = fit;
+    }
+  };
   // j first, then outwards, so that a tie keeps the nearer location.
   for (int d = 0; d <= reach; ++d) {
     for (int side = 0; side < (d == 0 ? 1 : 2); ++side) {
@@ -496,20 +510,26 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       if (k < 0 || k >= n) continue;
       if (Gap(ordinal, k, j) > reach) continue;
       if (k != j && match_count_[k] < config_.geom_min_inliers) continue;
-      const int n_pairs = Correspondences(k, map, query_points, pairs_);
-      // Same input, same answer: the seed depends on the frame and the
-      // location only, never on what ran before (resume stays exact).
-      params.seed = static_cast<std::uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
-                    (static_cast<std::uint64_t>(frame) << 20) ^
-                    static_cast<std::uint64_t>(map.location(k).source_frame);
-      const GeometryResult fit = verifier_.Verify(pairs_, n_pairs, params);
-      ++result->geom_locations;
-      if (best < 0 || fit.inliers > best_fit.inliers) {
-        best = k;
-        best_fit = fit;
-      }
+      verify(k);
     }
   }
+  // The locations with the most step-1 matches anywhere in the map: the
+  // same place is often stored more than once (earlier passes), and the
+  // time smoothing of steps 2-4 can settle on a pass whose view agrees
+  // less than another's. They join unless already verified above.
+  int top[kMaxTopMatches];
+  int n_top = 0;
+  for (int k = 0; k < n; ++k) {
+    if (match_count_[k] < config_.geom_min_inliers) continue;
+    if (Gap(ordinal, k, j) <= reach) continue;
+    int at = n_top < config_.geom_top_matches ? n_top++ : n_top;
+    while (at > 0 && match_count_[top[at - 1]] < match_count_[k]) {
+      if (at < config_.geom_top_matches) top[at] = top[at - 1];
+      --at;
+    }
+    if (at < config_.geom_top_matches) top[at] = k;
+  }
+  for (int t = 0; t < n_top; ++t) verify(top[t]);
   result->verified = true;
   result->in_sweep = true;
   result->candidate_location = best;

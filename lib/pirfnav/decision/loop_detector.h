@@ -43,7 +43,9 @@
 // their correspondences are step 1's own matches (PIRF q of M_t -> the
 // nearest stored PIRF of that location, with both keypoint positions), no
 // second descriptor search. A neighbour is only tried when it has at least
-// geom_min_inliers matches (it could not pass otherwise); j' always is. The
+// geom_min_inliers matches (it could not pass otherwise); j' always is. So
+// are the geom_top_matches locations with the most step-1 matches elsewhere
+// in the map (an earlier pass of the same place may agree better). The
 // location with the most inliers is the reported one (ties: nearer to j'),
 // and the closure is accepted when its model has at least geom_min_inliers
 // inliers and they are at least geom_min_share of M_t's PIRFs; otherwise
@@ -183,6 +185,7 @@ class LoopDetector {
                         const std::uint32_t* ordinal = nullptr);
 
   static constexpr int kMaxOmega = 100;  // Config range of omega
+  static constexpr int kMaxTopMatches = 16;  // Config range of geom_top_matches
 
  private:
   static constexpr int kWords = (kMaxPirfsPerImageCap + 63) / 64;

@@ -1,26 +1,35 @@
 // RANSAC for F and H on arena scratch (see two_view.h).
 //
 // Choices the header leaves open, and why:
-//  - Minimal samples are solved by Gaussian elimination with complete
-//    pivoting on their 8x9 design matrix A, not by an eigen-decomposition
-//    of A^T A: for an exactly determined system both give the same null
-//    vector, but the 9x9 symmetric eigensolver costs ~7 us a sample against
-//    ~0.2 us, and up to 2 x max_iterations samples per Verify() would spend
-//    the whole time budget there. The "null space is not 1-D" test is then
-//    a pivot that vanishes next to the first one (rank below 8). The refits
-//    on all inliers are true least squares and use the smallest eigenvector
-//    of A^T A, with the gap between its two smallest eigenvalues as the
-//    rank test.
-//  - Rank 2: F minus its smallest singular component, F (I - v v^T), v the
-//    smallest right singular vector of F taken from the closed-form
-//    eigen-decomposition of F^T F. That is the nearest rank-2 matrix the
-//    SVD gives, at a seventh of JacobiSVD's cost on a 3x3, and F v = 0
-//    exactly whatever rounding v carries.
+//  - Minimal samples are solved by Gaussian elimination on their 8x9
+//    design matrix A (row pivoting, complete pivoting when a pivot
+//    vanishes), not by an eigen-decomposition of A^T A: for an exactly
+//    determined system both give the same null vector, but the 9x9
+//    eigensolver costs ~5 us a sample against ~0.2 us, and with up to
+//    2 x max_iterations samples per Verify() it would be the whole time
+//    budget. The "null space is not 1-D" test is a pivot that vanishes
+//    next to the first one (rank below 8).
+//  - Least-squares refits use the smallest eigenvector of A^T A (with the
+//    gap to the next eigenvalue as the rank test), by inverse iteration
+//    from the model being refined. F refits weigh each epipolar row by its
+//    Sampson normalisation, so the fit minimises pixel errors rather than
+//    algebraic ones.
+//  - Rank 2: F minus its smallest singular component, F - (F v) v^T, v the
+//    smallest right singular vector of F (the smallest eigenvector of
+//    F^T F, without trigonometry). That is the nearest rank-2 matrix the
+//    SVD gives, at a fraction of JacobiSVD's cost; F v is the epipole.
+//  - Each new best model is refined at once (local optimisation, Chum et
+//    al. 2003), and the final best is polished by least-squares fits to
+//    random subsets of its inliers (see Polish). A sample of noisy inliers
+//    fits the others only roughly, so the best raw sample is often not the
+//    one whose refit explains most; refined counts also end the search
+//    sooner.
 //  - An F inlier also satisfies the oriented epipolar constraint (Chum,
 //    Werner, Matas 2004): it lies on the side of the epipole its sample
-//    says, else the point would be behind a camera. A sample whose own
-//    pairs disagree is skipped unscored. Half of the chance alignments of
-//    random pairs fail it, so outliers are accepted about half as often.
+//    says, else its point would be behind a camera. A sample whose own
+//    pairs disagree is skipped unscored, which spares the scoring of most
+//    samples with an outlier. (It removes few chance inliers of a real
+//    scene whose epipole is far outside the image.)
 //  - An H inlier's transfer error is within max_error_px in each direction
 //    (query -> stored with H, stored -> query with H^-1), not merely their
 //    sum: a pair that is off in one image is not a match.
@@ -39,11 +48,14 @@
 //    H(2,2) = 1 (unit Frobenius norm when H(2,2) is about 0).
 #include "pirfnav/geometry/two_view.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <tuple>
 #include <utility>
 
@@ -53,19 +65,26 @@ namespace pirfnav {
 
 const char* GeometryModelName(GeometryModel m) {
   switch (m) {
-    case GeometryModel::kNone: return "none";
-    case GeometryModel::kFundamental: return "fundamental";
-    case GeometryModel::kHomography: return "homography";
+    case GeometryModel::kNone:
+      return "none";
+    case GeometryModel::kFundamental:
+      return "fundamental";
+    case GeometryModel::kHomography:
+      return "homography";
   }
   return "none";
 }
 
 const char* GeometryReasonName(GeometryReason r) {
   switch (r) {
-    case GeometryReason::kFitted: return "fitted";
-    case GeometryReason::kTooFewCorrespondences: return "too_few_correspondences";
-    case GeometryReason::kDegenerate: return "degenerate";
-    case GeometryReason::kNoConsensus: return "no_consensus";
+    case GeometryReason::kFitted:
+      return "fitted";
+    case GeometryReason::kTooFewCorrespondences:
+      return "too_few_correspondences";
+    case GeometryReason::kDegenerate:
+      return "degenerate";
+    case GeometryReason::kNoConsensus:
+      return "no_consensus";
   }
   return "degenerate";
 }
@@ -98,7 +117,15 @@ constexpr double kFlatTriangle = 1e-2;
 // small next to the largest means the null space is not 1-D.
 constexpr double kPivotTolerance = 1e-9;
 constexpr double kEigenGap = 1e-12;
+// Inverse iteration for the least-squares null vector: the shift (relative
+// to the trace) and the steps; each gains the ratio of the two smallest
+// eigenvalues, ~1e-3 for a refit on noisy inliers.
+constexpr double kInverseShift = 1e-12;
+constexpr int kInverseSteps = 3;
 constexpr int kRefitRounds = 8;
+// The final polish: least-squares fits to this many random subsets of the
+// best model's inliers, each of twice a minimal sample (see Polish).
+constexpr int kPolishSubsets = 10;
 // F and H with no inliers beyond their minimal sample explain nothing.
 constexpr int kFundamentalConsensus = kFundamentalSampleSize + 1;
 constexpr int kHomographyConsensus = kHomographySampleSize + 1;
@@ -124,7 +151,8 @@ bool ClashesWithSample(const double* points, const int* sample, int k, int c) {
   const double* q = Pair(points, c);
   for (int j = 0; j < k; ++j) {
     const double* p = Pair(points, sample[j]);
-    if (SamePoint(p[0], p[1], q[0], q[1]) || SamePoint(p[2], p[3], q[2], q[3])) {
+    if (SamePoint(p[0], p[1], q[0], q[1]) ||
+        SamePoint(p[2], p[3], q[2], q[3])) {
       return true;
     }
   }
@@ -335,12 +363,6 @@ bool NullVectorCompletePivoting(double a[8][9], double x[9]) {
   return true;
 }
 
-// The same by elimination with row pivoting only, the last unknown free:
-// a third of the cost (the complete pivot search is a long chain of
-// dependent compares). It needs the first 8 columns to be of full rank,
-// which fails when the last unknown of the null vector is about 0 (e.g.
-// F(2,2) in normalised coordinates for nearly affine views): a pivot then
-// vanishes and the caller falls back to complete pivoting.
 // Rows padded to 10 doubles so that whole-row loops have a fixed length the
 // compiler unrolls and vectorises; updating a row's already eliminated
 // columns too costs less than the bookkeeping of skipping them (they hold
@@ -352,13 +374,18 @@ inline void SubtractScaledRow(double* __restrict target,
   for (int c = 0; c < kRowStride; ++c) target[c] -= factor * pivot[c];
 }
 
-inline double RowDot(const double* __restrict row,
-                     const double* __restrict x) {
+inline double RowDot(const double* __restrict row, const double* __restrict x) {
   double sum = 0.0;
   for (int c = 0; c < kRowStride; ++c) sum += row[c] * x[c];
   return sum;
 }
 
+// The same by elimination with row pivoting only, the last unknown free,
+// at about 60% of the cost (the complete pivot search is a long chain of
+// dependent compares). It needs the first 8 columns to be of full rank,
+// which fails when the last unknown of the null vector is about 0 (e.g.
+// F(2,2) in normalised coordinates for nearly affine views): a pivot then
+// vanishes and the caller falls back to complete pivoting.
 bool NullVectorRowPivoting(const double a[8][9], double x[9]) {
   // Rows are swapped by pointer; a itself is only read from, so the
   // fallback can start again from it.
@@ -408,14 +435,47 @@ bool NullVector8x9(const double a[8][9], double x[9]) {
 }
 
 // Smallest eigenvector of A^T A: the least-squares null vector of A, when
-// the null space is 1-D (the next eigenvalue is clear of zero).
-bool LeastSquaresNullVector(const Mat9& ata, Vec9* v) {
-  const Eigen::SelfAdjointEigenSolver<Mat9> solver(ata);
-  if (solver.info() != Eigen::Success) return false;
-  const Vec9& values = solver.eigenvalues();  // ascending
-  if (!(values(1) > kEigenGap * values(8))) return false;
-  *v = solver.eigenvectors().col(0);
+// the null space is 1-D (the next eigenvalue is clear of zero). Found by
+// inverse iteration from `start` (the model being refined, already close)
+// on one LDLT factorisation, then the second smallest the same way
+// orthogonal to it, for the gap: a third of the cost of the full 9x9
+// eigen-decomposition, which refits in the RANSAC loop would otherwise
+// pay every time.
+bool LeastSquaresNullVector(const Mat9& ata, const Vec9& start, Vec9* v) {
+  const double trace = ata.trace();
+  if (!(trace > 0.0) || !std::isfinite(trace)) return false;
+  // Eigenvalues scaled into [0, 1], then shifted off 0 so that an exact
+  // null vector still has a pivot to divide by.
+  Mat9 shifted = ata / trace;
+  shifted.diagonal().array() += kInverseShift;
+  const Eigen::LDLT<Mat9> ldlt(shifted);
+  if (ldlt.info() != Eigen::Success) return false;
+  Vec9 x = start.squaredNorm() > 0.0 ? start.normalized()
+                                     : Vec9::Ones().normalized();
+  for (int step = 0; step < kInverseSteps; ++step) {
+    x = ldlt.solve(x);
+    x.normalize();
+  }
+  // The second smallest: its Rayleigh quotient bounds that eigenvalue from
+  // above, so a small one shows the null space is not 1-D.
+  Eigen::Index far_axis = 0;
+  x.cwiseAbs().minCoeff(&far_axis);
+  Vec9 y = Vec9::Unit(far_axis);
+  for (int step = 0; step <= kInverseSteps; ++step) {
+    y -= y.dot(x) * x;
+    y.normalize();
+    if (step < kInverseSteps) y = ldlt.solve(y);
+  }
+  const double second = y.dot(shifted * y) - kInverseShift;
+  if (!(second > kEigenGap) || !x.allFinite()) return false;
+  *v = x;
   return true;
+}
+
+inline Vec9 ToRowMajor(const Mat3& m) {
+  Vec9 v;
+  for (int k = 0; k < 9; ++k) v(k) = m(k / 3, k % 3);
+  return v;
 }
 
 inline Mat3 FromRowMajor(const double* e) {
@@ -435,9 +495,10 @@ Vec3 SmallestEigenvector(const Mat3& m) {
   const double trace = m.trace();
   if (!(trace > 0.0)) return Vec3::UnitZ();
   const Mat3 n = m / trace;  // eigenvalues in [0, 1], summing to 1
-  const double c1 = n(0, 0) * n(1, 1) - n(0, 1) * n(1, 0) +
-                    n(0, 0) * n(2, 2) - n(0, 2) * n(2, 0) +
-                    n(1, 1) * n(2, 2) - n(1, 2) * n(2, 1);
+  // The sum of the principal 2x2 minors.
+  const double c1 = (n(0, 0) * n(1, 1) - n(0, 1) * n(1, 0)) +
+                    (n(0, 0) * n(2, 2) - n(0, 2) * n(2, 0)) +
+                    (n(1, 1) * n(2, 2) - n(1, 2) * n(2, 1));
   const double c0 = n.determinant();
   // det(N - l I) = -l^3 + l^2 - c1 l + c0
   double lambda = 0.0;
@@ -490,7 +551,8 @@ bool FinishHomography(const Mat3& normalised, const Normaliser& query,
   const double det = r0.dot(h->backward.col(0));
   const double norm = m.norm();
   h->forward = m;
-  return std::isfinite(det) && std::fabs(det) > kPivotTolerance * norm * norm * norm;
+  return std::isfinite(det) &&
+         std::fabs(det) > kPivotTolerance * norm * norm * norm;
 }
 
 // F with the epipole of the stored image, signed so that the oriented
@@ -540,8 +602,8 @@ void NearestRank2(const Mat3& f, Mat3* rank2, Vec3* epipole) {
   const Vec3 fv = f * v;
   *rank2 = f - fv * v.transpose();
   // f already (nearly) rank 2: f v is then rounding, take the columns.
-  *epipole = fv.squaredNorm() > 1e-16 * f.squaredNorm() ? fv
-                                                        : StoredEpipole(*rank2);
+  *epipole =
+      fv.squaredNorm() > 1e-16 * f.squaredNorm() ? fv : StoredEpipole(*rank2);
 }
 
 // F and its epipole in pixels from their normalised fit:
@@ -602,8 +664,9 @@ struct FundamentalModel {
     const int side = SampleSide(rank2, epipole, normalised);
     if (side == 0) return SampleFit::kRejected;
     if (side < 0) epipole = -epipole;
-    return Denormalise(rank2, epipole, query, stored, e) ? SampleFit::kFitted
-                                                         : SampleFit::kDegenerate;
+    return Denormalise(rank2, epipole, query, stored, e)
+               ? SampleFit::kFitted
+               : SampleFit::kDegenerate;
   }
 
   // +1 or -1 when all sample pairs (normalised x1, y1, x2, y2) are on the
@@ -636,8 +699,11 @@ struct FundamentalModel {
       const double weight = SampsonWeight(current.f, p);
       ata.noalias() += (weight * weight) * (row * row.transpose());
     }
+    // The current F in these normalised coordinates: T2^-T F T1^-1.
+    const Vec9 start =
+        ToRowMajor(stored.Inverse().transpose() * current.f * query.Inverse());
     Vec9 x;
-    if (!LeastSquaresNullVector(ata, &x)) return false;
+    if (!LeastSquaresNullVector(ata, start, &x)) return false;
     Mat3 rank2;
     Vec3 epipole;
     NearestRank2(FromRowMajor(x.data()), &rank2, &epipole);
@@ -651,9 +717,23 @@ struct FundamentalModel {
     return true;
   }
 
-  // Squared Sampson distance within thr2,
-  // (x2^T F x1)^2 <= thr2 ((F x1)_0^2 + (F x1)_1^2 + (F^T x2)_0^2 + (F^T x2)_1^2),
-  // and on the model's side of the epipole.
+  // One pair's squared Sampson distance, infinite on the wrong side of
+  // the epipole.
+  static double Residual(const Epipolar& model, const double* p) {
+    const Vec3 x1(p[0], p[1], 1.0), x2(p[2], p[3], 1.0);
+    const Vec3 line = model.f * x1, back = model.f.transpose() * x2;
+    const double e = x2.dot(line);
+    const double g2 = line.x() * line.x() + line.y() * line.y() +
+                      back.x() * back.x() + back.y() * back.y();
+    if (!(g2 > 0.0) || !(model.epipole.cross(x2).dot(line) > 0.0)) {
+      return std::numeric_limits<double>::infinity();
+    }
+    return e * e / g2;
+  }
+
+  // Squared Sampson distance within thr2, e^2 <= thr2 |grad e|^2 with
+  // e = x2^T F x1 and its gradient in the four coordinates (the first two
+  // entries of F x1 and of F^T x2), and on the model's side of the epipole.
   static int Count(const Epipolar& model, const double* points, int m,
                    double thr2, int max_outliers, std::uint8_t* mask) {
     // Locals: mask writes may alias anything, so matrix reads would reload.
@@ -676,8 +756,8 @@ struct FundamentalModel {
       bool inlier = e * e <= thr2 * (l0 * l0 + l1 * l1 + r0 * r0 + r1 * r1);
       if (inlier) {
         // (e x x2) . (F x1), x2 = (u, v, 1)
-        const double side = (ey - ez * v) * l0 + (ez * u - ex) * l1 +
-                            (ex * v - ey * u) * l2;
+        const double side =
+            (ey - ez * v) * l0 + (ez * u - ex) * l1 + (ex * v - ey * u) * l2;
         inlier = side > 0.0;
       }
       if (mask != nullptr) mask[i] = inlier ? 1 : 0;
@@ -708,9 +788,12 @@ struct HomographyModel {
   static SampleFit FitSample(const double* points, const int* sample,
                              Homography* h) {
     switch (ClassifyHomographySample(points, sample)) {
-      case SampleFit::kFitted: break;
-      case SampleFit::kRejected: return SampleFit::kRejected;
-      case SampleFit::kDegenerate: return SampleFit::kDegenerate;
+      case SampleFit::kFitted:
+        break;
+      case SampleFit::kRejected:
+        return SampleFit::kRejected;
+      case SampleFit::kDegenerate:
+        return SampleFit::kDegenerate;
     }
     Normaliser query, stored;
     if (!FitNormaliser(points, sample, kSampleSize, 0, &query) ||
@@ -732,7 +815,7 @@ struct HomographyModel {
   }
 
   static bool FitAll(const double* points, const int* idx, int count,
-                     const Homography& /*current*/, Homography* h) {
+                     const Homography& current, Homography* h) {
     Normaliser query, stored;
     if (!FitNormaliser(points, idx, count, 0, &query) ||
         !FitNormaliser(points, idx, count, 1, &stored)) {
@@ -747,9 +830,26 @@ struct HomographyModel {
       ata.noalias() += first * first.transpose();
       ata.noalias() += second * second.transpose();
     }
+    // The current H in these normalised coordinates: T2 H T1^-1.
+    const Vec9 start =
+        ToRowMajor(stored.Matrix() * current.forward * query.Inverse());
     Vec9 x;
-    if (!LeastSquaresNullVector(ata, &x)) return false;
+    if (!LeastSquaresNullVector(ata, start, &x)) return false;
     return FinishHomography(FromRowMajor(x.data()), query, stored, h);
+  }
+
+  // One pair's larger squared transfer error of the two directions.
+  static double Residual(const Homography& h, const double* p) {
+    const Vec3 to_stored = h.forward * Vec3(p[0], p[1], 1.0);
+    const Vec3 to_query = h.backward * Vec3(p[2], p[3], 1.0);
+    if (to_stored.z() == 0.0 || to_query.z() == 0.0) {
+      return std::numeric_limits<double>::infinity();
+    }
+    const double fx = to_stored.x() / to_stored.z() - p[2];
+    const double fy = to_stored.y() / to_stored.z() - p[3];
+    const double bx = to_query.x() / to_query.z() - p[0];
+    const double by = to_query.y() / to_query.z() - p[1];
+    return std::max(fx * fx + fy * fy, bx * bx + by * by);
   }
 
   // Transfer error within max_error_px both ways (thr2 its square).
@@ -807,57 +907,35 @@ struct Search {
   int fitted = 0;  // of them not degenerate (scored or rejected)
 };
 
-// Every draw counts against the adaptive bound. Until a first sample that
-// is not degenerate, the bound waits for up to kFirstSampleDraws draws, so
-// neither a small max_iterations nor a few unlucky draws make a set look
-// degenerate; none in that many means it is, for this model.
-template <typename Kind>
-Search<Kind> RunRansac(const double* points, int m, const SearchSettings& s,
-                       Rng* rng) {
-  Search<Kind> best;
-  int bound = IterationBound(s.relevant_inliers, m, Kind::kSampleSize,
-                             s.confidence, s.max_iterations);
-  int sample[kMaxSampleSize];
-  typename Kind::Model candidate;
-  while (best.draws < bound || best.fitted == 0) {
-    if (best.fitted == 0 && best.draws == kFirstSampleDraws) break;
-    ++best.draws;
-    const SampleFit fit =
-        DrawSample(points, m, Kind::kSampleSize, rng, sample)
-            ? Kind::FitSample(points, sample, &candidate)
-            : SampleFit::kDegenerate;
-    if (fit == SampleFit::kDegenerate) continue;
-    ++best.fitted;
-    if (fit == SampleFit::kRejected) continue;
-    // Stop scoring once it cannot beat the best: inliers > best.inliers
-    // needs fewer than m - best.inliers outliers.
-    const int inliers = Kind::Count(candidate, points, m, s.thr2,
-                                    m - best.inliers - 1, nullptr);
-    if (inliers > best.inliers) {
-      best.inliers = inliers;
-      best.model = candidate;
-      bound = IterationBound(std::max(inliers, s.relevant_inliers), m,
-                             Kind::kSampleSize, s.confidence,
-                             s.max_iterations);
-    }
+// Indices of the flagged pairs among m, into order; returns their count.
+int GatherInliers(const std::uint8_t* mask, int m, int* order) {
+  int count = 0;
+  for (int i = 0; i < m; ++i) {
+    if (mask[i] != 0) order[count++] = i;
   }
-  return best;
+  return count;
 }
 
-// Scores the best model into *mask, then refits it by least squares on its
+// Scratch of a refit: the inlier list, the model's inlier flags (*mask)
+// and a trial's (*spare), swapped when the trial is kept.
+struct RefitScratch {
+  int* order;
+  std::uint8_t** mask;
+  std::uint8_t** spare;
+};
+
+// Scores a model into *mask, then refits it by least squares on its
 // inliers while that keeps at least as many; returns the final count.
-// order is scratch for the inlier list (m ints).
 template <typename Kind>
-int Refine(const double* points, int m, double thr2, int* order,
-           typename Kind::Model* model, std::uint8_t** mask,
-           std::uint8_t** spare) {
+int Refine(const double* points, int m, double thr2,
+           const RefitScratch& scratch, typename Kind::Model* model) {
+  int* order = scratch.order;
+  std::uint8_t** mask = scratch.mask;
+  std::uint8_t** spare = scratch.spare;
   int inliers = Kind::Count(*model, points, m, thr2, m, *mask);
   for (int round = 0; round < kRefitRounds; ++round) {
     if (inliers < Kind::kSampleSize) break;
-    int count = 0;
-    for (int i = 0; i < m; ++i) {
-      if ((*mask)[i] != 0) order[count++] = i;
-    }
+    const int count = GatherInliers(*mask, m, order);
     typename Kind::Model refit;
     if (!Kind::FitAll(points, order, count, *model, &refit)) break;
     const int refit_inliers = Kind::Count(refit, points, m, thr2, m, *spare);
@@ -869,6 +947,117 @@ int Refine(const double* points, int m, double thr2, int* order,
     if (settled) break;
   }
   return inliers;
+}
+
+// Every draw counts against the adaptive bound. Until a first sample that
+// is not degenerate, the bound waits for up to kFirstSampleDraws draws, so
+// neither a small max_iterations nor a few unlucky draws make a set look
+// degenerate; none in that many means it is, for this model.
+//
+// Each new best is refined at once (local optimisation, Chum et al. 2003)
+// rather than only the last: a sample of noisy inliers fits the rest of
+// them only roughly, and the best raw sample is often not the one whose
+// refit explains the most. Refined counts also end the search sooner.
+// On return *scratch.mask holds the best model's inlier flags.
+template <typename Kind>
+Search<Kind> RunRansac(const double* points, int m, const SearchSettings& s,
+                       const RefitScratch& scratch, Rng* rng) {
+  Search<Kind> best;
+  int bound = IterationBound(s.relevant_inliers, m, Kind::kSampleSize,
+                             s.confidence, s.max_iterations);
+  int sample[kMaxSampleSize];
+  typename Kind::Model candidate;
+  while (best.draws < bound || best.fitted == 0) {
+    if (best.fitted == 0 && best.draws == kFirstSampleDraws) break;
+    ++best.draws;
+    const SampleFit fit = DrawSample(points, m, Kind::kSampleSize, rng, sample)
+                              ? Kind::FitSample(points, sample, &candidate)
+                              : SampleFit::kDegenerate;
+    if (fit == SampleFit::kDegenerate) continue;
+    ++best.fitted;
+    if (fit == SampleFit::kRejected) continue;
+    // Stop scoring once it cannot beat the best: inliers > best.inliers
+    // needs fewer than m - best.inliers outliers.
+    const int inliers = Kind::Count(candidate, points, m, s.thr2,
+                                    m - best.inliers - 1, nullptr);
+    if (inliers > best.inliers) {
+      best.model = candidate;
+      best.inliers = Refine<Kind>(points, m, s.thr2, scratch, &best.model);
+      bound = IterationBound(std::max(best.inliers, s.relevant_inliers), m,
+                             Kind::kSampleSize, s.confidence, s.max_iterations);
+    }
+  }
+  return best;
+}
+
+// MSAC's cost: squared errors, truncated at the threshold.
+template <typename Kind>
+double TruncatedCost(const typename Kind::Model& model, const double* points,
+                     int m, double thr2) {
+  double cost = 0.0;
+  for (int i = 0; i < m; ++i) {
+    cost += std::min(Kind::Residual(model, Pair(points, i)), thr2);
+  }
+  return cost;
+}
+
+// Least-squares fits to random subsets of the best model's inliers, each
+// refined and kept when it beats the best (the inner RANSAC of Chum et
+// al.'s local optimisation). Refining a model on all its inliers settles
+// where its own inlier set puts it: one high-leverage outlier that a
+// slightly wrong model admits keeps it there, shutting out true inliers
+// near the threshold. Most small subsets miss that outlier, and their fit
+// lands near the model the true inliers agree on. As both models may count
+// the same, a tie goes to the lower MSAC cost (squared errors truncated at
+// the threshold): a count cannot tell the bent model from the true one,
+// their errors can.
+template <typename Kind>
+void Polish(const double* points, int m, double thr2,
+            const RefitScratch& scratch, Rng* rng, Search<Kind>* best) {
+  constexpr int kSubset = 2 * Kind::kSampleSize;
+  // Subsets of at most half the inliers; fewer (or no model, and *mask
+  // from some earlier call) leave nothing to polish, nor does a model that
+  // all pairs fit (its least-squares fit on them is the one to have).
+  if (best->inliers < 2 * kSubset || best->inliers == m) return;
+  int* order = scratch.order;
+  int count = GatherInliers(*scratch.mask, m, order);
+  double best_cost = -1.0;  // computed when first needed
+  for (int t = 0; t < kPolishSubsets && count >= 2 * kSubset; ++t) {
+    // A random subset in order[0..kSubset): partial Fisher-Yates, which
+    // leaves order a permutation of the same inliers.
+    for (int k = 0; k < kSubset; ++k) {
+      const auto left = static_cast<std::uint32_t>(count - k);
+      const int j = k + static_cast<int>(rng->Below(left));
+      std::swap(order[k], order[j]);
+    }
+    typename Kind::Model trial;
+    if (!Kind::FitAll(points, order, kSubset, best->model, &trial)) continue;
+    const int inliers =
+        Kind::Count(trial, points, m, thr2, m - best->inliers, nullptr);
+    if (inliers < best->inliers) continue;
+    // Refine scores into *mask: restored below unless the refined model
+    // wins, by count or, on a tie, by its cost.
+    typename Kind::Model refined = trial;
+    const int refined_inliers =
+        Refine<Kind>(points, m, thr2, scratch, &refined);
+    bool wins = refined_inliers > best->inliers;
+    double refined_cost = -1.0;
+    if (refined_inliers == best->inliers) {
+      if (best_cost < 0.0) {
+        best_cost = TruncatedCost<Kind>(best->model, points, m, thr2);
+      }
+      refined_cost = TruncatedCost<Kind>(refined, points, m, thr2);
+      wins = refined_cost < best_cost;
+    }
+    if (wins) {
+      best->model = refined;
+      best->inliers = refined_inliers;
+      best_cost = refined_cost;  // still to compute after a strict win
+    } else {
+      Kind::Count(best->model, points, m, thr2, m, *scratch.mask);
+    }
+    count = GatherInliers(*scratch.mask, m, order);
+  }
 }
 
 void ReportMatrix(Mat3 m, bool homography, double* out) {
@@ -893,8 +1082,8 @@ bool TwoViewVerifier::Init(Arena* arena, int max_pairs) {
   points_ = arena->Take<double>(4 * n);
   usable_ = arena->Take<int>(n);
   order_ = arena->Take<int>(n);
-  ready_ = best_mask_ && fundamental_mask_ && homography_mask_ &&
-           spare_mask_ && points_ && usable_ && order_;
+  ready_ = best_mask_ && fundamental_mask_ && homography_mask_ && spare_mask_ &&
+           points_ && usable_ && order_;
   return ready_;
 }
 
@@ -921,7 +1110,8 @@ int TwoViewVerifier::CleanPairs(const PointPair* pairs, int count) {
     const PointPair& p = pairs[order_[k]];
     if (k > 0) {
       const PointPair& q = pairs[order_[k - 1]];
-      if (p.x1 == q.x1 && p.y1 == q.y1 && p.x2 == q.x2 && p.y2 == q.y2) continue;
+      if (p.x1 == q.x1 && p.y1 == q.y1 && p.x2 == q.x2 && p.y2 == q.y2)
+        continue;
     }
     keep[order_[k]] = 1;
   }
@@ -963,15 +1153,14 @@ GeometryResult TwoViewVerifier::Verify(const PointPair* pairs, int n,
   int f_inliers = 0;
   int fitted = 0;  // samples, of both models, that were not degenerate
   if (m >= kFundamentalSampleSize) {
+    const RefitScratch scratch{order_, &f_mask, &spare};
     Search<FundamentalModel> f =
-        RunRansac<FundamentalModel>(points_, m, settings, &rng);
+        RunRansac<FundamentalModel>(points_, m, settings, scratch, &rng);
+    Polish(points_, m, settings.thr2, scratch, &rng, &f);
     result.iterations += f.draws;
     fitted += f.fitted;
-    if (f.inliers > 0) {
-      f_inliers = Refine<FundamentalModel>(points_, m, settings.thr2, order_,
-                                           &f.model, &f_mask, &spare);
-      fundamental = f.model;
-    }
+    f_inliers = f.inliers;
+    if (f_inliers > 0) fundamental = f.model;
   }
   const bool f_consensus = f_inliers >= kFundamentalConsensus;
 
@@ -982,15 +1171,13 @@ GeometryResult TwoViewVerifier::Verify(const PointPair* pairs, int n,
       settings.relevant_inliers = needed < m ? static_cast<int>(needed) : m;
     }
   }
+  const RefitScratch scratch{order_, &h_mask, &spare};
   Search<HomographyModel> h =
-      RunRansac<HomographyModel>(points_, m, settings, &rng);
+      RunRansac<HomographyModel>(points_, m, settings, scratch, &rng);
+  Polish(points_, m, settings.thr2, scratch, &rng, &h);
   result.iterations += h.draws;
   fitted += h.fitted;
-  int h_inliers = 0;
-  if (h.inliers > 0) {
-    h_inliers = Refine<HomographyModel>(points_, m, settings.thr2, order_,
-                                        &h.model, &h_mask, &spare);
-  }
+  const int h_inliers = h.inliers;
   const bool h_consensus = h_inliers >= kHomographyConsensus;
   result.fundamental_inliers = f_inliers;
   result.homography_inliers = h_inliers;
@@ -1010,8 +1197,8 @@ GeometryResult TwoViewVerifier::Verify(const PointPair* pairs, int n,
   } else {
     // Samples were fitted but none explained more than itself, or every
     // draw was degenerate.
-    result.reason = fitted > 0 ? GeometryReason::kNoConsensus
-                               : GeometryReason::kDegenerate;
+    result.reason =
+        fitted > 0 ? GeometryReason::kNoConsensus : GeometryReason::kDegenerate;
     return result;
   }
   result.reason = GeometryReason::kFitted;
