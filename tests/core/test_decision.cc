@@ -500,6 +500,22 @@ TEST_CASE("Steps 2-4: a clear peak is accepted and re-localised") {
   CHECK(fq.score == Approx(8.8564402));
 }
 
+TEST_CASE("HomographyScale: linear scale of H at the inliers' centroid") {
+  PointPair pairs[3] = {{100.f, 100.f, 0.f, 0.f}, {300.f, 100.f, 0.f, 0.f}, {9000.f, 9000.f, 0.f, 0.f}};
+  const std::uint8_t inliers[3] = {1, 1, 0};  // centroid (200, 100); the third is ignored
+  const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  CHECK(LoopDetector::HomographyScale(identity, pairs, inliers, 3) == doctest::Approx(1.0));
+  const double zoom[9] = {2, 0, 5, 0, 2, -7, 0, 0, 1};  // twice the size, shifted
+  CHECK(LoopDetector::HomographyScale(zoom, pairs, inliers, 3) == doctest::Approx(2.0));
+  // Projective part: w = 1 + 0.001 x = 1.2 at the centroid, det = 1:
+  // area scale 1 / 1.2^3, linear scale its square root.
+  const double tilt[9] = {1, 0, 0, 0, 1, 0, 0.001, 0, 1};
+  CHECK(LoopDetector::HomographyScale(tilt, pairs, inliers, 3) ==
+        doctest::Approx(std::sqrt(1.0 / (1.2 * 1.2 * 1.2))));
+  const std::uint8_t none[3] = {0, 0, 0};
+  CHECK(LoopDetector::HomographyScale(zoom, pairs, none, 3) == 0.0);
+}
+
 TEST_CASE("Names of decisions, reasons and store outcomes") {
   CHECK(std::string(DecisionName(Decision::kNewPlace)) == "new_place");
   CHECK(std::string(DecisionName(Decision::kLoopClosure)) == "loop_closure");

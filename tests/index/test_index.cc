@@ -81,6 +81,7 @@ std::unique_ptr<Arena> CarveAll(CarveFn carve) {
 // The generated sequence (small frames: fast), SIFT descriptors per frame.
 struct GeneratedData {
   std::vector<std::vector<Descriptor>> frames;
+  std::vector<std::vector<ImagePoint>> points;  // keypoint positions (geometry)
   int frames_per_lap = 0;
 };
 
@@ -101,14 +102,16 @@ const GeneratedData& Generated() {
     SiftExtractor sift;
     REQUIRE(sift.Init(c).ok());
     std::vector<Descriptor> buffer(static_cast<std::size_t>(c.max_keypoints));
+    std::vector<ImagePoint> positions(buffer.size());
     for (;;) {
       Frame f;
       const Status s = source.Next(&f);
       if (s.code() == StatusCode::kOutOfRange) break;
       REQUIRE(s.ok());
-      Result<int> n = sift.Extract(f.image, buffer.data());
+      Result<int> n = sift.Extract(f.image, buffer.data(), positions.data());
       REQUIRE(n.ok());
       d.frames.emplace_back(buffer.begin(), buffer.begin() + n.value());
+      d.points.emplace_back(positions.begin(), positions.begin() + n.value());
     }
     return d;
   }();
@@ -123,12 +126,13 @@ struct CoreRun {
 
 // Every frame through an initialised nav (stops at the first error);
 // returns the heap allocations it made.
-long ProcessCounting(PirfNav* nav, const std::vector<std::vector<Descriptor>>& frames,
+long ProcessCounting(PirfNav* nav, const GeneratedData& g,
                      std::vector<FrameResult>* results) {
+  const std::vector<std::vector<Descriptor>>& frames = g.frames;
   results->assign(frames.size(), FrameResult{});
   const long before = pirfnav_test::Allocations();
   for (std::size_t f = 0; f < frames.size(); ++f) {
-    if (!nav->ProcessFrame(static_cast<int>(f), frames[f].data(),
+    if (!nav->ProcessFrame(static_cast<int>(f), frames[f].data(), g.points[f].data(),
                            static_cast<int>(frames[f].size()), &(*results)[f]).ok()) {
       break;
     }
@@ -136,13 +140,14 @@ long ProcessCounting(PirfNav* nav, const std::vector<std::vector<Descriptor>>& f
   return pirfnav_test::Allocations() - before;
 }
 
-CoreRun RunCore(const Config& c, const std::vector<std::vector<Descriptor>>& frames) {
+CoreRun RunCore(const Config& c, const GeneratedData& g) {
+  const std::vector<std::vector<Descriptor>>& frames = g.frames;
   CoreRun run;
   auto nav = std::make_unique<PirfNav>();
   REQUIRE(nav->Init(c).ok());
   for (std::size_t f = 0; f < frames.size(); ++f) {
     FrameResult r;
-    REQUIRE(nav->ProcessFrame(static_cast<int>(f), frames[f].data(),
+    REQUIRE(nav->ProcessFrame(static_cast<int>(f), frames[f].data(), g.points[f].data(),
                               static_cast<int>(frames[f].size()), &r).ok());
     run.results.push_back(r);
     run.models.emplace_back();
@@ -378,7 +383,7 @@ constexpr double kBestAgreementFloor = 0.90;
 
 TEST_CASE("step 1 through the index agrees with the exact search on the generated sequence") {
   const GeneratedData& g = Generated();
-  const CoreRun exact_run = RunCore(Config{}, g.frames);
+  const CoreRun exact_run = RunCore(Config{}, g);
   // The map: lap-1 models, plus distractor locations (lap-1 PIRFs moved by
   // noise) to give the index a 20k map; queries: lap-2 models.
   std::vector<std::vector<Descriptor>> locations, queries;
@@ -487,13 +492,15 @@ TEST_CASE("PirfNav with the index: same loop closures as exact, no allocation, b
   const double per_pirf = static_cast<double>(m.pirf_store + m.index) /
                           index_config.max_stored_pirfs;
   MESSAGE("bytes per stored PIRF with the index: " << per_pirf);
-  CHECK(per_pirf <= 144.0);
+  // The issue's bound: 150 B per stored PIRF, index and keypoint position
+  // (4 B) included.
+  CHECK(per_pirf <= 150.0);
 
-  const CoreRun exact = RunCore(exact_config, g.frames);
+  const CoreRun exact = RunCore(exact_config, g);
   auto nav = std::make_unique<PirfNav>();
   REQUIRE(nav->Init(index_config).ok());
   std::vector<FrameResult> results;
-  CHECK(ProcessCounting(nav.get(), g.frames, &results) == 0);
+  CHECK(ProcessCounting(nav.get(), g, &results) == 0);
   int same = 0, loops_exact = 0, loops_index = 0, loops_same = 0;
   for (std::size_t f = 0; f < results.size(); ++f) {
     const FrameResult& e = exact.results[f];
@@ -524,11 +531,11 @@ TEST_CASE("compact sequential matching: the float matcher's links, decisions and
   Config float_config;
   Config compact_config;
   compact_config.compact_sequential = true;
-  const CoreRun exact = RunCore(float_config, g.frames);
+  const CoreRun exact = RunCore(float_config, g);
   auto nav = std::make_unique<PirfNav>();
   REQUIRE(nav->Init(compact_config).ok());
   std::vector<FrameResult> results;
-  CHECK(ProcessCounting(nav.get(), g.frames, &results) == 0);
+  CHECK(ProcessCounting(nav.get(), g, &results) == 0);
   long matches_float = 0, matches_compact = 0;
   int same = 0;
   for (std::size_t f = 0; f < results.size(); ++f) {

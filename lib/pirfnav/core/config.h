@@ -104,9 +104,9 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   /* ---- geometric verification (lib/pirfnav/geometry; not in the thesis) */ \
   X(bool, geom_verify, true, 0, 1, "geometry",                                  \
     "accept a loop closure only when F or H by RANSAC explains its PIRF matches") \
-  X(int, geom_min_inliers, 12, 5, 150, "geometry",                              \
+  X(int, geom_min_inliers, 13, 5, 150, "geometry",                              \
     "inliers the verified model needs for a loop closure")                      \
-  X(double, geom_min_share, 0.2, 0.0, 1.0, "geometry",                        \
+  X(double, geom_min_share, 0.11, 0.0, 1.0, "geometry",                        \
     "inliers / PIRFs of M_t: the share of the view one motion must explain")   \
   X(double, geom_max_error_px, 2.0, 0.1, 100.0, "geometry",                    \
     "inlier threshold in input pixels (Sampson distance for F, transfer for H)") \
@@ -118,9 +118,11 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "report H when its inliers reach this fraction of F's (F degenerate)")     \
   X(int, geom_neighbours, 3, 0, 100, "geometry",                                \
     "locations each side of the re-localised match also verified; best agrees") \
+  X(double, geom_max_scale, 1.5, 0.0, 10.0, "geometry",                          \
+    "reject an H that scales the view by more than this (or less than 1/this); 0 = off") \
   X(int, geom_top_matches, 3, 0, 16, "geometry",                               \
     "also verify this many locations with the most step-1 matches elsewhere in the map") \
-  X(bool, bad_image_query, false, 0, 1, "geometry",                             \
+  X(bool, bad_image_query, true, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \
   X(bool, compact_store, false, 0, 1, "search",                                 \

@@ -477,6 +477,30 @@ int LoopDetector::Correspondences(int g, const LocationMap& map,
   return n;
 }
 
+double LoopDetector::HomographyScale(const double* h, const PointPair* pairs,
+                                     const std::uint8_t* inliers, int n) {
+  // Linear scale of H at the centroid c of the inliers in the query image:
+  // sqrt(|det J|), J the Jacobian of x -> H x there; det J = det H / w^3.
+  double cx = 0.0, cy = 0.0;
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (inliers[i] == 0) continue;
+    cx += pairs[i].x1;
+    cy += pairs[i].y1;
+    ++count;
+  }
+  if (count == 0) return 0.0;
+  cx /= count;
+  cy /= count;
+  const double w = h[6] * cx + h[7] * cy + h[8];
+  const double det = h[0] * (h[4] * h[8] - h[5] * h[7]) -
+                     h[1] * (h[3] * h[8] - h[5] * h[6]) +
+                     h[2] * (h[3] * h[7] - h[4] * h[6]);
+  if (!(std::fabs(w) > 1e-12)) return 0.0;
+  const double area = std::fabs(det / (w * w * w));
+  return std::isfinite(area) ? std::sqrt(area) : 0.0;
+}
+
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
                                        const ImagePoint* query_points, int n_query,
                                        int frame, FrameResult* result) {
@@ -489,6 +513,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   const int reach = config_.geom_neighbours;
   int best = -1;
   GeometryResult best_fit;
+  double best_scale = 0.0;
   auto verify = [&](int k) {
     const int n_pairs = Correspondences(k, map, query_points, pairs_);
     // Same input, same answer: the seed depends on the frame and the
@@ -501,6 +526,9 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     if (best < 0 || fit.inliers > best_fit.inliers) {
       best = k;
       best_fit = fit;
+      best_scale = fit.model == GeometryModel::kHomography
+                       ? HomographyScale(fit.matrix, pairs_, verifier_.inlier_mask(), n_pairs)
+                       : 0.0;
     }
   };
   // j first, then outwards, so that a tie keeps the nearer location.
@@ -544,6 +572,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   // so the decision is exactly score >= 1 and a sweep over the score moves
   // both thresholds together.
   result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
+  result->geom_scale = best_scale;
   const double count_margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
   const double share_margin = config_.geom_min_share > 0.0
                                   ? result->geom_share / config_.geom_min_share
@@ -551,6 +580,14 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->score = best_fit.model == GeometryModel::kNone
                       ? 0.0
                       : std::min(count_margin, share_margin);
+  // A homography that changes the size of what both views see by more
+  // than geom_max_scale is a view from elsewhere along the line of sight
+  // (far facades seen from 30 m further down a straight street fit one H
+  // well), not a revisit: a revisit sees its scene at about the same size.
+  if (config_.geom_max_scale > 0.0 && best_scale > 0.0 &&
+      (best_scale > config_.geom_max_scale || best_scale * config_.geom_max_scale < 1.0)) {
+    result->score = std::min(result->score, 0.0);
+  }
   return result->score >= 1.0;
 }
 

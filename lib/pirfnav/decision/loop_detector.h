@@ -184,6 +184,11 @@ class LoopDetector {
                         const double* kernel, double pad, double* c_prime,
                         const std::uint32_t* ordinal = nullptr);
 
+  // Linear scale sqrt(|det J|) of homography h (row-major, query ->
+  // stored) at the centroid of the flagged pairs' query points; 0 if none.
+  static double HomographyScale(const double* h, const PointPair* pairs,
+                                const std::uint8_t* inliers, int n);
+
   static constexpr int kMaxOmega = 100;  // Config range of omega
   static constexpr int kMaxTopMatches = 16;  // Config range of geom_top_matches
 
