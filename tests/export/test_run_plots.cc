@@ -24,6 +24,10 @@ FrameResult Frame(int frame, Decision d, Reason why, bool scored, double score,
   r.reason = why;
   r.has_score = scored;
   r.score = score;
+  // As the detector without geometry reports them: the score is step 3's
+  // beta_j - T, and it alone decides frames past step 1.
+  r.tau2_margin = score;
+  r.in_sweep = scored && (why == Reason::kAccepted || why == Reason::kRejectedByTau2);
   r.n_stored_pirfs = stored;
   r.store = d == Decision::kLoopClosure ? StoreOutcome::kDiscarded
                                         : (d == Decision::kNewPlace ? StoreOutcome::kAdded
@@ -125,7 +129,7 @@ TEST_CASE("plots: precision-recall points of the sweep, the run and the best") {
     CHECK(pts[i].first == doctest::Approx(PxX(expected[i][0], 0, 1.02)).epsilon(1e-4));
     CHECK(pts[i].second == doctest::Approx(PxY(expected[i][1], 0.5, 1.01)).epsilon(1e-4));
   }
-  CHECK(series[1]->attr("data-legend") == "this run, τ2 = 3.1: precision 0.667, recall 0.400");
+  CHECK(series[1]->attr("data-legend") == "this run (τ2 = 3.1): precision 0.667, recall 0.400");
   const auto* run = series[1]->ByClass("marker")[0];  // a square: x, y is its corner
   const double half = std::strtod(run->attr("width").c_str(), nullptr) / 2;
   CHECK(std::strtod(run->attr("x").c_str(), nullptr) + half ==

@@ -407,11 +407,13 @@ Run RunSmallStore(Config c, int frames, bool check_each_frame) {
   REQUIRE(nav.Init(c).ok());
   test::Route route;
   std::vector<Descriptor> d(route.per_frame);
+  std::vector<ImagePoint> p(route.per_frame);  // keypoint positions (geometry)
   Run run;
   for (int t = 0; t < frames; ++t) {
     route.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
+    route.Points(t % route.length(), 1000u + static_cast<std::uint64_t>(t), p.data());
     FrameResult r;
-    REQUIRE(nav.ProcessFrame(t, d.data(), route.per_frame, &r).ok());
+    REQUIRE(nav.ProcessFrame(t, d.data(), p.data(), route.per_frame, &r).ok());
     run.results.push_back(r);
     if (check_each_frame) {
       CAPTURE(t);

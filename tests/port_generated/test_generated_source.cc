@@ -230,7 +230,7 @@ TEST_CASE("the closed route is seamless: the last lap-1 frame continues into lap
   }
 }
 
-TEST_CASE("ground truth: revisits refer to the lap-1 frames near them and nothing else does") {
+TEST_CASE("ground truth: revisits refer to the earlier frames near them and nothing else does") {
   GeneratedSequenceOptions o;
   o.laps = 3;
   GeneratedSource src;
@@ -257,19 +257,40 @@ TEST_CASE("ground truth: revisits refer to the lap-1 frames near them and nothin
     Result<int> count = src.References(q, tol, refs, 64);
     REQUIRE(count.ok());
     // Offsets are at most 2 px, so the frames 0 and +-1 steps away are
-    // always within 128 px and +-3 steps never are.
-    REQUIRE(count.value() >= 3);
-    REQUIRE(count.value() <= 5);
+    // always within 128 px and +-3 steps never are: 3..5 lap-1 references,
+    // and as many of each earlier revisit lap (and of the query's own lap
+    // where it wraps round onto its start, at least half a lap back).
+    int lap1 = 0;
     bool has_k = false;
     for (int i = 0; i < count.value(); ++i) {
-      int d = refs[i] - k;
+      CAPTURE(refs[i]);
+      CHECK(refs[i] < q);
+      const int place = refs[i] < f ? refs[i] : (refs[i] - f - n) % f;
+      lap1 += refs[i] < f;
+      int d = place - k;
       if (d > f / 2) d -= f;
       if (d < -f / 2) d += f;
       CHECK(d >= -2);
       CHECK(d <= 2);
       has_k = has_k || refs[i] == k;
+      if (refs[i] >= f + n && (refs[i] - f - n) / f == (q - f - n) / f) {
+        CHECK(2 * (q - refs[i]) >= f);  // own lap: only the wrap-around
+      }
     }
+    CHECK(lap1 >= 3);
+    CHECK(lap1 <= 5);
     CHECK(has_k);
+    const int lap = (q - f - n) / f;  // 0 for lap 2
+    CHECK(count.value() <= 5 * (lap + 2));
+  }
+  // The end of a revisit lap refers to that lap's own first frames too.
+  {
+    const int end_of_lap2 = f + n + f - 1;
+    Result<int> c = src.References(end_of_lap2, tol, refs, 64);
+    REQUIRE(c.ok());
+    bool own_start = false;
+    for (int i = 0; i < c.value(); ++i) own_start = own_start || refs[i] == f + n;
+    CHECK(own_start);
   }
   // Near the lap start references wrap round the closed route.
   Result<int> wrap = src.References(f + n, tol, refs, 64);
@@ -302,7 +323,8 @@ TEST_CASE("ground truth: revisits refer to the lap-1 frames near them and nothin
     REQUIRE(std::sscanf(line, "%d,%d", &q, &r) == 2);
     CHECK((q >= f + n || q >= f - 2));
     CHECK(r >= 0);
-    CHECK(r < f);
+    CHECK(r < q);  // an earlier frame
+    CHECK((r < f || r >= f + n));  // never the detour
     ++pairs;
   }
   std::fclose(file);

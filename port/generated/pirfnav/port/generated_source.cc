@@ -600,13 +600,22 @@ Result<int> GeneratedSource::References(int query, double tolerance_px, int* out
                          "array for capacity %d",
                          capacity);
   }
-  const GeneratedFrameInfo& q = info_or.value();
-  if (q.segment == GeneratedSegment::kNewTerritory) return 0;
+  int count = 0;
+  VisitReferences(query, info_or.value(), tolerance_px, [&](int ref) {
+    if (count < capacity) out[count] = ref;
+    ++count;
+  });
+  return count;
+}
 
+template <typename Visit>
+void GeneratedSource::VisitReferences(int query, const GeneratedFrameInfo& q,
+                                      double tolerance_px, Visit&& add) const {
+  if (q.segment == GeneratedSegment::kNewTerritory) return;
   const int f = options_.frames_per_lap;
   const double step = options_.step_px;
-  // Only lap-1 frames within reach steps of the query can qualify; scan
-  // that window (all of lap 1 if the window covers it).
+  // Only frames within reach steps of the query's place can qualify; scan
+  // that window (all of a lap if the window covers it).
   const double reach_steps = tolerance_px / step + 1.0;
   int first = 0, last = f - 1;
   if (2.0 * reach_steps + 1.0 < f) {
@@ -615,19 +624,31 @@ Result<int> GeneratedSource::References(int query, double tolerance_px, int* out
     first = centre - reach;
     last = centre + reach;
   }
-  int count = 0;
+  const double tol2 = tolerance_px * tolerance_px;
   for (int j = first; j <= last; ++j) {
     const int ref = Mod(j, f);
     // Within lap 1 only the wrap-around counts: the last frames close the
     // loop onto the first ones. Frames just behind the query are the same
     // stretch of road seen a moment ago, not a revisit.
     if (q.segment == GeneratedSegment::kFirstLap && 2 * (query - ref) < f) continue;
-    if (LoopDistance2(q, ref * options_.step_px, route_px_) <= tolerance_px * tolerance_px) {
-      if (count < capacity) out[count] = ref;
-      ++count;
+    if (LoopDistance2(q, ref * options_.step_px, route_px_) <= tol2) add(ref);
+  }
+  if (q.segment != GeneratedSegment::kRevisit) return;
+  // A revisit also sees the earlier revisit laps' frames of its place, and
+  // (as lap 1 does) its own lap's first frames once it wraps round: the
+  // same views with their own small offsets, so they are measured from
+  // their own camera position.
+  const int lap2 = f + options_.new_territory_frames;
+  const int own_lap_start = lap2 + (q.lap - 2) * f;
+  for (int lap_start = lap2; lap_start <= query; lap_start += f) {
+    for (int j = first; j <= last; ++j) {
+      const int ref = lap_start + Mod(j, f);
+      if (ref >= query) continue;
+      if (lap_start == own_lap_start && 2 * (query - ref) < f) continue;  // just behind
+      const GeneratedFrameInfo r = Info(ref).value();
+      if (LoopDistance2(q, static_cast<int>(std::lround(r.x_px)), route_px_) <= tol2) add(ref);
     }
   }
-  return count;
 }
 
 Status GeneratedSource::WriteGroundTruthCsv(std::FILE* file, double tolerance_px) const {
@@ -656,24 +677,11 @@ Status GeneratedSource::WriteGroundTruthCsv(std::FILE* file, double tolerance_px
                o.step_px, static_cast<double>(o.revisit_offset_px),
                static_cast<double>(o.revisit_gain), o.revisit_noise, f, f, f + n, f + n,
                total_frames_, o.laps, tolerance_px);
-  // References come in a stack buffer; only a tolerance spanning more than
-  // kBuffer lap-1 frames overflows it, and then lap 1 is checked frame by
-  // frame (slow, rare, still allocation-free).
-  constexpr int kBuffer = 256;
-  int refs[kBuffer];
   for (int query = 0; query < total_frames_; ++query) {
-    Result<int> count = References(query, tolerance_px, refs, kBuffer);
-    if (!count.ok()) return count.status();
-    if (count.value() <= kBuffer) {
-      for (int i = 0; i < count.value(); ++i) std::fprintf(file, "%d,%d\n", query, refs[i]);
-      continue;
-    }
-    const GeneratedFrameInfo q = Info(query).value();
-    for (int ref = 0; ref < f; ++ref) {
-      if (LoopDistance2(q, ref * o.step_px, route_px_) <= tolerance_px * tolerance_px) {
-        std::fprintf(file, "%d,%d\n", query, ref);
-      }
-    }
+    Result<GeneratedFrameInfo> q = Info(query);
+    if (!q.ok()) return q.status();
+    VisitReferences(query, q.value(), tolerance_px,
+                    [&](int ref) { std::fprintf(file, "%d,%d\n", query, ref); });
   }
   if (std::fflush(file) != 0 || std::ferror(file)) {
     return Status::Error(StatusCode::kInternal, "generated: writing ground truth CSV failed");

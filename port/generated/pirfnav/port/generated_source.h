@@ -113,15 +113,17 @@ class GeneratedSource final : public FrameSource {
   // three steps away has found the right place, not a false one.
   double half_view_tolerance_px() const { return 0.5 * options_.width; }
 
-  // Ground truth for one query: the lap-1 frames whose camera position is
-  // within tolerance_px of the query's (Euclidean, along the closed loop),
-  // in route order. Revisit frames have references; detour frames never do;
-  // lap-1 frames only where the route closes (its last frames are near its
-  // first ones: a lap-1 reference must be at least half a lap back, so the
-  // frames just passed never count). From lap 3 on, a detector may rightly match a frame of
-  // an earlier revisit lap instead; map such a match to lap 1 with
-  // Info(match).place before comparing. Writes at most `capacity` indices to `out` (may be
-  // null when capacity is 0) and, like snprintf, returns the full count.
+  // Ground truth for one query: the earlier frames whose camera position
+  // is within tolerance_px of the query's (Euclidean, along the closed
+  // loop): lap-1 frames in route order, then frames of revisit laps. Revisit
+  // frames have references; detour frames never do; where a lap closes (its
+  // last frames are near its first ones) its own first frames count too,
+  // but a reference in the query's own lap must be at least half a lap back,
+  // so the frames just passed never count. So a revisit lap's end matched to
+  // that lap's start (a detector may store it as a place) is right, as is,
+  // from lap 3 on, a frame of an earlier revisit lap. Writes at most
+  // `capacity` indices to `out` (may be null when capacity is 0) and, like
+  // snprintf, returns the full count.
   Result<int> References(int query, double tolerance_px, int* out,
                          int capacity) const;
 
@@ -132,6 +134,11 @@ class GeneratedSource final : public FrameSource {
   Status WriteGroundTruthCsv(std::FILE* file, double tolerance_px) const;
 
  private:
+  // Calls add(ref) for every reference of `query` (info q), as References
+  // lists them.
+  template <typename Visit>
+  void VisitReferences(int query, const GeneratedFrameInfo& q, double tolerance_px,
+                       Visit&& add) const;
   Status DoNext(Frame* frame) override;
   int DoSize() const override { return total_frames_; }
 
