@@ -229,19 +229,20 @@ void PrintSummary(const std::vector<FrameResult>& results,
                   const GroundTruth* near_miss) {
   const int skipped = static_cast<int>(skipped_frames.size());
   int loops = 0, bad = 0, new_places = 0, full = 0;
-  int reasons[8] = {};
-  std::vector<double> stage[7];
+  int reasons[kReasonCount] = {};
+  constexpr int kStages = 8;
+  std::vector<double> stage[kStages];
   for (const FrameResult& r : results) {
     loops += r.decision == Decision::kLoopClosure;
     bad += r.decision == Decision::kBadImage;
     new_places += r.decision == Decision::kNewPlace;
     full += r.store == StoreOutcome::kStoreFull;
     ++reasons[static_cast<int>(r.reason)];
-    const double t[7] = {r.time.decode_ms,   r.time.features_ms,
-                         r.time.sequential_ms, r.time.pirf_ms,
-                         r.time.step1_ms,    r.time.steps24_ms,
-                         r.time.total()};
-    for (int i = 0; i < 7; ++i) stage[i].push_back(t[i]);
+    const double t[kStages] = {r.time.decode_ms,   r.time.features_ms,
+                               r.time.sequential_ms, r.time.pirf_ms,
+                               r.time.step1_ms,    r.time.steps24_ms,
+                               r.time.geometry_ms, r.time.total()};
+    for (int i = 0; i < kStages; ++i) stage[i].push_back(t[i]);
   }
   std::printf("frames: %zu processed, %d skipped (unreadable)\n",
               results.size(), skipped);
@@ -249,7 +250,7 @@ void PrintSummary(const std::vector<FrameResult>& results,
               "%d not stored (store full)\n",
               loops, new_places, bad, full);
   std::printf("reasons:");
-  for (int i = 0; i < 7; ++i) {
+  for (int i = 0; i < kReasonCount; ++i) {
     if (reasons[i]) std::printf(" %s=%d", ReasonName(static_cast<Reason>(i)), reasons[i]);
   }
   std::printf("\n");
@@ -257,10 +258,10 @@ void PrintSummary(const std::vector<FrameResult>& results,
     std::printf("map: %d locations, %u PIRFs stored\n",
                 results.back().n_locations, results.back().n_stored_pirfs);
   }
-  const char* names[7] = {"decode", "features", "sequential", "pirf",
-                          "step1", "steps2-4", "total"};
+  const char* names[kStages] = {"decode", "features", "sequential", "pirf",
+                                "step1", "steps2-4", "geometry", "total"};
   std::printf("median ms/frame:");
-  for (int i = 0; i < 7; ++i) std::printf(" %s %.2f", names[i], Median(stage[i]));
+  for (int i = 0; i < kStages; ++i) std::printf(" %s %.2f", names[i], Median(stage[i]));
   std::printf("\n");
   if (gt == nullptr) return;
 
@@ -295,7 +296,7 @@ void PrintSummary(const std::vector<FrameResult>& results,
               "frames=%zu skipped=%d tolerance=%d median_ms=%.3f\n",
               m.precision(), m.recall(), best, threshold, auc, m.true_positives,
               m.false_positives, m.near_misses, m.queries, results.size(),
-              skipped, tolerance, Median(stage[6]));
+              skipped, tolerance, Median(stage[kStages - 1]));
 }
 
 // --write-generated: the generated sequence as files, so that the file
