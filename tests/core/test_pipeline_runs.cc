@@ -347,12 +347,22 @@ TEST_CASE("PirfNav: identical runs are identical, Reset forgets everything") {
 
 // Geometric verification in the decision (lib/pirfnav/geometry): the same
 // route, with keypoint positions that one camera motion explains.
-TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their inliers") {
+Config GeometryRouteConfig() {
   Config c = RouteConfig();
   c.geom_verify = true;
+  return c;
+}
+
+// The route through a fresh nav with geometry on.
+RunLog RunGeometryRoute(PirfNav* nav, int frames, Positions positions) {
+  REQUIRE(nav->Init(GeometryRouteConfig()).ok());
+  return RunRoute(nav, frames, 0, positions);
+}
+
+TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their inliers") {
+  const Config c = GeometryRouteConfig();
   PirfNav nav;
-  REQUIRE(nav.Init(c).ok());
-  const RunLog log = RunRoute(&nav, 120, 0, Positions::kRoute);
+  const RunLog log = RunGeometryRoute(&nav, 120, Positions::kRoute);
   const auto& r = log.results;
   int accepted = 0;
   for (int t = 60; t < 120; ++t) {
@@ -384,11 +394,8 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
 }
 
 TEST_CASE("PirfNav run with geometry: matching features in unrelated places are rejected_by_geometry") {
-  Config c = RouteConfig();
-  c.geom_verify = true;
   PirfNav nav;
-  REQUIRE(nav.Init(c).ok());
-  const RunLog log = RunRoute(&nav, 120, 0, Positions::kScrambled);
+  const RunLog log = RunGeometryRoute(&nav, 120, Positions::kScrambled);
   int verified = 0;
   for (const FrameResult& r : log.results) {
     CAPTURE(r.frame);
@@ -404,11 +411,8 @@ TEST_CASE("PirfNav run with geometry: matching features in unrelated places are 
 }
 
 TEST_CASE("PirfNav run with geometry but no positions: nothing can be verified") {
-  Config c = RouteConfig();
-  c.geom_verify = true;
   PirfNav nav;
-  REQUIRE(nav.Init(c).ok());
-  const RunLog log = RunRoute(&nav, 120, 0, Positions::kNone);
+  const RunLog log = RunGeometryRoute(&nav, 120, Positions::kNone);
   int verified = 0;
   for (const FrameResult& r : log.results) {
     CHECK(r.decision != Decision::kLoopClosure);
@@ -422,11 +426,8 @@ TEST_CASE("PirfNav run with geometry but no positions: nothing can be verified")
 }
 
 TEST_CASE("PirfNav run with geometry: the map keeps each PIRF's keypoint position") {
-  Config c = RouteConfig();
-  c.geom_verify = true;
   PirfNav nav;
-  REQUIRE(nav.Init(c).ok());
-  RunRoute(&nav, 20, 0, Positions::kRoute);
+  RunGeometryRoute(&nav, 20, Positions::kRoute);
   // Location 0 is frame 1's model: 54 PIRFs whose keypoints are those of
   // frame 1 (route position 1) on the grid of test::Route::Points.
   REQUIRE(nav.map().size() > 0);
