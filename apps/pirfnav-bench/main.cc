@@ -77,6 +77,7 @@ struct Options {
   bool have_data_dir_arg = false;
   int callgrind_frames = 0;
   bool quick = false;
+  bool geometry_only = false;  // --geometry: table (g) alone
   std::vector<int> sizes = {1000, 10000, 50000, 100000, 200000};
   int generated_frames = -1;  // -1: the whole default sequence
   double noise = 0.05;        // sigma per component of the perturbation
@@ -100,6 +101,7 @@ void PrintHelp() {
       "  --queries N        query frames for the step-1 table (default 44)\n"
       "  --repeats N        timing repeats per query (default 3)\n"
       "  --quick            sizes 1000,10000,100000, 60 generated frames\n"
+      "  --geometry         only table (g), geometric verification alone\n"
       "  --set NAME=VALUE   override a parameter of the index variant\n"
       "                     (e.g. --set index_probes=16)\n"
       "  --callgrind N      only run N frames through the core against a\n"
@@ -133,6 +135,10 @@ int ParseArgs(int argc, char** argv, Options* o) {
     if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
       PrintHelp();
       return 0;
+    }
+    if (!std::strcmp(a, "--geometry")) {
+      o->geometry_only = true;
+      continue;
     }
     if (!std::strcmp(a, "--quick")) {
       o->quick = true;
@@ -719,7 +725,7 @@ void PrintJsonNumber(const char* key, double v, bool last) {
 // Table (g): TwoViewVerifier on kMaxPirfsPerImageCap correspondences, a
 // planar view pair (x2 = H x1, 0.3 px noise) with a share of outliers
 // (uniform pairs); 100 % outliers is the worst case (both models run to
-// geom_max_iterations). Median ms over 101 sets per row.
+// geom_max_iterations). Median thread-CPU ms over 101 sets per row.
 void GeometryTable(const Config& config, double* ms_at_half) {
   std::printf("\n(g) geometric verification, %d correspondences, 640x480, "
               "max %d iterations per model: median ms per Verify\n",
@@ -759,9 +765,9 @@ void GeometryTable(const Config& config, double* ms_at_half) {
         p.y2 = static_cast<float>((h[3] * x + h[4] * y + h[5]) / w + 0.3 * Normal(&rng));
       }
       params.seed = static_cast<std::uint64_t>(trial) + 1;
-      const Clock::time_point t0 = Clock::now();
+      const double c0 = ThreadCpuMs();  // CPU time: fair on a shared machine
       last = verifier.Verify(pairs.data(), kMaxPirfsPerImageCap, params);
-      ms.push_back(MsBetween(t0, Clock::now()));
+      ms.push_back(ThreadCpuMs() - c0);
     }
     const double median = Median(ms);
     std::printf("  %8d%% %9.3f %9d %9d %11s\n", share, median, last.inliers,
@@ -834,6 +840,11 @@ int main(int argc, char** argv) {
   SetFeatureThreads(1);
   RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
   const Config defaults;
+  if (o.geometry_only) {
+    double ms = 0.0;
+    GeometryTable(defaults, &ms);
+    return 0;
+  }
   if (o.callgrind_frames > 0) {
     Config c;
     for (const Variant& v : kCoreVariants) {
