@@ -16,7 +16,9 @@ using pirfnav::LatestFrameHandoff;
 TEST_CASE("no allocation in Publish / Take / Wake across 100,000 frames, two threads") {
   LatestFrameHandoff h;
   std::atomic<int> phase{0};  // 0 wait, 1 run, 2 done
+  std::atomic<bool> running{false};
   std::thread producer([&] {
+    running.store(true);
     while (phase.load() == 0) std::this_thread::yield();
     int free_slots[4] = {0, 1, 2, 3};
     int n_free = 4;
@@ -29,7 +31,11 @@ TEST_CASE("no allocation in Publish / Take / Wake across 100,000 frames, two thr
     phase.store(2);
     h.Wake();
   });
-  // Warm up one wait (first use of the condition variable) before counting.
+  // Count from once the producer runs: a thread's own start-up may
+  // allocate (seen under ASan on a loaded machine: 2, before the loop), and
+  // that is std::thread's, not the handoff's. Warm up one wait (first use
+  // of the condition variable) too.
+  while (!running.load()) std::this_thread::yield();
   (void)h.Take(std::chrono::milliseconds(1));
   const long before = pirfnav_test::Allocations();
   phase.store(1);
