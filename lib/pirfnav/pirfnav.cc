@@ -304,10 +304,11 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   const PirfExtraction pirfs = extractor_.Extract(
       window_, config_.window_persist ? last_window_ : config_.window_initial,
       model_, model_features_);
-  for (int k = 0; k < pirfs.n_pirf; ++k) {
-    model_points_[k] = have_points_ ? points_[model_features_[k]] : ImagePoint{-1.f, -1.f};
+  const ImagePoint* model_points = nullptr;  // no positions: nothing to verify
+  if (have_points_) {
+    for (int k = 0; k < pirfs.n_pirf; ++k) model_points_[k] = points_[model_features_[k]];
+    model_points = model_points_;
   }
-  const ImagePoint* model_points = have_points_ ? model_points_ : nullptr;
   last_window_ = pirfs.window;
   result->window = pirfs.window;
   result->n_pirf = pirfs.n_pirf;
