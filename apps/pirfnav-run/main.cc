@@ -185,7 +185,7 @@ void WriteCsvHeader(std::FILE* f) {
       "n_candidates,n_locations,n_stored_pirfs,s_best,s_virtual,m_best,"
       "decode_ms,features_ms,sequential_ms,pirf_ms,step1_ms,steps24_ms,"
       "tau2_margin,verified,geom_locations,correspondences,inliers,model,"
-      "geom_reason,geometry_ms,share,raw_query,scale\n",
+      "geom_reason,geometry_ms,share,raw_query,zoom\n",
       f);
 }
 
@@ -207,7 +207,7 @@ void WriteCsvRow(std::FILE* f, const FrameResult& r) {
                r.verified ? 1 : 0, r.geom_locations, r.geom_correspondences,
                r.geom_inliers, GeometryModelName(r.geom_model),
                r.verified ? GeometryReasonName(r.geom_reason) : "-",
-               r.time.geometry_ms, r.geom_share, r.raw_query ? 1 : 0, r.geom_scale);
+               r.time.geometry_ms, r.geom_share, r.raw_query ? 1 : 0, r.geom_zoom);
 }
 
 void WriteSkippedRow(std::FILE* f, int frame, double decode_ms) {

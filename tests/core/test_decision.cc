@@ -500,20 +500,49 @@ TEST_CASE("Steps 2-4: a clear peak is accepted and re-localised") {
   CHECK(fq.score == Approx(8.8564402));
 }
 
-TEST_CASE("HomographyScale: linear scale of H at the inliers' centroid") {
-  PointPair pairs[3] = {{100.f, 100.f, 0.f, 0.f}, {300.f, 100.f, 0.f, 0.f}, {9000.f, 9000.f, 0.f, 0.f}};
-  const std::uint8_t inliers[3] = {1, 1, 0};  // centroid (200, 100); the third is ignored
-  const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  CHECK(LoopDetector::HomographyScale(identity, pairs, inliers, 3) == doctest::Approx(1.0));
-  const double zoom[9] = {2, 0, 5, 0, 2, -7, 0, 0, 1};  // twice the size, shifted
-  CHECK(LoopDetector::HomographyScale(zoom, pairs, inliers, 3) == doctest::Approx(2.0));
-  // Projective part: w = 1 + 0.001 x = 1.2 at the centroid, det = 1:
-  // area scale 1 / 1.2^3, linear scale its square root.
-  const double tilt[9] = {1, 0, 0, 0, 1, 0, 0.001, 0, 1};
-  CHECK(LoopDetector::HomographyScale(tilt, pairs, inliers, 3) ==
-        doctest::Approx(std::sqrt(1.0 / (1.2 * 1.2 * 1.2))));
-  const std::uint8_t none[3] = {0, 0, 0};
-  CHECK(LoopDetector::HomographyScale(zoom, pairs, none, 3) == 0.0);
+TEST_CASE("InlierZoom: median distance ratio of the inliers, whatever the model") {
+  // A grid of 25 points; the query sees it twice as large (and shifted),
+  // except for three outliers flagged as such and one gross mismatch
+  // flagged as an inlier, which the median must shrug off.
+  PointPair pairs[30];
+  std::uint8_t inliers[30] = {};
+  int n = 0;
+  for (int r = 0; r < 5; ++r) {
+    for (int c = 0; c < 5; ++c) {
+      const float x = 40.f * static_cast<float>(c), y = 40.f * static_cast<float>(r);
+      pairs[n] = PointPair{2.f * x + 11.f, 2.f * y - 3.f, x, y};
+      inliers[n++] = 1;
+    }
+  }
+  pairs[n] = PointPair{5000.f, 5000.f, 1.f, 1.f};
+  inliers[n++] = 1;
+  for (int k = 0; k < 3; ++k) {
+    pairs[n] = PointPair{9000.f * static_cast<float>(k + 1), 0.f, 0.f, 0.f};
+    inliers[n++] = 0;
+  }
+  float logs[kMaxPirfsPerImageCap * LoopDetector::kZoomPartners];
+  CHECK(LoopDetector::InlierZoom(pairs, inliers, n, logs) == doctest::Approx(2.0).epsilon(0.02));
+  // The other way round: the stored view is the larger one.
+  for (int k = 0; k < n; ++k) {
+    pairs[k] = PointPair{pairs[k].x2, pairs[k].y2, pairs[k].x1, pairs[k].y1};
+  }
+  CHECK(LoopDetector::InlierZoom(pairs, inliers, n, logs) == doctest::Approx(0.5).epsilon(0.02));
+  // A pure shift (a camera turning a little) keeps the size.
+  for (int k = 0; k < 25; ++k) pairs[k] = PointPair{pairs[k].x1 + 90.f, pairs[k].y1, pairs[k].x1, pairs[k].y1};
+  CHECK(LoopDetector::InlierZoom(pairs, inliers, 25, logs) == doctest::Approx(1.0));
+  // Too few usable pairs: no measurement rather than a guess. Four
+  // inliers give 4 pairs (< kZoomMinPairs); points closer than
+  // kZoomMinPx are left out.
+  CHECK(LoopDetector::InlierZoom(pairs, inliers, 4, logs) == 0.0);
+  PointPair close[12];
+  std::uint8_t all[12];
+  for (int k = 0; k < 12; ++k) {
+    close[k] = PointPair{0.5f * static_cast<float>(k), 0.f, 0.5f * static_cast<float>(k), 0.f};
+    all[k] = 1;
+  }
+  CHECK(LoopDetector::InlierZoom(close, all, 12, logs) == 0.0);
+  const std::uint8_t none[30] = {};
+  CHECK(LoopDetector::InlierZoom(pairs, none, n, logs) == 0.0);
 }
 
 TEST_CASE("Names of decisions, reasons and store outcomes") {

@@ -55,14 +55,15 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   detector: matched bits 4000 x 3 x 8 + 64 = 96064, match_count 16064,
   //   matched store ids 9600 x 4 + 64 = 38464 and their PIRFs of M_t
   //   9600 + 64 = 9664, 4 x (4000 doubles + 64) = 128256, its own search
-  //   165888, geometry: 150 point pairs x 16 + 64 = 2464 and the verifier's
-  //   scratch (4 masks 4 x (150 + 64), points 150 x 4 doubles + 64, two
-  //   index lists 2 x (600 + 64)) = 7048 -> 463912; M_t 150 x 512 + 64 =
+  //   165888, geometry: 150 point pairs x 16 + 64 = 2464, the zoom's log
+  //   ratios 150 x 8 floats + 64 = 4864 and the verifier's scratch (4 masks
+  //   4 x (150 + 64), points 150 x 4 doubles + 64, two index lists
+  //   2 x (600 + 64)) = 7048 -> 468776; M_t 150 x 512 + 64 =
   //   76864; I_t's keypoint positions 1500 x 8 + 64 = 12064, M_t's feature
   //   indices 600 + 64, positions 1200 + 64 and stored positions 600 + 64
-  //   = 2592. Total 733384 (no forgetting scratch: forget_policy 0).
-  CHECK(b.value().scratch == 733384u);
-  CHECK(b.value().total == window + 62256388u + 1563256u + 733384u);
+  //   = 2592. Total 738248 (no forgetting scratch: forget_policy 0).
+  CHECK(b.value().scratch == 738248u);
+  CHECK(b.value().total == window + 62256388u + 1563256u + 738248u);
   CHECK(b.value().window + b.value().locations + b.value().pirf_store +
             b.value().virtual_location + b.value().scratch ==
         b.value().total);
@@ -377,9 +378,17 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
     CHECK(r[t].candidate_location == r[t].matched_location);
     CHECK(r[t].candidate_frame == r[t].matched_frame);
     CHECK(r[t].geom_share == doctest::Approx(static_cast<double>(r[t].geom_inliers) / r[t].n_pirf));
-    CHECK(r[t].score == doctest::Approx(std::min(
-                            static_cast<double>(r[t].geom_inliers) / c.geom_min_inliers,
-                            r[t].geom_share / c.geom_min_share)));
+    // Every margin is 1 at its threshold, the score the weakest of them.
+    double expected = std::min(static_cast<double>(r[t].geom_inliers) / c.geom_min_inliers,
+                               r[t].geom_share / c.geom_min_share);
+    if (r[t].geom_zoom > 0.0 && r[t].geom_zoom != 1.0) {
+      expected = std::min(expected, std::log(c.geom_max_zoom) / std::fabs(std::log(r[t].geom_zoom)));
+    }
+    CHECK(r[t].score == doctest::Approx(expected));
+    if (r[t].geom_zoom > 0.0) {  // 0: too few pairs to measure
+      CHECK(r[t].geom_zoom * c.geom_max_zoom >= 1.0);
+      CHECK(r[t].geom_zoom <= c.geom_max_zoom);
+    }
     CHECK(r[t].score >= 1.0);
     CHECK(r[t].in_sweep);
     const int d = std::abs(r[t].matched_frame - t % 60);

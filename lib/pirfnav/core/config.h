@@ -118,8 +118,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "report H when its inliers reach this fraction of F's (F degenerate)")     \
   X(int, geom_neighbours, 3, 0, 100, "geometry",                                \
     "locations each side of the re-localised match also verified; best agrees") \
-  X(double, geom_max_scale, 1.5, 0.0, 10.0, "geometry",                          \
-    "reject an H that scales the view by more than this (or less than 1/this); 0 = off") \
+  X(double, geom_max_zoom, 1.25, 0.0, 10.0, "geometry",                           \
+    "reject a closure whose inliers see the scene scaled by more than this (or less than 1/this); <= 1 = off") \
   X(int, geom_top_matches, 3, 0, 16, "geometry",                               \
     "also verify this many locations with the most step-1 matches elsewhere in the map") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \

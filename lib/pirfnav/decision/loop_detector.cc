@@ -16,6 +16,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   static_assert(kMaxPirfsPerImageCap <= 256, "match_query_ holds a PIRF index in a byte");
   match_query_ = arena->Take<std::uint8_t>(kMaxMatchIds);
   pairs_ = arena->Take<PointPair>(kMaxPirfsPerImageCap);
+  zoom_logs_ = arena->Take<float>(kMaxPirfsPerImageCap * kZoomPartners);
   const bool geometry_ok = verifier_.Init(arena, kMaxPirfsPerImageCap);
   s_ = arena->Take<double>(n);
   beta_ = arena->Take<double>(n);
@@ -477,28 +478,34 @@ int LoopDetector::Correspondences(int g, const LocationMap& map,
   return n;
 }
 
-double LoopDetector::HomographyScale(const double* h, const PointPair* pairs,
-                                     const std::uint8_t* inliers, int n) {
-  // Linear scale of H at the centroid c of the inliers in the query image:
-  // sqrt(|det J|), J the Jacobian of x -> H x there; det J = det H / w^3.
-  double cx = 0.0, cy = 0.0;
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    if (inliers[i] == 0) continue;
-    cx += pairs[i].x1;
-    cy += pairs[i].y1;
-    ++count;
+double LoopDetector::InlierZoom(const PointPair* pairs, const std::uint8_t* inliers,
+                                int n, float* logs) {
+  // Distance ratios rather than a fitted model: F says nothing about
+  // scale, and a forward step along a street (the view a revisit must not
+  // be confused with) enlarges everything both views share.
+  int idx[kMaxPirfsPerImageCap];
+  int m = 0;
+  for (int i = 0; i < n && m < kMaxPirfsPerImageCap; ++i) {
+    if (inliers[i] != 0) idx[m++] = i;
   }
-  if (count == 0) return 0.0;
-  cx /= count;
-  cy /= count;
-  const double w = h[6] * cx + h[7] * cy + h[8];
-  const double det = h[0] * (h[4] * h[8] - h[5] * h[7]) -
-                     h[1] * (h[3] * h[8] - h[5] * h[6]) +
-                     h[2] * (h[3] * h[7] - h[4] * h[6]);
-  if (!(std::fabs(w) > 1e-12)) return 0.0;
-  const double area = std::fabs(det / (w * w * w));
-  return std::isfinite(area) ? std::sqrt(area) : 0.0;
+  int count = 0;
+  // Offsets up to (m-1)/2 visit each unordered pair at most once.
+  const int partners = std::min(kZoomPartners, (m - 1) / 2);
+  for (int a = 0; a < m; ++a) {
+    for (int o = 1; o <= partners; ++o) {
+      const int b = (a + o) % m;
+      const PointPair& p = pairs[idx[a]];
+      const PointPair& q = pairs[idx[b]];
+      const float d1 = std::hypot(p.x1 - q.x1, p.y1 - q.y1);
+      const float d2 = std::hypot(p.x2 - q.x2, p.y2 - q.y2);
+      if (!(d1 >= kZoomMinPx && d2 >= kZoomMinPx)) continue;
+      logs[count++] = std::log(d1 / d2);
+    }
+  }
+  if (count < kZoomMinPairs) return 0.0;
+  float* mid = logs + count / 2;
+  std::nth_element(logs, mid, logs + count);
+  return std::exp(static_cast<double>(*mid));
 }
 
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
@@ -513,7 +520,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   const int reach = config_.geom_neighbours;
   int best = -1;
   GeometryResult best_fit;
-  double best_scale = 0.0;
+  double best_zoom = 0.0;
   auto verify = [&](int k) {
     const int n_pairs = Correspondences(k, map, query_points, pairs_);
     // Same input, same answer: the seed depends on the frame and the
@@ -526,9 +533,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     if (best < 0 || fit.inliers > best_fit.inliers) {
       best = k;
       best_fit = fit;
-      best_scale = fit.model == GeometryModel::kHomography
-                       ? HomographyScale(fit.matrix, pairs_, verifier_.inlier_mask(), n_pairs)
-                       : 0.0;
+      best_zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
     }
   };
   // j first, then outwards, so that a tie keeps the nearer location.
@@ -572,22 +577,24 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   // so the decision is exactly score >= 1 and a sweep over the score moves
   // both thresholds together.
   result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
-  result->geom_scale = best_scale;
+  result->geom_zoom = best_zoom;
   const double count_margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
   const double share_margin = config_.geom_min_share > 0.0
                                   ? result->geom_share / config_.geom_min_share
                                   : count_margin;
+  // A view that sees what both share larger or smaller by more than
+  // geom_max_zoom was taken from elsewhere along the line of sight (the
+  // same street, facades seen from 10-30 m further on fit F or H well),
+  // not at the place: a revisit sees its scene at about the same size.
+  // Its margin is 1 at the threshold, as the other two.
+  double zoom_margin = count_margin;
+  if (config_.geom_max_zoom > 1.0 && best_zoom > 0.0) {
+    const double off = std::fabs(std::log(best_zoom));
+    zoom_margin = off > 0.0 ? std::log(config_.geom_max_zoom) / off : count_margin;
+  }
   result->score = best_fit.model == GeometryModel::kNone
                       ? 0.0
-                      : std::min(count_margin, share_margin);
-  // A homography that changes the size of what both views see by more
-  // than geom_max_scale is a view from elsewhere along the line of sight
-  // (far facades seen from 30 m further down a straight street fit one H
-  // well), not a revisit: a revisit sees its scene at about the same size.
-  if (config_.geom_max_scale > 0.0 && best_scale > 0.0 &&
-      (best_scale > config_.geom_max_scale || best_scale * config_.geom_max_scale < 1.0)) {
-    result->score = std::min(result->score, 0.0);
-  }
+                      : std::min(std::min(count_margin, share_margin), zoom_margin);
   return result->score >= 1.0;
 }
 

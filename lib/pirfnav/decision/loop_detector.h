@@ -184,10 +184,17 @@ class LoopDetector {
                         const double* kernel, double pad, double* c_prime,
                         const std::uint32_t* ordinal = nullptr);
 
-  // Linear scale sqrt(|det J|) of homography h (row-major, query ->
-  // stored) at the centroid of the flagged pairs' query points; 0 if none.
-  static double HomographyScale(const double* h, const PointPair* pairs,
-                                const std::uint8_t* inliers, int n);
+  // How much larger the query sees what both views share, whatever the
+  // model: exp of the median log ratio of query to stored distances
+  // between inliers (each paired with its next kZoomPartners inliers,
+  // pairs closer than kZoomMinPx in either image left out); 0 when fewer
+  // than kZoomMinPairs remain. logs holds kMaxPirfsPerImageCap x
+  // kZoomPartners floats.
+  static double InlierZoom(const PointPair* pairs, const std::uint8_t* inliers,
+                           int n, float* logs);
+  static constexpr int kZoomPartners = 8;
+  static constexpr int kZoomMinPairs = 8;
+  static constexpr float kZoomMinPx = 8.f;
 
   static constexpr int kMaxOmega = 100;  // Config range of omega
   static constexpr int kMaxTopMatches = 16;  // Config range of geom_top_matches
@@ -256,6 +263,7 @@ class LoopDetector {
   int n_query_ = 0;                      // PIRFs of M_t at the last step 1
   TwoViewVerifier verifier_;
   PointPair* pairs_ = nullptr;           // kMaxPirfsPerImageCap
+  float* zoom_logs_ = nullptr;           // kMaxPirfsPerImageCap x kZoomPartners
   int n_match_ids_ = 0;
   int lost_match_ids_ = 0;
   int* match_count_ = nullptr;        // per location
