@@ -1,6 +1,28 @@
 find_package(doctest REQUIRED)
 include(${doctest_DIR}/doctest.cmake)
 
+# Every doctest case is its own ctest entry. Two guards on all of them:
+# an entry that runs no case fails (a name doctest's filter cannot match -
+# a ';' splits it into two entries - would otherwise pass having tested
+# nothing), and a case that needs data it cannot find exits with 77
+# (pirfnav::test::kSkipCode), which ctest reports as skipped, not passed.
+# The wrapper replaces doctest's function; CMake keeps the original as
+# _doctest_discover_tests.
+set(PIRFNAV_DOCTEST_GUARDS
+    FAIL_REGULAR_EXPRESSION "test cases: +0 [|]"
+    SKIP_RETURN_CODE 77)
+function(doctest_discover_tests target)
+  set(args ${ARGN})
+  list(FIND args PROPERTIES at)
+  if(at EQUAL -1)
+    list(APPEND args PROPERTIES ${PIRFNAV_DOCTEST_GUARDS})
+  else()
+    math(EXPR at "${at} + 1")
+    list(INSERT args ${at} ${PIRFNAV_DOCTEST_GUARDS})
+  endif()
+  _doctest_discover_tests(${target} ${args})
+endfunction()
+
 # For test executables that replace malloc & co to count allocations: under
 # ASan their replacements run before the sanitizer has mapped its shadow
 # memory (the dynamic loader mallocs during ASan's own start-up), so their

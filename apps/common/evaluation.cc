@@ -2,54 +2,153 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
 
+#include "pirfnav/core/status.h"
 #include "pirfnav/core/text_lines.h"
 
 namespace pirfnav {
 
 namespace {
 
-// "query,reference", letter case and blanks ignored.
-bool IsHeaderLine(const char* text) {
-  static const char kHeader[] = "query,reference";
-  const char* h = kHeader;
-  for (const char* p = text; *p != '\0'; ++p) {
-    if (*p == ' ' || *p == '\t') continue;
-    if (*h == '\0' ||
-        std::tolower(static_cast<unsigned char>(*p)) != static_cast<unsigned char>(*h)) {
+// A line's fields: split at each ',' or TAB when it has one (CSV, TSV),
+// else at runs of spaces; blanks around a field trimmed. Up to kMaxFields
+// (a longer matrix row is an error, said by the caller).
+constexpr int kMaxFields = 16384;
+
+int SplitFields(char* text, char** fields) {
+  const bool delimited = std::strpbrk(text, ",\t") != nullptr;
+  int n = 0;
+  char* p = text;
+  for (;;) {
+    while (*p == ' ') ++p;
+    char* start = p;
+    while (*p != '\0' && !(delimited ? (*p == ',' || *p == '\t') : *p == ' ')) ++p;
+    char* end = p;
+    while (end > start && (end[-1] == ' ' || end[-1] == '\t')) --end;
+    const bool last = *p == '\0';
+    *end = '\0';
+    if (n == kMaxFields) return n + 1;
+    fields[n++] = start;
+    if (last) break;
+    ++p;
+    if (!delimited) {
+      while (*p == ' ') ++p;
+      if (*p == '\0') break;
+    }
+  }
+  return n;
+}
+
+bool SameIgnoringCase(const char* a, const char* b) {
+  for (; *a != '\0' && *b != '\0'; ++a, ++b) {
+    if (std::tolower(static_cast<unsigned char>(*a)) != std::tolower(static_cast<unsigned char>(*b))) {
       return false;
     }
-    ++h;
   }
-  return *h == '\0';
+  return *a == *b;
+}
+
+// A frame index: digits only, at most 10,000,000.
+bool ParseIndex(const char* text, int* value) {
+  if (*text == '\0') return false;
+  long v = 0;
+  for (const char* p = text; *p != '\0'; ++p) {
+    if (*p < '0' || *p > '9') return false;
+    v = v * 10 + (*p - '0');
+    if (v > 10000000) return false;
+  }
+  *value = static_cast<int>(v);
+  return true;
+}
+
+bool IsBit(const char* f) { return (f[0] == '0' || f[0] == '1') && f[1] == '\0'; }
+
+// The offending text, shortened, for a message.
+const char* Shown(const char* text, char (&buffer)[48]) {
+  std::snprintf(buffer, sizeof buffer, "%s", text);
+  if (std::strlen(text) >= sizeof buffer) std::memcpy(buffer + sizeof buffer - 4, "...", 4);
+  return buffer;
 }
 
 }  // namespace
 
 Status GroundTruth::Load(const char* path) {
-  bool first = true;
-  return ForEachTextLine(path, "ground truth", [&](int line_no, char* text) {
-    const bool header_allowed = first;
-    first = false;
-    if (header_allowed && IsHeaderLine(text)) return Status::Ok();
-    char* end = nullptr;
-    const long q = std::strtol(text, &end, 10);
-    if (end == text || *end != ',') {
-      return Status::Error(StatusCode::kDataLoss,
-                           "ground truth %s:%d: expected 'query,reference'",
-                           path, line_no);
+  // The layout is told by the first line with content: a header
+  // "query,reference" or a pair means pairs; a row of three or more 0/1
+  // values means a matrix.
+  enum class Layout { kUnknown, kPairs, kMatrix } layout = Layout::kUnknown;
+  int columns = 0;  // of the matrix
+  int rows = 0;
+  // A matrix row of a few thousand frames is a long line.
+  constexpr int kMaxLine = 2 * kMaxFields + 64;
+  std::vector<char> line(kMaxLine + 3);
+  std::vector<char*> field_store(kMaxFields);
+  char** fields = field_store.data();
+  char shown[48];
+  char original[48];
+  refs_.clear();
+  const Status read = ForEachLongTextLine(path, "ground truth", line.data(), kMaxLine,
+                                          [&](int line_no, char* text) {
+    Shown(text, original);
+    const int n = SplitFields(text, fields);
+    if (layout == Layout::kUnknown) {
+      if (n == 2 && SameIgnoringCase(fields[0], "query") && SameIgnoringCase(fields[1], "reference")) {
+        layout = Layout::kPairs;
+        return Status::Ok();
+      }
+      bool bits = n >= 3 && n <= kMaxFields;
+      for (int k = 0; bits && k < n; ++k) bits = IsBit(fields[k]);
+      layout = bits ? Layout::kMatrix : Layout::kPairs;
+      columns = bits ? n : 0;
     }
-    const char* r_text = end + 1;
-    const long r = std::strtol(r_text, &end, 10);
-    if (end == r_text || q < 0 || r < 0 || q > 10000000 || r > 10000000) {
-      return Status::Error(StatusCode::kDataLoss,
-                           "ground truth %s:%d: bad frame index", path, line_no);
+    if (layout == Layout::kMatrix) {
+      // Row = query, column = reference; only references before the query
+      // are kept (a frame can only close a loop to an earlier one), so a
+      // symmetric matrix reads as it is.
+      if (n != columns) {
+        return Status::Error(StatusCode::kDataLoss,
+                             "ground truth %s:%d: a matrix row of %d values expected "
+                             "(as the first row), found %d",
+                             path, line_no, columns, n > kMaxFields ? kMaxFields : n);
+      }
+      for (int c = 0; c < n; ++c) {
+        if (!IsBit(fields[c])) {
+          return Status::Error(StatusCode::kDataLoss,
+                               "ground truth %s:%d: matrix values are 0 or 1, found '%s' "
+                               "in column %d",
+                               path, line_no, Shown(fields[c], shown), c + 1);
+        }
+        if (fields[c][0] == '1' && c < rows) Add(rows, c);
+      }
+      ++rows;
+      return Status::Ok();
     }
-    Add(static_cast<int>(q), static_cast<int>(r));
+    int q = 0, r = 0;
+    if (n != 2 || !ParseIndex(fields[0], &q) || !ParseIndex(fields[1], &r)) {
+      return Status::Error(StatusCode::kDataLoss,
+                           "ground truth %s:%d: expected 'query,reference' (two frame "
+                           "indices, comma or tab between; or a 0/1 matrix from the first "
+                           "line on), found '%s'",
+                           path, line_no, original);
+    }
+    Add(q, r);
     return Status::Ok();
   });
+  PIRFNAV_TRY(read);
+  if (layout == Layout::kMatrix) {
+    if (rows != columns) {
+      return Status::Error(StatusCode::kDataLoss,
+                           "ground truth %s: an N x N matrix expected (row = query), "
+                           "found %d rows of %d values",
+                           path, rows, columns);
+    }
+    if (static_cast<int>(refs_.size()) < rows) refs_.resize(static_cast<std::size_t>(rows));
+  }
+  return Status::Ok();
 }
 
 void GroundTruth::Add(int query, int reference) {

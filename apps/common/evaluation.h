@@ -24,9 +24,16 @@ namespace pirfnav {
 
 class GroundTruth {
  public:
-  // CSV "query,reference" lines, 0-based frame indices, '#' comments. The
-  // first non-comment line may be the header "query,reference" (blanks
-  // around the comma and letter case ignored); anywhere else it is an error.
+  // What loop-closure datasets ship, '#' comments and blank lines aside:
+  //  - pairs "query,reference", 0-based frame indices, one pair a line,
+  //    comma or tab between (or blanks when the line has neither), with
+  //    or without a first line "query,reference";
+  //  - an N x N matrix of 0/1 (row = query, column = reference, same
+  //    separators), told by a first row of three or more 0/1 values; only
+  //    entries left of the diagonal count (a frame closes loops to earlier
+  //    frames), so symmetric matrices read as they are.
+  // Anything else is kDataLoss with "FILE:LINE:", what was expected and
+  // what was found.
   Status Load(const char* path);
   void Add(int query, int reference);
   const std::vector<int>& references(int query) const;

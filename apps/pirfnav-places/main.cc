@@ -57,7 +57,7 @@ void PrintHelp() {
       "  --threads N         OpenCV threads (default 1)\n"
       "  --help              this text\n"
       "make-labels:\n"
-      "  --make-labels GT    ground truth CSV 'query,reference'\n"
+      "  --make-labels GT    ground truth (as pirfnav-run --ground-truth)\n"
       "  --out-dir DIR       writes DIR/train.csv and DIR/test.csv\n"
       "  --train-frames K    frames [0,K) are the training traverse (default:\n"
       "                      the first frame with a reference)\n"

@@ -80,6 +80,77 @@ TEST_CASE("GroundTruth: malformed lines are DataLoss with the line number") {
   CHECK(gt.Load("/nonexistent/gt.csv").code() == StatusCode::kNotFound);
 }
 
+TEST_CASE("GroundTruth: CSV, TSV or blank-separated pairs, with or without a header") {
+  for (const char* text : {"query\treference\n3\t1\n5\t0\n", "3\t1\n5\t0\n", "3 1\n5   0\n",
+                           "Query Reference\n3 1\n5 0\n", "3 , 1\n5,0\n"}) {
+    CAPTURE(text);
+    const std::string path = WriteTemp(text);
+    GroundTruth gt;
+    REQUIRE(gt.Load(path.c_str()).ok());
+    std::remove(path.c_str());
+    CHECK(gt.references(3) == std::vector<int>{1});
+    CHECK(gt.references(5) == std::vector<int>{0});
+    CHECK(gt.max_frame() == 5);
+  }
+}
+
+TEST_CASE("GroundTruth: an N x N 0/1 matrix, row = query, left of the diagonal") {
+  // Frames 2 and 3 revisit 0; symmetric, as many datasets ship it, with a
+  // diagonal of ones (a frame matches itself) that must not count.
+  for (const char* text : {"1,0,1,1\n0,1,0,0\n1,0,1,0\n1,0,0,1\n",
+                           "# matrix\n1 0 1 1\n0 1 0 0\n\n1 0 1 0\n1 0 0 1\n",
+                           "1\t0\t1\t1\n0\t1\t0\t0\n1\t0\t1\t0\n1\t0\t0\t1\n"}) {
+    CAPTURE(text);
+    const std::string path = WriteTemp(text);
+    GroundTruth gt;
+    REQUIRE(gt.Load(path.c_str()).ok());
+    std::remove(path.c_str());
+    CHECK(gt.references(0).empty());
+    CHECK(gt.references(1).empty());
+    CHECK(gt.references(2) == std::vector<int>{0});
+    CHECK(gt.references(3) == std::vector<int>{0});
+    CHECK(gt.max_frame() == 3);  // every row is a frame, loops or not
+  }
+  // A long row (a 2,000-frame dataset) reads too.
+  std::string big;
+  for (int r = 0; r < 2000; ++r) {
+    for (int c = 0; c < 2000; ++c) {
+      big += (r == 1999 && c == 7) ? '1' : '0';
+      big += c + 1 < 2000 ? ',' : '\n';
+    }
+  }
+  const std::string path = WriteTemp(big.c_str());
+  GroundTruth gt;
+  REQUIRE(gt.Load(path.c_str()).ok());
+  std::remove(path.c_str());
+  CHECK(gt.references(1999) == std::vector<int>{7});
+  CHECK(gt.max_frame() == 1999);
+}
+
+TEST_CASE("GroundTruth: what was expected and what was found, with the line") {
+  struct Bad {
+    const char* text;
+    const char* line;
+    const char* says;
+  };
+  for (const Bad& b : {Bad{"1,2\nx,1\n", ":2:", "found 'x,1'"},
+                       Bad{"1,2\n3,1x\n", ":2:", "found '3,1x'"},
+                       Bad{"1,2\n3,1,4\n", ":2:", "expected 'query,reference'"},
+                       Bad{"0,1,0\n0,1\n0,0,1\n", ":2:", "a matrix row of 3 values expected"},
+                       Bad{"0,1,0\n0,2,0\n0,0,1\n", ":2:", "0 or 1, found '2' in column 2"},
+                       Bad{"0,1,0\n0,1,0\n", "", "N x N matrix expected"}}) {
+    CAPTURE(b.text);
+    const std::string path = WriteTemp(b.text);
+    GroundTruth gt;
+    const Status s = gt.Load(path.c_str());
+    std::remove(path.c_str());
+    CHECK(s.code() == StatusCode::kDataLoss);
+    CAPTURE(s.message());
+    CHECK(std::string(s.message()).find(b.line) != std::string::npos);
+    CHECK(std::string(s.message()).find(b.says) != std::string::npos);
+  }
+}
+
 TEST_CASE("ToOutcome: reported only for loop closures, sweep membership from the result") {
   FrameResult lc;
   lc.frame = 10;

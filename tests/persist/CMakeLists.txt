@@ -14,6 +14,7 @@ add_executable(test_persist test_main.cc test_map_file.cc test_resume.cc)
 target_link_libraries(test_persist PRIVATE pirfnav pirfnav_port_file pirfnav_port_generated
                       doctest::doctest)
 target_compile_definitions(test_persist PRIVATE PIRFNAV_DEFAULT_DATA_DIR="${PIRFNAV_DATA_DIR}")
+target_include_directories(test_persist PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_compile_options(test_persist PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_persist TEST_PREFIX "persist." PROPERTIES TIMEOUT 600)
 

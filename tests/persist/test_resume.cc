@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "persist_util.h"
+#include "skip.h"
 #include "pirfnav/persist/index_section.h"
 #include "pirfnav/port/file_source.h"
 #include "pirfnav/port/generated_source.h"
@@ -201,9 +202,8 @@ TEST_CASE("resume: generated image sequence (SIFT once, default config)") {
 TEST_CASE("resume: real sample rtabmap-samples (SIFT once, default config)") {
   const std::string frames = SampleFrames();
   if (frames.empty()) {
-    MESSAGE("SKIPPED: rtabmap-samples not found (set PIRFNAV_DATA_DIR or the CMake "
-            "cache variable PIRFNAV_DATA_DIR)");
-    return;
+    test::SkipTest("rtabmap-samples not found (set PIRFNAV_DATA_DIR or the CMake "
+                   "cache variable PIRFNAV_DATA_DIR)");
   }
   FileSource source;
   REQUIRE(source.Open(frames.c_str(), FileSourceOptions{}).ok());

@@ -163,7 +163,7 @@ TEST_CASE("eq. 3.3 voting (rule 2, default): nearest PIRF vs nearest of other pl
   CHECK(out.confidence == doctest::Approx(3.0));
 }
 
-TEST_CASE("rule 2 is not fooled by a place's own repeated PIRFs; rule 1 is") {
+TEST_CASE("rule 2 is not fooled by a place's own repeated PIRFs, but rule 1 is") {
   // Place 0 from 4 images of e0..e3: 2 sub-places, so every PIRF is there
   // twice. Place 1 from 3 images of e10..e12: once.
   const auto a = Image({0, 1, 2, 3});

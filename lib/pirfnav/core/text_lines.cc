@@ -18,16 +18,23 @@ char* TrimBlanks(char* s) {
 
 Status ForEachTextLine(const char* path, const char* what,
                        TextLineVisitor visit, void* context) {
+  // Room for the longest line, its CR LF and the NUL.
+  char line[kMaxTextLine + 3];
+  return ForEachTextLine(path, what, visit, context, line, kMaxTextLine);
+}
+
+Status ForEachTextLine(const char* path, const char* what,
+                       TextLineVisitor visit, void* context, char* line,
+                       int max_line) {
   std::FILE* f = std::fopen(path, "r");
   if (f == nullptr) {
     return Status::Error(StatusCode::kNotFound, "%s %s: %s", what, path,
                          std::strerror(errno));
   }
-  // Room for the longest line, its CR LF and the NUL.
-  char line[kMaxTextLine + 3];
+  const int size = max_line + 3;
   int line_no = 0;
   Status status;
-  while (status.ok() && std::fgets(line, sizeof line, f) != nullptr) {
+  while (status.ok() && std::fgets(line, size, f) != nullptr) {
     ++line_no;
     // fgets also stops at a full buffer: then the line end is missing (and
     // the file goes on). A line that did fit is still too long when its
@@ -35,10 +42,10 @@ Status ForEachTextLine(const char* path, const char* what,
     std::size_t n = std::strlen(line);
     const bool ended = n > 0 && line[n - 1] == '\n';
     while (n > 0 && (line[n - 1] == '\n' || line[n - 1] == '\r')) --n;
-    if ((!ended && !std::feof(f)) || n > static_cast<std::size_t>(kMaxTextLine)) {
+    if ((!ended && !std::feof(f)) || n > static_cast<std::size_t>(max_line)) {
       status = Status::Error(StatusCode::kDataLoss,
                              "%s %s:%d: line longer than %d characters", what,
-                             path, line_no, kMaxTextLine);
+                             path, line_no, max_line);
       break;
     }
     if (char* hash = std::strchr(line, '#')) *hash = '\0';

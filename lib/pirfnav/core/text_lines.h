@@ -24,6 +24,12 @@ using TextLineVisitor = Status (*)(void* context, int line_no, char* text);
 // starts those messages.
 Status ForEachTextLine(const char* path, const char* what,
                        TextLineVisitor visit, void* context);
+// The same with lines up to max_line characters read into the caller's
+// buffer (max_line + 3 chars: room for CR LF and the NUL), for inputs
+// whose lines are long by nature (a ground-truth matrix row).
+Status ForEachTextLine(const char* path, const char* what,
+                       TextLineVisitor visit, void* context, char* buffer,
+                       int max_line);
 
 // The same with any callable `Status(int line_no, char* text)`.
 template <typename Visit>
@@ -35,6 +41,18 @@ Status ForEachTextLine(const char* path, const char* what, Visit&& visit) {
         return (*static_cast<V*>(context))(line_no, text);
       },
       &visit);
+}
+
+template <typename Visit>
+Status ForEachLongTextLine(const char* path, const char* what, char* buffer,
+                           int max_line, Visit&& visit) {
+  using V = std::remove_reference_t<Visit>;
+  return ForEachTextLine(
+      path, what,
+      [](void* context, int line_no, char* text) {
+        return (*static_cast<V*>(context))(line_no, text);
+      },
+      &visit, buffer, max_line);
 }
 
 // Trims blanks (space, tab) and line ends (CR, LF) at both ends, in place.
