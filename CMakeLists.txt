@@ -62,9 +62,21 @@ if(PIRFNAV_WITH_LIBCAMERA)
 endif()
 include(cmake/Dependencies.cmake)
 
+# Install and export: `cmake --install BUILD --prefix P` installs headers,
+# libraries, apps, lib/cmake/pirfnav (find_package(pirfnav)) and
+# lib/pkgconfig/pirfnav.pc; examples/embed uses either.
+option(BUILD_SHARED_LIBS "Build the pirfnav libraries shared (default: static)" OFF)
+include(cmake/PirfnavInstall.cmake)
+if(BUILD_SHARED_LIBS AND NOT DEFINED CMAKE_INSTALL_RPATH)
+  # Installed apps find the installed libraries beside them, wherever the
+  # prefix is moved.
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
+
 add_subdirectory(lib)
 add_subdirectory(port)
 add_subdirectory(apps)
+include(cmake/PirfnavPackage.cmake)
 if(PIRFNAV_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -48,3 +48,9 @@ target_compile_options(pirfnav-places PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_E
 add_executable(pirfnav-map-bench pirfnav-map-bench/main.cc)
 target_link_libraries(pirfnav-map-bench PRIVATE pirfnav_core)
 target_compile_options(pirfnav-map-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+
+# The apps are installed (bin/); their helper libraries above (eval,
+# app_args, export, place_labels, onboard) stay static and in the tree:
+# they are linked into the executables, not part of the exported package.
+install(TARGETS pirfnav-run pirfnav-bench pirfnav-onboard pirfnav-places pirfnav-map-bench
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -2,7 +2,10 @@
 # places/ is thesis chapter 3 (place recognition with PIRF dictionaries).
 # Everything but features/ is plain C++ with Eigen and no exceptions;
 # features/ is the OpenCV edge (see its header).
-add_library(pirfnav_core STATIC
+# Static unless BUILD_SHARED_LIBS (the libraries users link are exported
+# as pirfnav::core, pirfnav::features, pirfnav::pipeline; see
+# cmake/PirfnavInstall.cmake).
+add_library(pirfnav_core
   pirfnav/core/status.cc
   pirfnav/core/descriptor.cc
   pirfnav/core/arena.cc
@@ -30,10 +33,13 @@ add_library(pirfnav_core STATIC
   pirfnav/persist/index_section.cc
   pirfnav/persist/map_file.cc
 )
-target_include_directories(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+pirfnav_public_includes(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The headers need C++20 (<bit> in persist/byte_io.h): users get it too.
+target_compile_features(pirfnav_core PUBLIC cxx_std_20)
 # zlib: CRC-32 of the map file's sections (pirfnav/persist).
 find_package(ZLIB REQUIRED)
-target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB)
+target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen)
+pirfnav_private_dependency(pirfnav_core ZLIB::ZLIB zlib)
 # Eigen's GEMM packs its operands in buffers it puts on the stack below this
 # size and on the heap above it; our search blocks (kSearch*Block) need
 # ~200 KiB, so raising the limit keeps ProcessFrame allocation-free.
@@ -53,11 +59,17 @@ if(PIRFNAV_EIGEN_NO_MALLOC)
 endif()
 
 # The OpenCV edge: the only target that may see cv:: and exceptions.
-add_library(pirfnav_features STATIC pirfnav/features/sift_extractor.cc)
-target_link_libraries(pirfnav_features PUBLIC pirfnav_core PRIVATE pirfnav_opencv)
+add_library(pirfnav_features pirfnav/features/sift_extractor.cc)
+target_link_libraries(pirfnav_features PUBLIC pirfnav_core)
+pirfnav_private_dependency(pirfnav_features pirfnav_opencv opencv)
 target_compile_options(pirfnav_features PRIVATE ${PIRFNAV_WARNINGS})
 
 # Frame in, decision out: the SIFT edge glued to the core.
-add_library(pirfnav STATIC pirfnav/pipeline.cc)
+add_library(pirfnav pirfnav/pipeline.cc)
 target_link_libraries(pirfnav PUBLIC pirfnav_features pirfnav_core)
 target_compile_options(pirfnav PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+
+# lib/pirfnav/**.h are installed once, with the core.
+pirfnav_export_library(pirfnav_core core HEADERS ${CMAKE_CURRENT_SOURCE_DIR})
+pirfnav_export_library(pirfnav_features features)
+pirfnav_export_library(pirfnav pipeline)

@@ -54,3 +54,4 @@ if(PIRFNAV_WITH_LIBCAMERA)
 endif()
 add_subdirectory(onboard)
 add_subdirectory(export)
+add_subdirectory(install)  # installs into a temporary prefix, builds examples/embed against it

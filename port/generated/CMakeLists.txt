@@ -1,8 +1,9 @@
 # Generated image sequence with known revisits: lets pirfnav run without a
 # dataset. Plain C++, no dependency beyond the port interface.
-add_library(pirfnav_port_generated STATIC
+add_library(pirfnav_port_generated
   pirfnav/port/generated_source.cc
 )
-target_include_directories(pirfnav_port_generated PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+pirfnav_public_includes(pirfnav_port_generated PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pirfnav_port_generated PUBLIC pirfnav_port)
 target_compile_options(pirfnav_port_generated PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+pirfnav_export_library(pirfnav_port_generated port_generated HEADERS ${CMAKE_CURRENT_SOURCE_DIR})

@@ -5,14 +5,13 @@
 # The latest-frame handoff it uses (port/pirfnav/port/latest_frame_handoff.h)
 # is plain C++ and available without libcamera as pirfnav_port_handoff (see
 # port/CMakeLists.txt).
-add_library(pirfnav_port_libcamera STATIC
+add_library(pirfnav_port_libcamera
   pirfnav/port/libcamera_options.cc
   pirfnav/port/libcamera_source.cc
 )
-target_include_directories(pirfnav_port_libcamera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pirfnav_port_libcamera
-  PUBLIC pirfnav_port pirfnav_port_handoff
-  PRIVATE PkgConfig::LIBCAMERA)
+pirfnav_public_includes(pirfnav_port_libcamera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pirfnav_port_libcamera PUBLIC pirfnav_port pirfnav_port_handoff)
+pirfnav_private_dependency(pirfnav_port_libcamera PkgConfig::LIBCAMERA libcamera)
 target_compile_options(pirfnav_port_libcamera PRIVATE
   ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS} -fno-rtti)
 if(PIRFNAV_SANITIZE)
@@ -21,3 +20,4 @@ if(PIRFNAV_SANITIZE)
   # backend (the onboard app, its tests) go without that one check.
   target_compile_options(pirfnav_port_libcamera PUBLIC -fno-sanitize=vptr)
 endif()
+pirfnav_export_library(pirfnav_port_libcamera port_libcamera HEADERS ${CMAKE_CURRENT_SOURCE_DIR})

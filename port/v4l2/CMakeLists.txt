@@ -9,10 +9,11 @@ if(NOT PIRFNAV_HAVE_VIDEODEV2_H)
                       "configure with -DPIRFNAV_WITH_V4L2=OFF to build without the V4L2 backend")
 endif()
 
-add_library(pirfnav_port_v4l2 STATIC
+add_library(pirfnav_port_v4l2
   pirfnav/port/v4l2_source.cc
   pirfnav/port/v4l2_syscalls.cc
 )
-target_include_directories(pirfnav_port_v4l2 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+pirfnav_public_includes(pirfnav_port_v4l2 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pirfnav_port_v4l2 PUBLIC pirfnav_port pirfnav_port_file)
 target_compile_options(pirfnav_port_v4l2 PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+pirfnav_export_library(pirfnav_port_v4l2 port_v4l2 HEADERS ${CMAKE_CURRENT_SOURCE_DIR})
