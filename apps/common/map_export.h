@@ -78,7 +78,7 @@ Result<TopologicalMap> BuildTopologicalMap(
     std::vector<MapNode> nodes, const std::vector<FrameResult>& results,
     const std::vector<std::string>& frame_names);
 
-// One node or edge a line (see README "Map and pictures" for the fields).
+// One node or edge a line (see docs/cli.md "Map and pictures" for the fields).
 std::string MapToJson(const TopologicalMap& map);
 // Graphviz: solid temporal edges, dashed red closures labelled with their
 // score (constraint=false, so the layout follows the temporal tree),

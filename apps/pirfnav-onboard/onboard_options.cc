@@ -104,7 +104,7 @@ void PrintOnboardHelp(std::FILE* out) {
       "  libcamera[:ID]      a libcamera camera by index (default 0) or id\n"
       "options:\n"
       "  --profile NAME         starting parameters: realtime (default: SIFT at\n"
-      "                         half size, PIRF index) or thesis (README)\n"
+      "                         half size, PIRF index) or thesis (docs/speed.md)\n"
       "  --config FILE          'name = value' lines for any parameter below\n"
       "  --max-frames N         stop after N frames (default 0: no limit)\n"
       "  --fps F                file/generated: emit frames at F fps from a\n"

@@ -64,7 +64,7 @@ void PrintHelp() {
       "  --frames-per-place L  training frames per place (default 5)\n"
       "\n"
       "parameters: --NAME VALUE for any field of pirfnav-run --help; the\n"
-      "place_* fields are this program's (README: Place recognition).\n"
+      "place_* fields are this program's (docs/places.md).\n"
       "exit codes: 0 ok; 1 runtime failure; 2 bad command line or parameter;\n"
       "3 input unreadable (FRAMES, LABELS, GT, config).\n");
 }

@@ -29,7 +29,7 @@ namespace {
 
 using namespace pirfnav;
 
-// Exit codes (also in --help and the README).
+// Exit codes (also in --help and docs/cli.md).
 constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;  // could not init or write output
 constexpr int kExitUsage = 2;    // bad command line or config value
@@ -56,7 +56,7 @@ void PrintHelp() {
       "                        its references is a near miss, neither true nor\n"
       "                        false positive (needs ground truth)\n"
       "  --profile NAME        starting parameters: thesis (default) or\n"
-      "                        realtime (SIFT at half size, PIRF index; README)\n"
+      "                        realtime (SIFT at half size, PIRF index; docs/speed.md)\n"
       "  --config FILE         'name = value' lines for any parameter below\n"
       "  --scale S             resize frames by S in (0,1] (default 1)\n"
       "  --right FRAMES        right images, paired side by side with FRAMES\n"
@@ -78,7 +78,7 @@ void PrintHelp() {
       "  --print-config        print the effective parameters and exit\n"
       "  --help                this text\n"
       "\n"
-      "parameters (--NAME VALUE; thesis defaults, see README):\n");
+      "parameters (--NAME VALUE; thesis defaults, see docs/parameters.md):\n");
   PrintConfigFields(stdout, false);
   std::printf(
       "\nexit codes: 0 ok; 1 runtime failure (init, output, --save-map); 2 bad\n"
@@ -135,7 +135,7 @@ bool ParseRange(const char* s, int* begin, int* end) {
 
 // Returns -1 to continue, or an exit code.
 int ParseArgs(int argc, char** argv, Options* o, Config* config) {
-  bool params_markdown = false;  // the README's parameter table
+  bool params_markdown = false;  // docs/parameters.md's table
   const AppFlag flags[] = {{"--quiet", &o->quiet},
                            {"--print-config", &o->print_config},
                            {"--params-markdown", &params_markdown}};
@@ -302,7 +302,7 @@ void PrintSummary(const std::vector<FrameResult>& results,
 }
 
 // --write-generated: the generated sequence as files, so that the file
-// port (and pirfnav-onboard --source file:DIR, whose speed the README
+// port (and pirfnav-onboard --source file:DIR, whose speed docs/speed.md
 // reports at 640x480) can be run on it without ../shared. Binary PGM, one
 // file per frame, names that sort naturally; the ground truth beside them.
 Status WriteGeneratedFrames(const GeneratedSource& generated, const char* dir) {

@@ -6,7 +6,7 @@
 #   rss_flat.sh APP [FRAMES [WIDTH HEIGHT [--PARAM VALUE ...]]]
 #
 # Arguments after the size go to the app (e.g. a small store with
-# --forget_policy 2: the soak of issue 4, see README "Long-term operation").
+# --forget_policy 2: the soak of issue 4, see docs/forgetting.md).
 # PCT_LIMIT (e.g. 1) also fails the run if RSS grows by more than that
 # percentage of the RSS at 1,000 frames; REQUIRE_ROOM=1 fails it if any
 # new place was not stored (store_full in the summary).

@@ -16,7 +16,7 @@
 namespace pirfnav {
 
 // Counts bytes in a first pass so the same carving code both sizes and
-// fills the block (see MemoryPlan in pirfnav/pirfnav.h).
+// fills the block (see MemoryBudget and PirfNav::Carve in pirfnav/pirfnav.h).
 class Arena {
  public:
   Arena() = default;

@@ -1,6 +1,6 @@
 // Area-average (box) resampling of 8-bit gray images, hand-written because
 // the core must not pull in OpenCV imgproc. Used by the file port (its
-// --scale) and by the SIFT edge (Config::feature_scale).
+// --scale) and by the SIFT edge (Config::feature_max_width).
 #pragma once
 
 #include <cstdint>

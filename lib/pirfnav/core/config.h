@@ -2,7 +2,7 @@
 //
 // The fields are declared once, in PIRFNAV_CONFIG_FIELDS, and that single
 // list generates the struct, validation, the `--name value` parser, the CLI
-// help and the README table, so a new parameter cannot be half-wired.
+// help and the parameter table (docs/parameters.md), so a new parameter cannot be half-wired.
 //
 // X(type, name, default, min, max, stage, help)
 //   type is int, double or bool; min/max bound the value (inclusive).
@@ -198,7 +198,7 @@ Status LoadConfigFile(Config* config, const char* path);
 //                SIFT at native size would; smaller frames are left alone),
 //                step 1 through the PIRF index over compact descriptors,
 //                compact sequential matching. Accuracy cost: pirfnav-bench
-//                table (f) and README.
+//                table (f) and docs/parameters.md.
 // Replaces *config with the profile (apps read --profile first, then
 // --config, then --PARAM). InvalidArgument naming the profile and listing
 // the known ones for any other name; *config is then unchanged.
@@ -214,7 +214,7 @@ Status ReadConfigArgs(Config* config, int argc, char** argv,
                       const char* default_profile);
 
 // One line per field: name, type, default, range, help (for --help), and a
-// Markdown table (for the README) when markdown is true.
+// Markdown table (for docs/parameters.md) when markdown is true.
 void PrintConfigFields(std::FILE* out, bool markdown);
 // "name=value" for every field, one per line (echoes the run's config).
 void PrintConfig(std::FILE* out, const Config& config);

@@ -1,6 +1,7 @@
-// Seeded PRNG for the virtual location's sampling.
+// Seeded PRNG for the virtual location's sampling and geometry's RANSAC
+// samples.
 //
-// splitmix64: tiny state (saved with a map later), identical sequence on every
+// splitmix64: tiny state (saved with the map), identical sequence on every
 // platform and compiler, unlike std:: distributions whose output is
 // implementation-defined. Bounded draws use Lemire's multiply-shift with
 // rejection, so they are unbiased.

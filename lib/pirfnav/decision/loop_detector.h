@@ -55,10 +55,12 @@
 // street gives a consistent but small set (measured on the synthetic
 // cities: wrong closures explain <= 0.21 of M_t, right ones 0.26 median).
 // Steps 1-4 keep their role: they choose where to look; geometry only
-// vetoes. A frame's `score` is then min(inliers / geom_min_inliers,
-// share / geom_min_share), the weaker of the two margins: accepted exactly
-// when score >= 1, and a sweep over it ranks right closures above wrong
-// ones where beta_j - T cannot.
+// vetoes. A third test, the zoom (InlierZoom), turns away views from
+// further along the line of sight. A frame's `score` is then
+// min(inliers / geom_min_inliers, share / geom_min_share,
+// ln geom_max_zoom / |ln zoom|), the weakest of the three margins: accepted
+// exactly when score >= 1, and a sweep over it ranks right closures above
+// wrong ones where beta_j - T cannot.
 #pragma once
 
 #include <cstdint>

@@ -24,7 +24,7 @@
 //    checks if z_k is similar to any PIRF in its dictionary" literally: the
 //    ratio test against the second nearest *in D^i*, every place on its
 //    own (and so meets those near copies). Rule 0 is the printed distance (unit vectors: cos > 1 - tau^2/2).
-//    Rules 0 and 1 were measured too (README): on rtabmap-samples they are
+//    Rules 0 and 1 were measured too (docs/places.md): on rtabmap-samples they are
 //    at chance level, a place's vote count following its dictionary's size
 //    and spread more than the image, so rule 2 is the default.
 //    With rules 0 and 1 places vote independently, so one descriptor can
