@@ -27,9 +27,20 @@ target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_app_args pirfnav_eval 
 target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 # Benchmark: per-stage times, step-1 scaling with the map, memory (see
-# apps/pirfnav-bench/main.cc). Uses valgrind's client requests when present.
-add_executable(pirfnav-bench pirfnav-bench/main.cc)
-target_link_libraries(pirfnav-bench PRIVATE pirfnav pirfnav_eval pirfnav_port_file pirfnav_port_generated)
+# apps/pirfnav-bench/main.cc: one file per table). Uses valgrind's client
+# requests when present.
+add_executable(pirfnav-bench
+  pirfnav-bench/main.cc
+  pirfnav-bench/bench_callgrind.cc
+  pirfnav-bench/bench_common.cc
+  pirfnav-bench/bench_distractors.cc
+  pirfnav-bench/bench_geometry.cc
+  pirfnav-bench/bench_index.cc
+  pirfnav-bench/bench_memory.cc
+  pirfnav-bench/bench_options.cc
+  pirfnav-bench/bench_settings.cc
+  pirfnav-bench/bench_speed.cc)
+target_link_libraries(pirfnav-bench PRIVATE pirfnav pirfnav_app_args pirfnav_eval pirfnav_port_file pirfnav_port_generated)
 target_compile_options(pirfnav-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 # Firmware-style onboard app: live sources, JSON event lines, fixed memory

@@ -16,7 +16,7 @@ ArgsOutcome WalkAppArgs(const AppArgsSpec& spec, int argc, char** argv,
       return ArgsOutcome::kHelpShown;
     }
   }
-  {
+  if (spec.config_args) {
     const Status s = ReadConfigArgs(config, argc, argv, spec.default_profile);
     if (!s.ok()) {
       std::fprintf(spec.err, "%s: %s\n", spec.app, s.message());
@@ -52,7 +52,9 @@ ArgsOutcome WalkAppArgs(const AppArgsSpec& spec, int argc, char** argv,
       return ArgsOutcome::kUsageError;
     }
     const char* v = argv[++i];
-    if (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile")) continue;  // read above
+    if (spec.config_args && (!std::strcmp(a, "--config") || !std::strcmp(a, "--profile"))) {
+      continue;  // read above
+    }
     switch (option(context, a, v)) {
       case ArgUse::kTaken:
         continue;
@@ -63,6 +65,10 @@ ArgsOutcome WalkAppArgs(const AppArgsSpec& spec, int argc, char** argv,
         return ArgsOutcome::kUsageError;
       case ArgUse::kUnknown:
         break;
+    }
+    if (!spec.config_args) {
+      std::fprintf(spec.err, "%s: unknown option %s (see --help)\n", spec.app, a);
+      return ArgsOutcome::kUsageError;
     }
     const Status s = SetField(config, a + 2, v);
     if (!s.ok()) {

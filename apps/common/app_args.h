@@ -44,6 +44,11 @@ struct AppArgsSpec {
   const char** positional = nullptr;
   const char* positional_name = "FRAMES";
   std::FILE* err = stderr;
+  // false: the app reads no run-time config from its command line (no
+  // --profile, --config or --PARAM): the walker leaves config alone (it may
+  // be nullptr), and an option the callback does not know is an error,
+  // "APP: unknown option NAME (see --help)".
+  bool config_args = true;
 };
 
 using AppOptionVisitor = ArgUse (*)(void* context, const char* name,
