@@ -22,6 +22,24 @@ std::string WriteTemp(const char* contents) {
   return name;
 }
 
+// Loads `contents` through a temporary file.
+Status LoadText(const char* contents, GroundTruth* gt) {
+  const std::string path = WriteTemp(contents);
+  const Status s = gt->Load(path.c_str());
+  std::remove(path.c_str());
+  return s;
+}
+
+// The ground truth most layout cases spell: 3 revisits 1, 5 revisits 0.
+void CheckThreeOneFiveZero(const char* text) {
+  CAPTURE(text);
+  GroundTruth gt;
+  REQUIRE(LoadText(text, &gt).ok());
+  CHECK(gt.references(3) == std::vector<int>{1});
+  CHECK(gt.references(5) == std::vector<int>{0});
+  CHECK(gt.max_frame() == 5);
+}
+
 TEST_CASE("GroundTruth: Load, references, Matches with tolerance") {
   const std::string path = WriteTemp("# query,reference\n3,1\n\n3,2  # again\n5,0\n");
   GroundTruth gt;
@@ -46,14 +64,7 @@ TEST_CASE("GroundTruth: an optional 'query,reference' header line first") {
                            "# comment first\n\nquery,reference\r\n3,1\n5,0\n",
                            "  Query , Reference  # the city files' header\n3,1\n5,0\n",
                            "3,1\n5,0\n"}) {
-    CAPTURE(text);
-    const std::string path = WriteTemp(text);
-    GroundTruth gt;
-    REQUIRE(gt.Load(path.c_str()).ok());
-    std::remove(path.c_str());
-    CHECK(gt.references(3) == std::vector<int>{1});
-    CHECK(gt.references(5) == std::vector<int>{0});
-    CHECK(gt.max_frame() == 5);
+    CheckThreeOneFiveZero(text);
   }
   // Only a header: an empty ground truth.
   const std::string path = WriteTemp("query,reference\n");
@@ -83,14 +94,7 @@ TEST_CASE("GroundTruth: malformed lines are DataLoss with the line number") {
 TEST_CASE("GroundTruth: CSV, TSV or blank-separated pairs, with or without a header") {
   for (const char* text : {"query\treference\n3\t1\n5\t0\n", "3\t1\n5\t0\n", "3 1\n5   0\n",
                            "Query Reference\n3 1\n5 0\n", "3 , 1\n5,0\n"}) {
-    CAPTURE(text);
-    const std::string path = WriteTemp(text);
-    GroundTruth gt;
-    REQUIRE(gt.Load(path.c_str()).ok());
-    std::remove(path.c_str());
-    CHECK(gt.references(3) == std::vector<int>{1});
-    CHECK(gt.references(5) == std::vector<int>{0});
-    CHECK(gt.max_frame() == 5);
+    CheckThreeOneFiveZero(text);
   }
 }
 
@@ -101,10 +105,8 @@ TEST_CASE("GroundTruth: an N x N 0/1 matrix, row = query, left of the diagonal")
                            "# matrix\n1 0 1 1\n0 1 0 0\n\n1 0 1 0\n1 0 0 1\n",
                            "1\t0\t1\t1\n0\t1\t0\t0\n1\t0\t1\t0\n1\t0\t0\t1\n"}) {
     CAPTURE(text);
-    const std::string path = WriteTemp(text);
     GroundTruth gt;
-    REQUIRE(gt.Load(path.c_str()).ok());
-    std::remove(path.c_str());
+    REQUIRE(LoadText(text, &gt).ok());
     CHECK(gt.references(0).empty());
     CHECK(gt.references(1).empty());
     CHECK(gt.references(2) == std::vector<int>{0});
@@ -119,10 +121,8 @@ TEST_CASE("GroundTruth: an N x N 0/1 matrix, row = query, left of the diagonal")
       big += c + 1 < 2000 ? ',' : '\n';
     }
   }
-  const std::string path = WriteTemp(big.c_str());
   GroundTruth gt;
-  REQUIRE(gt.Load(path.c_str()).ok());
-  std::remove(path.c_str());
+  REQUIRE(LoadText(big.c_str(), &gt).ok());
   CHECK(gt.references(1999) == std::vector<int>{7});
   CHECK(gt.max_frame() == 1999);
 }
@@ -140,10 +140,8 @@ TEST_CASE("GroundTruth: what was expected and what was found, with the line") {
                        Bad{"0,1,0\n0,2,0\n0,0,1\n", ":2:", "0 or 1, found '2' in column 2"},
                        Bad{"0,1,0\n0,1,0\n", "", "N x N matrix expected"}}) {
     CAPTURE(b.text);
-    const std::string path = WriteTemp(b.text);
     GroundTruth gt;
-    const Status s = gt.Load(path.c_str());
-    std::remove(path.c_str());
+    const Status s = LoadText(b.text, &gt);
     CHECK(s.code() == StatusCode::kDataLoss);
     CAPTURE(s.message());
     CHECK(std::string(s.message()).find(b.line) != std::string::npos);

@@ -31,18 +31,8 @@ Status ForEachTextLine(const char* path, const char* what,
                        TextLineVisitor visit, void* context, char* buffer,
                        int max_line);
 
-// The same with any callable `Status(int line_no, char* text)`.
-template <typename Visit>
-Status ForEachTextLine(const char* path, const char* what, Visit&& visit) {
-  using V = std::remove_reference_t<Visit>;
-  return ForEachTextLine(
-      path, what,
-      [](void* context, int line_no, char* text) {
-        return (*static_cast<V*>(context))(line_no, text);
-      },
-      &visit);
-}
-
+// The same with any callable `Status(int line_no, char* text)`, lines up
+// to max_line characters in the caller's buffer (max_line + 3 chars).
 template <typename Visit>
 Status ForEachLongTextLine(const char* path, const char* what, char* buffer,
                            int max_line, Visit&& visit) {
@@ -53,6 +43,13 @@ Status ForEachLongTextLine(const char* path, const char* what, char* buffer,
         return (*static_cast<V*>(context))(line_no, text);
       },
       &visit, buffer, max_line);
+}
+
+// ... and up to kMaxTextLine characters in a stack buffer.
+template <typename Visit>
+Status ForEachTextLine(const char* path, const char* what, Visit&& visit) {
+  char line[kMaxTextLine + 3];
+  return ForEachLongTextLine(path, what, line, kMaxTextLine, visit);
 }
 
 // Trims blanks (space, tab) and line ends (CR, LF) at both ends, in place.

@@ -571,30 +571,25 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->geom_inliers = best_fit.inliers;
   result->geom_model = best_fit.model;
   result->geom_reason = best_fit.reason;
-  // Two margins, each 1 at its threshold: enough inliers to be more than
-  // a chance fit, and a share of M_t's PIRFs large enough to be the view
-  // rather than one repeated object in it. The score is the weaker margin,
-  // so the decision is exactly score >= 1 and a sweep over the score moves
-  // both thresholds together.
+  // Three margins, each 1 at its threshold: enough inliers to be more
+  // than a chance fit; a share of M_t's PIRFs large enough to be the view
+  // rather than one repeated object in it; and a zoom near 1: a view that
+  // sees what both share larger or smaller by more than geom_max_zoom was
+  // taken from elsewhere along the line of sight (the same street, facades
+  // seen from 10-30 m further on fit F or H well), not at the place. The
+  // score is the weakest margin, so the decision is exactly score >= 1 and
+  // a sweep over the score moves the thresholds together.
   result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
   result->geom_zoom = best_zoom;
-  const double count_margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
-  const double share_margin = config_.geom_min_share > 0.0
-                                  ? result->geom_share / config_.geom_min_share
-                                  : count_margin;
-  // A view that sees what both share larger or smaller by more than
-  // geom_max_zoom was taken from elsewhere along the line of sight (the
-  // same street, facades seen from 10-30 m further on fit F or H well),
-  // not at the place: a revisit sees its scene at about the same size.
-  // Its margin is 1 at the threshold, as the other two.
-  double zoom_margin = count_margin;
-  if (config_.geom_max_zoom > 1.0 && best_zoom > 0.0) {
-    const double off = std::fabs(std::log(best_zoom));
-    zoom_margin = off > 0.0 ? std::log(config_.geom_max_zoom) / off : count_margin;
+  double margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
+  if (config_.geom_min_share > 0.0) {
+    margin = std::min(margin, result->geom_share / config_.geom_min_share);
   }
-  result->score = best_fit.model == GeometryModel::kNone
-                      ? 0.0
-                      : std::min(std::min(count_margin, share_margin), zoom_margin);
+  const double zoom_off = best_zoom > 0.0 ? std::fabs(std::log(best_zoom)) : 0.0;
+  if (config_.geom_max_zoom > 1.0 && zoom_off > 0.0) {
+    margin = std::min(margin, std::log(config_.geom_max_zoom) / zoom_off);
+  }
+  result->score = best_fit.model == GeometryModel::kNone ? 0.0 : margin;
   return result->score >= 1.0;
 }
 
