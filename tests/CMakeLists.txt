@@ -36,22 +36,37 @@ function(pirfnav_counting_allocator target)
   endif()
 endfunction()
 
+# doctest's main, compiled once for every test executable (link
+# pirfnav_test_main instead of doctest::doctest; it carries doctest along).
+add_library(pirfnav_test_main OBJECT test_main.cc)
+target_link_libraries(pirfnav_test_main PUBLIC doctest::doctest)
+
 # Each area has its own test folder and CMakeLists (owned separately).
-add_subdirectory(port_file)
-add_subdirectory(port_generated)
-add_subdirectory(core)
-add_subdirectory(geometry)
-add_subdirectory(e2e)
-add_subdirectory(index)
-add_subdirectory(places)
-add_subdirectory(persist)
-add_subdirectory(forgetting)
-if(PIRFNAV_WITH_V4L2)
-  add_subdirectory(port_v4l2)
+# PIRFNAV_TEST_AREAS narrows the build to some of them (a cross build that
+# runs only the core's and the ports' tests under emulation builds only
+# those); empty = all. port_v4l2 and port_libcamera also need their port.
+set(PIRFNAV_TEST_AREAS "" CACHE STRING
+    "Test folders to build (;-separated, e.g. core;geometry); empty: all")
+set(pirfnav_all_test_areas port_file port_generated core geometry e2e index places persist
+    forgetting port_v4l2 port_libcamera onboard export
+    install)  # install: installs into a temporary prefix, builds examples/embed against it
+set(pirfnav_test_areas ${PIRFNAV_TEST_AREAS})
+if(NOT pirfnav_test_areas)
+  set(pirfnav_test_areas ${pirfnav_all_test_areas})
 endif()
-if(PIRFNAV_WITH_LIBCAMERA)
-  add_subdirectory(port_libcamera)
-endif()
-add_subdirectory(onboard)
-add_subdirectory(export)
-add_subdirectory(install)  # installs into a temporary prefix, builds examples/embed against it
+foreach(area IN LISTS pirfnav_test_areas)
+  if(NOT area IN_LIST pirfnav_all_test_areas)
+    message(FATAL_ERROR "PIRFNAV_TEST_AREAS: no test folder '${area}' "
+                        "(known: ${pirfnav_all_test_areas})")
+  endif()
+endforeach()
+foreach(area IN LISTS pirfnav_all_test_areas)  # in this order
+  if(NOT area IN_LIST pirfnav_test_areas)
+    continue()
+  elseif(area STREQUAL "port_v4l2" AND NOT PIRFNAV_WITH_V4L2)
+    continue()
+  elseif(area STREQUAL "port_libcamera" AND NOT PIRFNAV_WITH_LIBCAMERA)
+    continue()
+  endif()
+  add_subdirectory(${area})
+endforeach()

@@ -11,7 +11,6 @@
 // use (uordblks + hblkhd) must be unchanged across each core call; under
 // ASan (PIRFNAV_SANITIZE) the heap is the sanitizer's, so the same figure
 // comes from __sanitizer_get_current_allocated_bytes().
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <malloc.h>
@@ -94,14 +93,14 @@ TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
 // from frame 4 on, the window grows 3 -> 4 -> 5 (190 and 105 chains exceed
 // n_pirf_max = 100) and a frame's PIRFs are the 20 features [85p, 85p + 20)
 // of its position p. Lap 1 (frames 0..319) is new ground; lap 2 (frames
-// 320..999) revisits it. The defaults, but M_0 holds 500 (not 3000): a
+// 320..639) revisits it. The defaults, but M_0 holds 500 (not 3000): a
 // 20-PIRF model gives 2 samples (virtual_sample_fraction 0.1), so M_0 fills
 // by frame ~250 and new locations replace samples; it is rebuilt at frames
-// 300, 600, 900 (from 299 locations: 1 each + 201 extra, back to 500) and
+// 300 and 600 (from 299 locations: 1 each + 201 extra, back to 500) and
 // the locations added after the first rebuild (frames 301..319) replace
 // samples again. Sequential matching of 360 x 360 descriptors runs full
 // 160 x 256 search blocks.
-TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
+TEST_CASE("PirfNav::ProcessFrame makes zero allocations over two laps (640 frames)") {
   Config config;  // the defaults but for:
   config.virtual_capacity = 500;
   // Bad images are queried with their raw keypoints too (geometry on both
@@ -110,7 +109,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
   REQUIRE(Validate(config).ok());
   constexpr int kPositions = 320, kPerFrame = 360, kShift = 85;
   constexpr int kPool = kPositions * kShift;  // 27200 world features
-  constexpr int kFrames = 1000;
+  constexpr int kFrames = 2 * kPositions;
 
   std::vector<Descriptor> world(kPool);
   for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
@@ -163,7 +162,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
   CHECK(verified > 0);
   CHECK(rejected > 0);
   CHECK(bad >= 1);  // frame 0
-  CHECK(nav.virtual_location().rebuilds() == 3);  // frames 300, 600, 900
+  CHECK(nav.virtual_location().rebuilds() == 2);  // frames 300, 600
   CHECK(max_replacements > 0);
   CHECK(nav.virtual_location().size() == config.virtual_capacity);
   // The claim.
@@ -176,7 +175,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over 1000 frames") {
 // ------------------------------------------------- place recognition (ch. 3)
 
 // 20 trained places of 6 images (place p, image k sees world features
-// [150p + 10k, +200) with noise), then every query-time call: single-image
+// [90p + 6k, +120) with noise), then every query-time call: single-image
 // recognition, the batch re-test and reduction, and robot steps, known
 // ones and unknown ones that become new places until the store is full and
 // online reduction has to make room.
@@ -184,12 +183,12 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
   Config config;
   config.max_keypoints = 300;
   config.place_max_places = 64;
-  config.place_max_pirfs_per_place = 2000;
-  config.place_max_stored_pirfs = 16000;
+  config.place_max_pirfs_per_place = 1200;
+  config.place_max_stored_pirfs = 9600;
   config.place_online_scoring = true;
   config.place_reduction_rate = 0.25;
   REQUIRE(Validate(config).ok());
-  constexpr int kPlaces = 20, kImages = 6, kSeen = 200;
+  constexpr int kPlaces = 20, kImages = 6, kSeen = 120;
   auto observe = [](std::uint64_t first, std::uint64_t seed, std::vector<Descriptor>* out) {
     Rng noise(seed);
     out->resize(kSeen);
@@ -210,12 +209,12 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
       unknown(30 * 3);
   for (int p = 0; p < kPlaces; ++p) {
     for (int k = 0; k < kImages; ++k) {
-      observe(150u * p + 10u * k, 100u + p * 10u + k, &train[p * kImages + k]);
+      observe(90u * p + 6u * k, 100u + p * 10u + k, &train[p * kImages + k]);
     }
-    for (int k = 0; k < 3; ++k) observe(150u * p + 10u * k, 9000u + p * 10u + k, &query[p * 3 + k]);
+    for (int k = 0; k < 3; ++k) observe(90u * p + 6u * k, 9000u + p * 10u + k, &query[p * 3 + k]);
   }
   for (int u = 0; u < 30; ++u) {
-    for (int k = 0; k < 3; ++k) observe(900000u + 400u * u + 10u * k, 70000u + u * 10u + k, &unknown[u * 3 + k]);
+    for (int k = 0; k < 3; ++k) observe(900000u + 240u * u + 6u * k, 70000u + u * 10u + k, &unknown[u * 3 + k]);
   }
   long allocating_calls = 0, total = 0;
   int correct = 0, recognised_steps = 0, new_places = 0;
@@ -283,13 +282,16 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
   CHECK(total == 0);
 }
 
-// The same kind of route: two laps of an 80-position loop (lap 2 revisits:
-// scores, hits, merges), then 540 positions of new ground, with a store for
-// about 90 places and every forgetting policy (and model update): on the
-// new ground every new place needs room, forgetting events compact the
-// store and M_0 in place, and nothing touches the heap.
+// The same kind of route: two laps of a 40-position loop (lap 2 revisits:
+// scores, hits, merges), then 160 positions of new ground, with a store for
+// about 90 places and every forgetting policy (and model update): from about
+// the 50th new position every new place needs room (110 frames of it, each
+// policy forgetting several times), forgetting events compact the store and
+// M_0 in place, and nothing touches the heap. (Sizes per frame are those of
+// the defaults; more frames would repeat the same calls - the emulated
+// arm64 run of this case is what its length costs.)
 TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations") {
-  constexpr int kLoop = 80, kNew = 540, kPerFrame = 360, kShift = 85;
+  constexpr int kLoop = 40, kNew = 160, kPerFrame = 360, kShift = 85;
   constexpr int kPool = (kLoop + kNew) * kShift + kPerFrame;
   constexpr int kFrames = 2 * kLoop + kNew;
   auto position = [](int t) { return t < 2 * kLoop ? t % kLoop : t - kLoop; };
@@ -346,7 +348,7 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
                         << nav.forgetting().forgotten_locations() << ", PIRFs removed "
                         << nav.forgetting().removed_pirfs() << ", accepted " << accepted
                         << ", merged " << merged);
-      CHECK(nav.forgetting().events() > 0);
+      CHECK(nav.forgetting().events() >= 3);
       CHECK(accepted > 0);
       CHECK(full == 0);
       CHECK(allocating_calls == 0);

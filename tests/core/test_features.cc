@@ -1,7 +1,6 @@
 // The SIFT edge's feature_max_width: a wide frame is reduced by the core's
 // BoxResample before SIFT, exactly as if the caller had reduced it; a frame
 // no wider than the limit is untouched.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <cstdint>

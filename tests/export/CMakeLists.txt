@@ -8,18 +8,18 @@
 #                   agree with the run's CSV. Runs `dot -Tsvg` when graphviz
 #                   is installed (not a dependency).
 # JSON is read with tests/onboard/json_mini.h.
-add_executable(test_export test_main.cc test_map_export.cc test_svg_plot.cc test_run_plots.cc)
+add_executable(test_export test_map_export.cc test_svg_plot.cc test_run_plots.cc)
 target_include_directories(test_export PRIVATE ${CMAKE_SOURCE_DIR}/tests/onboard)
-target_link_libraries(test_export PRIVATE pirfnav_export doctest::doctest)
+target_link_libraries(test_export PRIVATE pirfnav_export pirfnav_test_main)
 target_compile_options(test_export PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_export TEST_PREFIX "export.")
 
 # Runs the real binary: native builds only (as tests/onboard's app test).
 if(NOT CMAKE_CROSSCOMPILING)
-  add_executable(test_export_cli test_main.cc test_export_cli.cc)
+  add_executable(test_export_cli test_export_cli.cc)
   target_include_directories(test_export_cli PRIVATE ${CMAKE_SOURCE_DIR}/tests/onboard)
   target_compile_definitions(test_export_cli PRIVATE PIRFNAV_RUN_EXE="$<TARGET_FILE:pirfnav-run>")
-  target_link_libraries(test_export_cli PRIVATE doctest::doctest)
+  target_link_libraries(test_export_cli PRIVATE pirfnav_test_main)
   target_compile_options(test_export_cli PRIVATE ${PIRFNAV_WARNINGS})
   add_dependencies(test_export_cli pirfnav-run)
   doctest_discover_tests(test_export_cli TEST_PREFIX "export.cli." PROPERTIES TIMEOUT 300)

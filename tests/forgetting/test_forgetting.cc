@@ -1,7 +1,6 @@
 // Long-term operation (pirfnav/map/forgetting.h): usefulness scores, the
 // policies for a full store, M_0 and the index staying consistent, the
 // ordinal distances of steps 2-4, model update.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <cmath>

@@ -1,7 +1,6 @@
 // Unit tests of the two-view verifier (pirfnav/geometry/two_view.h) on
 // scenes built by hand: random 3D points seen by two cameras with a known
 // motion, so the true F or H and the true inlier set are known exactly.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <Eigen/Core>

@@ -5,7 +5,6 @@
 //
 // This executable counts heap allocations (operator new and malloc) to
 // check that ProcessFrame stays allocation-free with the index.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <algorithm>

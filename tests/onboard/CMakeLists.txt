@@ -16,14 +16,14 @@ find_package(Threads REQUIRED)
 
 add_executable(test_onboard_units test_onboard_units.cc)
 target_link_libraries(test_onboard_units PRIVATE
-  pirfnav_onboard pirfnav_port_generated doctest::doctest Threads::Threads)
+  pirfnav_onboard pirfnav_port_generated pirfnav_test_main Threads::Threads)
 target_compile_options(test_onboard_units PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_onboard_units TEST_PREFIX "onboard.")
 
 add_executable(test_onboard_heap test_onboard_heap.cc)
 target_include_directories(test_onboard_heap PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(test_onboard_heap PRIVATE
-  pirfnav_onboard pirfnav_port_generated doctest::doctest Threads::Threads)
+  pirfnav_onboard pirfnav_port_generated pirfnav_test_main Threads::Threads)
 target_compile_options(test_onboard_heap PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_onboard_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_onboard_heap TEST_PREFIX "onboard.heap.")
@@ -35,7 +35,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_executable(test_onboard_app test_onboard_app.cc)
   target_compile_definitions(test_onboard_app PRIVATE
     PIRFNAV_ONBOARD_EXE="$<TARGET_FILE:pirfnav-onboard>")
-  target_link_libraries(test_onboard_app PRIVATE doctest::doctest)
+  target_link_libraries(test_onboard_app PRIVATE pirfnav_test_main)
   target_compile_options(test_onboard_app PRIVATE ${PIRFNAV_WARNINGS})
   add_dependencies(test_onboard_app pirfnav-onboard)
   doctest_discover_tests(test_onboard_app TEST_PREFIX "onboard.app." PROPERTIES TIMEOUT 300)

@@ -3,7 +3,6 @@
 // budget comes first, events appear, SIGTERM/SIGINT give the summary and
 // exit 0, --fps with a pipeline slower than the rate drops frames and
 // counts them, and bad command lines exit 2, missing sources 3.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <fcntl.h>

@@ -4,7 +4,6 @@
 // every one), unpaced and paced (producer thread included). The processor
 // is scripted: SIFT's own allocations are measured in tests/core.
 // Own executable: it replaces the allocation functions.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <chrono>

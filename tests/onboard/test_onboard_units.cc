@@ -1,7 +1,6 @@
 // pirfnav-onboard's parts, without SIFT or a camera: JSON lines, the
 // latency window, backoff, option parsing, the paced source, and the loop
 // (events, health, camera lost/back, stop flag, bad source frames).
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <unistd.h>

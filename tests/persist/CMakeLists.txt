@@ -10,9 +10,9 @@
 #                      a save on SIGTERM, exit codes.
 # resume_cli.sh      : pirfnav-run --range 0:k --save-map, then --load-map
 #                      --range k+1:N in a new process, equals one run.
-add_executable(test_persist test_main.cc test_map_file.cc test_resume.cc)
+add_executable(test_persist test_map_file.cc test_resume.cc)
 target_link_libraries(test_persist PRIVATE pirfnav pirfnav_port_file pirfnav_port_generated
-                      doctest::doctest)
+                      pirfnav_test_main)
 target_compile_definitions(test_persist PRIVATE PIRFNAV_DEFAULT_DATA_DIR="${PIRFNAV_DATA_DIR}")
 target_include_directories(test_persist PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_compile_options(test_persist PRIVATE ${PIRFNAV_WARNINGS})
@@ -20,7 +20,7 @@ doctest_discover_tests(test_persist TEST_PREFIX "persist." PROPERTIES TIMEOUT 60
 
 add_executable(test_persist_alloc test_persist_alloc.cc)
 target_include_directories(test_persist_alloc PRIVATE ${CMAKE_SOURCE_DIR}/tests)
-target_link_libraries(test_persist_alloc PRIVATE pirfnav pirfnav_port doctest::doctest)
+target_link_libraries(test_persist_alloc PRIVATE pirfnav pirfnav_port pirfnav_test_main)
 target_compile_options(test_persist_alloc PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_persist_alloc)  # tests/CMakeLists.txt
 doctest_discover_tests(test_persist_alloc TEST_PREFIX "persist.alloc.")

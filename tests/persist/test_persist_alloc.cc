@@ -2,7 +2,6 @@
 // nothing else; a refused load and a save allocate nothing either (the
 // onboard app saves every N frames). Counted over the whole process
 // (malloc & co. and operator new, see alloc_count.h).
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include "alloc_count.h"

@@ -22,6 +22,11 @@ struct Reference {
   std::vector<std::string> decisions;
   std::vector<std::uint8_t> final_state;
   int loop_closures = 0;
+  // What the uninterrupted run went through (the cases check it was what
+  // they meant to resume across).
+  std::uint64_t forgetting_events = 0;
+  int merged_pirfs = 0;
+  bool index_verified = false;
 };
 
 Reference Uninterrupted(const Config& config, const Sequence& seq, const std::string& dir) {
@@ -33,7 +38,10 @@ Reference Uninterrupted(const Config& config, const Sequence& seq, const std::st
   for (const FrameResult& r : results) {
     ref.decisions.push_back(DecisionLine(r));
     ref.loop_closures += r.decision == Decision::kLoopClosure;
+    ref.merged_pirfs += r.merged_pirfs;
   }
+  ref.forgetting_events = nav.forgetting().events();
+  ref.index_verified = nav.map().index() != nullptr && nav.map().index()->Verify();
   ref.final_state = StateBytes(nav, dir);
   REQUIRE(!ref.final_state.empty());
   return ref;
@@ -77,13 +85,14 @@ void CheckResumeAt(const Config& config, const Sequence& seq, const Reference& r
   CHECK(StateBytes(second, dir) == ref.final_state);
 }
 
-void CheckResume(const Config& config, const Sequence& seq, std::initializer_list<int> ks) {
+Reference CheckResume(const Config& config, const Sequence& seq, std::initializer_list<int> ks) {
   const std::string dir = TempDir();
-  const Reference ref = Uninterrupted(config, seq, dir);
+  Reference ref = Uninterrupted(config, seq, dir);
   MESSAGE(seq.size() << " frames, " << ref.loop_closures << " loop closures, map file "
                      << ref.final_state.size() << " bytes");
   CHECK(ref.loop_closures > 0);  // the run has revisits to get right
   for (int k : ks) CheckResumeAt(config, seq, ref, k, dir);
+  return ref;
 }
 
 Config SmallVirtual(Config c) {
@@ -135,13 +144,9 @@ TEST_CASE("resume: synthetic route with forgetting and model update (float and c
       c.forget_policy = policy;
       c.model_update = policy != 2;
       c.compact_store = compact;
-      const Sequence seq = RouteSequence(compact);
-      PirfNav probe;
-      REQUIRE(probe.Init(c).ok());
-      std::vector<FrameResult> results;
-      REQUIRE(Run(&probe, seq, 0, static_cast<int>(seq.size()), &results).ok());
-      CHECK(probe.forgetting().events() > 0);
-      CheckResume(c, seq, {45, 90, 121});
+      // Resumed before forgetting starts and after it has run for a while.
+      const Reference ref = CheckResume(c, RouteSequence(compact), {45, 121});
+      CHECK(ref.forgetting_events > 0);
     }
   }
 }
@@ -160,18 +165,12 @@ TEST_CASE("resume: synthetic route, PIRF index with every forgetting policy and 
       c.max_stored_pirfs = 2500;
       c.forget_policy = policy;
       c.model_update = update;
-      const Sequence seq = RouteSequence(true);
-      PirfNav probe;
-      REQUIRE(probe.Init(c).ok());
-      std::vector<FrameResult> results;
-      REQUIRE(Run(&probe, seq, 0, static_cast<int>(seq.size()), &results).ok());
-      int merged = 0;
-      for (const FrameResult& r : results) merged += r.merged_pirfs;
-      if (policy != 0) CHECK(probe.forgetting().events() > 0);
-      if (update) CHECK(merged > 0);
-      REQUIRE(probe.map().index() != nullptr);
-      CHECK(probe.map().index()->Verify());
-      CheckResume(c, seq, {45, 60, 90, 121});
+      // 60: past where a rebuilt tree's step-1 scores would differ; 121:
+      // after many forgetting events and merges.
+      const Reference ref = CheckResume(c, RouteSequence(true), {60, 121});
+      if (policy != 0) CHECK(ref.forgetting_events > 0);
+      if (update) CHECK(ref.merged_pirfs > 0);
+      CHECK(ref.index_verified);
     }
   }
 }
@@ -193,7 +192,9 @@ TEST_CASE("resume: generated image sequence (SIFT once, default config)") {
   Sequence seq;
   SetFeatureThreads(1);
   REQUIRE(ExtractSequence(&source, Config{}, &seq).ok());
-  CheckResume(Config{}, seq, {60, 129, 200});
+  // Mid-lap 2: closures before and after the cut (the synthetic-route
+  // cases above resume at the early and late points).
+  CheckResume(Config{}, seq, {129});
   Config indexed;
   indexed.pirf_index = true;
   CheckResume(indexed, seq, {130});

@@ -5,7 +5,7 @@
 add_executable(test_port_file test_file_source.cc)
 target_include_directories(test_port_file PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jpeg_encode.h
 target_link_libraries(test_port_file PRIVATE
-  pirfnav_port_file doctest::doctest PkgConfig::TURBOJPEG PkgConfig::JPEG PNG::PNG)
+  pirfnav_port_file pirfnav_test_main PkgConfig::TURBOJPEG PkgConfig::JPEG PNG::PNG)
 target_compile_options(test_port_file PRIVATE ${PIRFNAV_WARNINGS})
 # The fuzzers' committed corpora, decoded once by the everyday suite.
 target_compile_definitions(test_port_file PRIVATE
@@ -18,7 +18,7 @@ doctest_discover_tests(test_port_file TEST_PREFIX "port_file.")
 add_executable(test_port_file_heap test_file_heap.cc)
 target_include_directories(test_port_file_heap PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(test_port_file_heap PRIVATE
-  pirfnav_port_file doctest::doctest PkgConfig::JPEG)
+  pirfnav_port_file pirfnav_test_main PkgConfig::JPEG)
 target_compile_options(test_port_file_heap PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_port_file_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_port_file_heap TEST_PREFIX "port_file.")

@@ -3,7 +3,6 @@
 // (tests/alloc_count.h) from the very first frame.
 //
 // Its own executable because it replaces the global allocation functions.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include "alloc_count.h"

@@ -1,7 +1,6 @@
 // Tests for port/file: decoders, resampling, listing, pairing and the
 // skip-and-continue contract for bad files. All inputs are generated here
 // into a fresh temp folder, so the suite needs no data files.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 #include <png.h>
 #include <stdlib.h>

@@ -1,7 +1,6 @@
 // Tests of the generated sequence: determinism, option checks, indexing,
 // ground truth, and - with OpenCV's SIFT, which the pipeline will use - that
 // the world really is trackable and that revisits are recognisable.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <algorithm>

@@ -16,16 +16,16 @@
 # Built with exceptions (doctest), unlike the library.
 find_package(Threads REQUIRED)
 
-add_executable(test_port_libcamera test_main.cc test_handoff.cc test_libcamera_options.cc)
+add_executable(test_port_libcamera test_handoff.cc test_libcamera_options.cc)
 target_link_libraries(test_port_libcamera PRIVATE
-  pirfnav_port_libcamera doctest::doctest Threads::Threads)
+  pirfnav_port_libcamera pirfnav_test_main Threads::Threads)
 target_compile_options(test_port_libcamera PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_port_libcamera TEST_PREFIX "port_libcamera.")
 
 add_executable(test_port_libcamera_heap test_handoff_heap.cc)
 target_include_directories(test_port_libcamera_heap PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(test_port_libcamera_heap PRIVATE
-  pirfnav_port_handoff doctest::doctest Threads::Threads)
+  pirfnav_port_handoff pirfnav_test_main Threads::Threads)
 target_compile_options(test_port_libcamera_heap PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_port_libcamera_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_port_libcamera_heap TEST_PREFIX "port_libcamera.heap.")

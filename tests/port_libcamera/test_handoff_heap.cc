@@ -1,7 +1,6 @@
 // The handoff allocates nothing: not in Publish (the libcamera completion
 // callback), not in Take (the consumer), not in waiting or waking, with two
 // threads running. Own executable: it replaces the allocation functions.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <atomic>

@@ -15,7 +15,7 @@ target_compile_options(pirfnav_fake_v4l2 PRIVATE ${PIRFNAV_WARNINGS})
 
 add_executable(test_port_v4l2 test_v4l2_source.cc)
 target_link_libraries(test_port_v4l2 PRIVATE
-  pirfnav_fake_v4l2 doctest::doctest PkgConfig::TURBOJPEG)
+  pirfnav_fake_v4l2 pirfnav_test_main PkgConfig::TURBOJPEG)
 target_compile_options(test_port_v4l2 PRIVATE ${PIRFNAV_WARNINGS})
 # The prefix makes `ctest -R port_v4l2` select exactly these tests.
 doctest_discover_tests(test_port_v4l2 TEST_PREFIX "port_v4l2.")
@@ -23,7 +23,7 @@ doctest_discover_tests(test_port_v4l2 TEST_PREFIX "port_v4l2.")
 add_executable(test_port_v4l2_heap test_v4l2_heap.cc)
 target_include_directories(test_port_v4l2_heap PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jpeg_encode.h
 target_link_libraries(test_port_v4l2_heap PRIVATE
-  pirfnav_fake_v4l2 doctest::doctest PkgConfig::TURBOJPEG PkgConfig::JPEG)
+  pirfnav_fake_v4l2 pirfnav_test_main PkgConfig::TURBOJPEG PkgConfig::JPEG)
 target_compile_options(test_port_v4l2_heap PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_port_v4l2_heap)  # tests/CMakeLists.txt
 doctest_discover_tests(test_port_v4l2_heap TEST_PREFIX "port_v4l2.")

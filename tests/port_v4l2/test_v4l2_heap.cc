@@ -5,7 +5,6 @@
 // Its own executable because it replaces the global allocation functions.
 // (Named "heap", not "alloc": CI's `ctest -R alloc` in the core-only
 // no-malloc build must not pick up this target's not-built placeholder.)
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 #include <turbojpeg.h>
 

@@ -2,7 +2,6 @@
 // sequence, every pixel format (MJPEG from real tjCompress2 output),
 // format negotiation and refusals, bad frames, timeouts, EINTR, and unplug
 // followed by replug.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 #include <turbojpeg.h>
 

@@ -1,3 +1,0 @@
-// doctest's main for the export tests.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
-#include <doctest/doctest.h>
