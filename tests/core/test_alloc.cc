@@ -288,8 +288,8 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
 // the 50th new position every new place needs room (110 frames of it, each
 // policy forgetting several times), forgetting events compact the store and
 // M_0 in place, and nothing touches the heap. (Sizes per frame are those of
-// the defaults; more frames would repeat the same calls - the emulated
-// arm64 run of this case is what its length costs.)
+// the defaults; more frames would repeat the same calls - what this case
+// costs under qemu-aarch64, where it runs six times 240 frames.)
 TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations") {
   constexpr int kLoop = 40, kNew = 160, kPerFrame = 360, kShift = 85;
   constexpr int kPool = (kLoop + kNew) * kShift + kPerFrame;

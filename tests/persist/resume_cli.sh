@@ -15,12 +15,15 @@ trap 'rm -rf "$tmp"' EXIT
 
 decisions() { tail -n +2 "$1" | cut -d, -f1-19; }
 
-check_resume() {  # name K [FRAMES]
-  local name=$1 k=$2
-  shift 2
-  "$run" "$@" --quiet --out "$tmp/$name-full.csv" > /dev/null
+# Frames 0..END in one process vs 0..K then (map file) K+1..END in another.
+# END short of the sequence's last frame keeps the three SIFT runs cheap
+# (the library-level resume tests cover resume points across whole runs).
+check_resume() {  # name K END [FRAMES]
+  local name=$1 k=$2 end=$3
+  shift 3
+  "$run" "$@" --quiet --range "0:$end" --out "$tmp/$name-full.csv" > /dev/null
   "$run" "$@" --quiet --range "0:$k" --save-map "$tmp/$name.map" --out "$tmp/$name-a.csv" > /dev/null
-  "$run" "$@" --quiet --load-map "$tmp/$name.map" --range "$((k + 1)):" \
+  "$run" "$@" --quiet --load-map "$tmp/$name.map" --range "$((k + 1)):$end" \
     --out "$tmp/$name-b.csv" > /dev/null
   if ! diff <(decisions "$tmp/$name-full.csv") \
             <(decisions "$tmp/$name-a.csv"; decisions "$tmp/$name-b.csv") > "$tmp/diff"; then
@@ -30,6 +33,10 @@ check_resume() {  # name K [FRAMES]
   fi
   local loops
   loops=$(decisions "$tmp/$name-full.csv" | cut -d, -f5 | grep -c loop_closure || true)
+  if [ "$loops" -eq 0 ]; then
+    echo "FAIL: $name: no loop closure in 0..$end: the resume would check nothing revisited" >&2
+    exit 1
+  fi
   echo "ok: $name resumed after frame $k: $(decisions "$tmp/$name-full.csv" | wc -l) frames," \
        "$loops loop closures, identical decisions"
 }
@@ -46,7 +53,9 @@ expect_exit() {  # CODE WHAT ARGS...
   echo "ok: $what: exit $want ($(head -1 "$tmp/err"))"
 }
 
-check_resume generated 129
+# Generated: lap 1 is 0..119, the detour 120..129, lap 2 from 130 (closures
+# on both sides of the cut).
+check_resume generated 129 169
 
 # Refusals (on the generated map just saved; --range 0:0 keeps them quick).
 map=$tmp/generated.map
@@ -62,7 +71,7 @@ expect_exit 2 "bad range" --range 9:3
 
 frames=$data/rtabmap-samples/frames
 if [ -n "$data" ] && [ -d "$frames" ]; then
-  check_resume rtabmap 41 "$frames"
+  check_resume rtabmap 41 83 "$frames"
 else
   echo "SKIPPED real sample: $frames not found (set PIRFNAV_DATA_DIR)"
 fi

@@ -187,8 +187,15 @@ TEST_CASE("resume: synthetic route, PIRF index of 600,000 PIRFs (INDX checked in
 }
 
 TEST_CASE("resume: generated image sequence (SIFT once, default config)") {
+  // At 320 x 240 (step halved with the width, so a place stays in view as
+  // long as at 640 x 480): SIFT costs a quarter, the core sees real
+  // descriptors and positions all the same.
+  GeneratedSequenceOptions options;
+  options.width = 320;
+  options.height = 240;
+  options.step_px = 32;
   GeneratedSource source;
-  REQUIRE(source.Open(GeneratedSequenceOptions{}).ok());
+  REQUIRE(source.Open(options).ok());
   Sequence seq;
   SetFeatureThreads(1);
   REQUIRE(ExtractSequence(&source, Config{}, &seq).ok());
