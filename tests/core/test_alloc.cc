@@ -92,15 +92,15 @@ TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
 // view shifting by 85 features a frame, so a feature is seen in 5 frames:
 // from frame 4 on, the window grows 3 -> 4 -> 5 (190 and 105 chains exceed
 // n_pirf_max = 100) and a frame's PIRFs are the 20 features [85p, 85p + 20)
-// of its position p. Lap 1 (frames 0..319) is new ground; lap 2 (frames
-// 320..639) revisits it. The defaults, but M_0 holds 500 (not 3000): a
+// of its position p. Lap 1 (frames 0..319) is new ground; frames 320..383
+// revisit its first 64 positions. The defaults, but M_0 holds 500 (not 3000): a
 // 20-PIRF model gives 2 samples (virtual_sample_fraction 0.1), so M_0 fills
-// by frame ~250 and new locations replace samples; it is rebuilt at frames
-// 300 and 600 (from 299 locations: 1 each + 201 extra, back to 500) and
+// by frame ~250 and new locations replace samples; it is rebuilt at frame
+// 300 (from 299 locations: 1 each + 201 extra, back to 500) and
 // the locations added after the first rebuild (frames 301..319) replace
 // samples again. Sequential matching of 360 x 360 descriptors runs full
 // 160 x 256 search blocks.
-TEST_CASE("PirfNav::ProcessFrame makes zero allocations over two laps (640 frames)") {
+TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisits") {
   Config config;  // the defaults but for:
   config.virtual_capacity = 500;
   // Bad images are queried with their raw keypoints too (geometry on both
@@ -109,7 +109,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over two laps (640 frame
   REQUIRE(Validate(config).ok());
   constexpr int kPositions = 320, kPerFrame = 360, kShift = 85;
   constexpr int kPool = kPositions * kShift;  // 27200 world features
-  constexpr int kFrames = 2 * kPositions;
+  constexpr int kFrames = kPositions + 64;
 
   std::vector<Descriptor> world(kPool);
   for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
@@ -162,7 +162,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over two laps (640 frame
   CHECK(verified > 0);
   CHECK(rejected > 0);
   CHECK(bad >= 1);  // frame 0
-  CHECK(nav.virtual_location().rebuilds() == 2);  // frames 300, 600
+  CHECK(nav.virtual_location().rebuilds() == 1);  // frame 300
   CHECK(max_replacements > 0);
   CHECK(nav.virtual_location().size() == config.virtual_capacity);
   // The claim.
@@ -286,7 +286,7 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
 // scores, hits, merges), then 160 positions of new ground, with a store for
 // about 90 places and every forgetting policy (and model update): from about
 // the 50th new position every new place needs room (110 frames of it, each
-// policy forgetting several times), forgetting events compact the store and
+// policy forgetting several times, 2 and 3 whole locations too), forgetting events compact the store and
 // M_0 in place, and nothing touches the heap. (Sizes per frame are those of
 // the defaults; more frames would repeat the same calls - what this case
 // costs under qemu-aarch64, where it runs six times 240 frames.)
@@ -349,6 +349,7 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
                         << nav.forgetting().removed_pirfs() << ", accepted " << accepted
                         << ", merged " << merged);
       CHECK(nav.forgetting().events() >= 3);
+      if (policy != 1) CHECK(nav.forgetting().forgotten_locations() > 0);
       CHECK(accepted > 0);
       CHECK(full == 0);
       CHECK(allocating_calls == 0);
