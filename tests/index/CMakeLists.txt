@@ -4,4 +4,14 @@ add_executable(test_index test_index.cc)
 target_link_libraries(test_index PRIVATE pirfnav pirfnav_port_generated pirfnav_test_main)
 target_compile_options(test_index PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_index)  # tests/CMakeLists.txt
-doctest_discover_tests(test_index TEST_PREFIX "index.")
+# SIFT of the generated sequence once per ctest run (fixture index.sift_cache),
+# read by the other entries through PIRFNAV_SIFT_CACHE (generated_sift.h).
+set(sift_cache ENVIRONMENT PIRFNAV_SIFT_CACHE=${CMAKE_CURRENT_BINARY_DIR}/generated.sift)
+add_executable(index_sift_cache index_sift_cache.cc)
+target_link_libraries(index_sift_cache PRIVATE pirfnav pirfnav_port_generated)
+target_compile_options(index_sift_cache PRIVATE ${PIRFNAV_WARNINGS})
+add_test(NAME index.sift_cache COMMAND index_sift_cache)
+set_tests_properties(index.sift_cache PROPERTIES ${sift_cache} FIXTURES_SETUP index_sift
+                     COST 50)
+doctest_discover_tests(test_index TEST_PREFIX "index."
+                       PROPERTIES ${sift_cache} FIXTURES_REQUIRED index_sift)

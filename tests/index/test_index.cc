@@ -26,6 +26,7 @@
 #include "pirfnav/map/virtual_location.h"
 #include "pirfnav/pirfnav.h"
 #include "pirfnav/port/generated_source.h"
+#include "generated_sift.h"
 
 // ------------------------------------------------------ allocation count
 
@@ -35,6 +36,7 @@
 namespace {
 
 using namespace pirfnav;
+using pirfnav::test::GeneratedData;
 
 // ------------------------------------------------------------- helpers
 
@@ -77,41 +79,12 @@ std::unique_ptr<Arena> CarveAll(CarveFn carve) {
   return arena;
 }
 
-// The generated sequence (small frames: fast), SIFT descriptors per frame.
-struct GeneratedData {
-  std::vector<std::vector<Descriptor>> frames;
-  std::vector<std::vector<ImagePoint>> points;  // keypoint positions (geometry)
-  int frames_per_lap = 0;
-};
-
 const GeneratedData& Generated() {
   static GeneratedData data = [] {
     GeneratedData d;
-    GeneratedSequenceOptions o;
-    o.width = 320;
-    o.height = 240;
-    o.step_px = 32;
-    o.frames_per_lap = 100;
-    o.laps = 2;
-    o.new_territory_frames = 10;
-    d.frames_per_lap = o.frames_per_lap;
-    GeneratedSource source;
-    REQUIRE(source.Open(o).ok());
-    Config c;
-    SiftExtractor sift;
-    REQUIRE(sift.Init(c).ok());
-    std::vector<Descriptor> buffer(static_cast<std::size_t>(c.max_keypoints));
-    std::vector<ImagePoint> positions(buffer.size());
-    for (;;) {
-      Frame f;
-      const Status s = source.Next(&f);
-      if (s.code() == StatusCode::kOutOfRange) break;
-      REQUIRE(s.ok());
-      Result<int> n = sift.Extract(f.image, buffer.data(), positions.data());
-      REQUIRE(n.ok());
-      d.frames.emplace_back(buffer.begin(), buffer.begin() + n.value());
-      d.points.emplace_back(positions.begin(), positions.begin() + n.value());
-    }
+    if (test::LoadGeneratedSift(std::getenv("PIRFNAV_SIFT_CACHE"), &d)) return d;
+    const Status s = test::ComputeGeneratedSift(&d);
+    REQUIRE_MESSAGE(s.ok(), s.message());
     return d;
   }();
   return data;
