@@ -175,7 +175,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisi
 // ------------------------------------------------- place recognition (ch. 3)
 
 // 20 trained places of 6 images (place p, image k sees world features
-// [90p + 6k, +120) with noise), then every query-time call: single-image
+// [63p + 4k, +84) with noise), then every query-time call: single-image
 // recognition, the batch re-test and reduction, and robot steps, known
 // ones and unknown ones that become new places until the store is full and
 // online reduction has to make room.
@@ -183,12 +183,12 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
   Config config;
   config.max_keypoints = 300;
   config.place_max_places = 64;
-  config.place_max_pirfs_per_place = 1200;
-  config.place_max_stored_pirfs = 9600;
+  config.place_max_pirfs_per_place = 840;
+  config.place_max_stored_pirfs = 6720;
   config.place_online_scoring = true;
   config.place_reduction_rate = 0.25;
   REQUIRE(Validate(config).ok());
-  constexpr int kPlaces = 20, kImages = 6, kSeen = 120;
+  constexpr int kPlaces = 20, kImages = 6, kSeen = 84;
   auto observe = [](std::uint64_t first, std::uint64_t seed, std::vector<Descriptor>* out) {
     Rng noise(seed);
     out->resize(kSeen);
@@ -209,12 +209,12 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
       unknown(30 * 3);
   for (int p = 0; p < kPlaces; ++p) {
     for (int k = 0; k < kImages; ++k) {
-      observe(90u * p + 6u * k, 100u + p * 10u + k, &train[p * kImages + k]);
+      observe(63u * p + 4u * k, 100u + p * 10u + k, &train[p * kImages + k]);
     }
-    for (int k = 0; k < 3; ++k) observe(90u * p + 6u * k, 9000u + p * 10u + k, &query[p * 3 + k]);
+    for (int k = 0; k < 3; ++k) observe(63u * p + 4u * k, 9000u + p * 10u + k, &query[p * 3 + k]);
   }
   for (int u = 0; u < 30; ++u) {
-    for (int k = 0; k < 3; ++k) observe(900000u + 240u * u + 6u * k, 70000u + u * 10u + k, &unknown[u * 3 + k]);
+    for (int k = 0; k < 3; ++k) observe(900000u + 168u * u + 4u * k, 70000u + u * 10u + k, &unknown[u * 3 + k]);
   }
   long allocating_calls = 0, total = 0;
   int correct = 0, recognised_steps = 0, new_places = 0;
