@@ -297,8 +297,24 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
   auto position = [](int t) { return t < 2 * kLoop ? t % kLoop : t - kLoop; };
   std::vector<Descriptor> world(kPool);
   for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
-  std::vector<Descriptor> frame(kPerFrame);
-  std::vector<ImagePoint> points(kPerFrame);
+  // The frames (the same for every configuration) are made once: their
+  // noise (cos and log per descriptor element) cost as much as the core
+  // itself, several times more under qemu-aarch64.
+  std::vector<Descriptor> frames(static_cast<std::size_t>(kFrames) * kPerFrame);
+  std::vector<ImagePoint> frame_points(frames.size());
+  for (int t = 0; t < kFrames; ++t) {
+    const int pos = position(t);
+    Rng noise(900000u + static_cast<std::uint64_t>(t));
+    Descriptor* frame = &frames[static_cast<std::size_t>(t) * kPerFrame];
+    for (int i = 0; i < kPerFrame; ++i) {
+      // The loop closes on itself (features wrap within it).
+      const int f = t < 2 * kLoop ? (pos * kShift + i) % (kLoop * kShift) : pos * kShift + i;
+      frame[i] = test::Observe(world[f], 0.02f, &noise);
+    }
+    const int first = t < 2 * kLoop ? (pos * kShift) % (kLoop * kShift) : pos * kShift;
+    test::WallPoints(kPerFrame, first, t < 2 * kLoop ? kLoop * kShift : kPool, 1.7f, &noise,
+                     &frame_points[static_cast<std::size_t>(t) * kPerFrame]);
+  }
   for (int policy = 1; policy <= 3; ++policy) {
     for (int variant = 0; variant < 2; ++variant) {
       CAPTURE(policy);
@@ -322,19 +338,10 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
       long allocating_calls = 0, in_use_changes = 0;
       int accepted = 0, full = 0, merged = 0;
       for (int t = 0; t < kFrames; ++t) {
-        const int pos = position(t);
-        Rng noise(900000u + static_cast<std::uint64_t>(t));
-        for (int i = 0; i < kPerFrame; ++i) {
-          // The loop closes on itself (features wrap within it).
-          const int f = t < 2 * kLoop ? (pos * kShift + i) % (kLoop * kShift) : pos * kShift + i;
-          frame[i] = test::Observe(world[f], 0.02f, &noise);
-        }
-        const int first = t < 2 * kLoop ? (pos * kShift) % (kLoop * kShift) : pos * kShift;
-        test::WallPoints(kPerFrame, first, t < 2 * kLoop ? kLoop * kShift : kPool, 1.7f,
-                         &noise, points.data());
+        const std::size_t at = static_cast<std::size_t>(t) * kPerFrame;
         FrameResult r;
         const Snapshot a = Take();
-        const Status s = nav.ProcessFrame(t, frame.data(), points.data(), kPerFrame, &r);
+        const Status s = nav.ProcessFrame(t, &frames[at], &frame_points[at], kPerFrame, &r);
         const Snapshot b = Take();
         REQUIRE(s.ok());
         if (b.mallocs != a.mallocs || b.news != a.news) ++allocating_calls;
