@@ -1,5 +1,6 @@
 # The core, in pipeline order: features -> pirf -> map -> decision;
-# places/ is thesis chapter 3 (place recognition with PIRF dictionaries).
+# places/ is thesis chapter 3 (place recognition with PIRF dictionaries);
+# junction/ is its 3.4 (junction detection on panoramic colour frames).
 # Everything but features/ is plain C++ with Eigen and no exceptions;
 # features/ is the OpenCV edge (see its header).
 # Static unless BUILD_SHARED_LIBS (the libraries users link are exported
@@ -22,6 +23,8 @@ add_library(pirfnav_core
   pirfnav/decision/frame_result.cc
   pirfnav/decision/loop_detector.cc
   pirfnav/geometry/two_view.cc
+  pirfnav/junction/omni_unwrap.cc
+  pirfnav/junction/junction_detector.cc
   pirfnav/index/compact.cc
   pirfnav/index/pirf_index.cc
   pirfnav/index/compact_sequential.cc
