@@ -65,3 +65,13 @@ target_compile_options(pirfnav-map-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_N
 # they are linked into the executables, not part of the exported package.
 install(TARGETS pirfnav-run pirfnav-bench pirfnav-onboard pirfnav-places pirfnav-map-bench
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Junction detection measured on generated panoramic routes (thesis 3.4;
+# docs/junctions.md). junction_eval: the event scoring, tested in
+# tests/junction.
+add_library(pirfnav_junction_eval STATIC pirfnav-junctions/junction_eval.cc)
+target_include_directories(pirfnav_junction_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pirfnav-junctions)
+target_compile_options(pirfnav_junction_eval PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+add_executable(pirfnav-junctions pirfnav-junctions/main.cc)
+target_link_libraries(pirfnav-junctions PRIVATE pirfnav_core pirfnav_app_args pirfnav_junction_eval pirfnav_port_generated)
+target_compile_options(pirfnav-junctions PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
