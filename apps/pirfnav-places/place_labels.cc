@@ -61,26 +61,70 @@ Status LabelsFromGroundTruth(const GroundTruth& gt, int train_frames,
   }
   int n_places = train_frames / frames_per_place;
   if (train_frames % frames_per_place >= 2 || n_places == 0) ++n_places;
-  auto place_of = [&](int frame) {
-    const int p = frame / frames_per_place;
-    return p < n_places ? p : n_places - 1;
-  };
+  std::vector<int> place_of(static_cast<std::size_t>(train_frames));
+  for (int f = 0; f < train_frames; ++f) {
+    const int p = f / frames_per_place;
+    place_of[static_cast<std::size_t>(f)] = p < n_places ? p : n_places - 1;
+  }
+  return LabelsFromPartition(gt, place_of, train, test);
+}
+
+Status LabelsFromPartition(const GroundTruth& gt, const std::vector<int>& place_of,
+                           std::vector<LabelledFrame>* train,
+                           std::vector<LabelledFrame>* test) {
+  const int train_frames = static_cast<int>(place_of.size());
+  int n_places = 0;
+  for (int p : place_of) {
+    if (p < 0 || p > n_places) {
+      return Status::Error(StatusCode::kInvalidArgument,
+                           "labels: places must be numbered 0, 1, ... in order (got %d)", p);
+    }
+    if (p == n_places) ++n_places;
+  }
+  if (train_frames < 2) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "labels: need train_frames >= 2 (got %d)", train_frames);
+  }
   train->clear();
   test->clear();
-  for (int f = 0; f < train_frames; ++f) train->push_back({f, std::to_string(place_of(f))});
+  for (int f = 0; f < train_frames; ++f) {
+    train->push_back({f, std::to_string(place_of[static_cast<std::size_t>(f)])});
+  }
   std::vector<int> count(static_cast<std::size_t>(n_places));
   for (int q = train_frames; q <= gt.max_frame(); ++q) {
     std::fill(count.begin(), count.end(), 0);
     int best = -1;
     for (int r : gt.references(q)) {
       if (r < 0 || r >= train_frames) continue;
-      const int p = place_of(r);
+      const int p = place_of[static_cast<std::size_t>(r)];
       ++count[static_cast<std::size_t>(p)];
       if (best < 0 || count[p] > count[best] || (count[p] == count[best] && p < best)) best = p;
     }
     if (best >= 0) test->push_back({q, std::to_string(best)});
   }
   return Status::Ok();
+}
+
+std::vector<int> PartitionAtJunctions(const std::vector<bool>& junction, int min_frames) {
+  const int n = static_cast<int>(junction.size());
+  std::vector<int> place(static_cast<std::size_t>(n), 0);
+  int current = 0;
+  int size = 0;  // frames in the current place so far
+  for (int f = 0; f < n; ++f) {
+    const bool starts_run = f > 0 && junction[static_cast<std::size_t>(f)] &&
+                            !junction[static_cast<std::size_t>(f - 1)];
+    if (starts_run && size >= min_frames) {
+      ++current;
+      size = 0;
+    }
+    place[static_cast<std::size_t>(f)] = current;
+    ++size;
+  }
+  // A last place that is too small joins the one before.
+  if (current > 0 && size < min_frames) {
+    for (int f = n - size; f < n; ++f) place[static_cast<std::size_t>(f)] = current - 1;
+  }
+  return place;
 }
 
 std::vector<std::vector<int>> CutSteps(const std::vector<LabelledFrame>& labels,

@@ -36,6 +36,21 @@ Status LabelsFromGroundTruth(const GroundTruth& gt, int train_frames,
                              std::vector<LabelledFrame>* train,
                              std::vector<LabelledFrame>* test);
 
+// The same with the training places given per frame: place_of[f] for the
+// training frames f < place_of.size(), numbered 0, 1, ... in order.
+Status LabelsFromPartition(const GroundTruth& gt, const std::vector<int>& place_of,
+                           std::vector<LabelledFrame>* train,
+                           std::vector<LabelledFrame>* test);
+
+// Places cut at junctions (thesis 3.4: the junction module "would signify
+// the upper recognition system to set the partition boundary if it judged
+// the image as that of a junction"): a new place begins at the first frame
+// of each run of junction frames, so a junction's frames open the place
+// that follows it. A cut that would leave the place before it with fewer
+// than min_frames frames is skipped (a PIRF needs 2 images), and a last
+// place that small joins the one before. Returns the place of each frame.
+std::vector<int> PartitionAtJunctions(const std::vector<bool>& junction, int min_frames);
+
 // Robot-mode steps over a labelled sequence: runs of consecutive frames
 // (no gap) with the same place, cut into steps of `step` images; a
 // remainder of one image joins the step before it in the same run (a step

@@ -248,24 +248,24 @@ TEST_CASE("the unwrap maps known polar points where expected") {
   const RgbImageSpan out{pano.data(), pw, ph, 3 * pw};
   REQUIRE(UnwrapOmnidirectional(view, u, out).ok());
   auto at = [&](int x, int y) { return &pano[static_cast<std::size_t>(3 * (y * pw + x))]; };
-  // Column 0 is azimuth 0.5 deg (+x), row 0 radius 89.5: (189.5, ~99.2).
-  CHECK(at(0, 0)[0] == 190);
+  // Column 0 is azimuth 0.5 deg (+x), row 0 radius 89.5: (189.497, 99.219).
+  CHECK(at(0, 0)[0] == 189);
   CHECK(at(0, 0)[1] == 99);
   // Column 89 is azimuth 89.5 deg: straight up (-y) counter-clockwise.
   CHECK(std::abs(at(89, 0)[0] - 101) <= 1);
-  CHECK(at(89, 0)[1] == 10);  // 100 - 89.5 -> 10.5 -> rounds to 11 or 10
+  CHECK(at(89, 0)[1] == 11);  // 100 - 89.497 = 10.503
   // Column 179 (179.5 deg) at the bottom row (radius 10.5): (89.5, 99.9).
   CHECK(std::abs(at(179, ph - 1)[0] - 90) <= 1);
   CHECK(std::abs(at(179, ph - 1)[1] - 100) <= 1);
   // Clockwise: azimuth 89.5 deg points down (+y).
   u.clockwise = true;
   REQUIRE(UnwrapOmnidirectional(view, u, out).ok());
-  CHECK(at(89, 0)[1] == 190);
+  CHECK(at(89, 0)[1] == 189);  // 100 + 89.497
   // Bilinear at the same point agrees to a level.
   u.clockwise = false;
   u.bilinear = true;
   REQUIRE(UnwrapOmnidirectional(view, u, out).ok());
-  CHECK(std::abs(at(0, 0)[0] - 190) <= 1);
+  CHECK(std::abs(at(0, 0)[0] - 189) <= 1);
   CHECK(std::abs(at(0, 0)[1] - 99) <= 1);
   // Outside the frame: black.
   u.outer_radius = 150;

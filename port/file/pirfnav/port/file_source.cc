@@ -303,6 +303,10 @@ Status FileSource::OpenImpl(const char* path, const FileSourceOptions& options) 
                          "FileSource: max size %dx%d outside 1..65535",
                          options.max_width, options.max_height);
   }
+  if (options.colour && (options.scale != 1.0 || options.right != nullptr)) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "FileSource: colour needs scale 1 and no right= pairing");
+  }
   if (options.max_file_bytes == 0) {
     return Status::Error(StatusCode::kInvalidArgument,
                          "FileSource: max_file_bytes is 0");
@@ -368,8 +372,20 @@ Status FileSource::OpenImpl(const char* path, const FileSourceOptions& options) 
                          &acc_));
     buffer_bytes_ += sizeof(std::uint64_t) * static_cast<std::size_t>(scaled_max_width_);
   }
+  rgb_buf_.reset();
+  rgb_view_ = RgbImageView{};
+  if (options_.colour) {
+    if (paired()) {
+      return Status::Error(StatusCode::kInvalidArgument,
+                           "%s: colour needs single images, the list holds pairs",
+                           MessageName(path));
+    }
+    PIRFNAV_TRY(Allocate(3 * decode_capacity_, "colour", &rgb_buf_));
+    buffer_bytes_ += 3 * decode_capacity_;
+  }
   // The JPEG arena is sized from the same limits as the decode buffer.
-  PIRFNAV_TRY(decoder_.Init(DecodeLimits{options_.max_width, options_.max_height}));
+  PIRFNAV_TRY(decoder_.Init(DecodeLimits{options_.max_width, options_.max_height},
+                            options_.colour));
   buffer_bytes_ += decoder_.memory_bytes();
   return Status::Ok();
 }
@@ -431,8 +447,15 @@ Status FileSource::Load(const char* path, GrayImageSpan* image) {
   PIRFNAV_TRY(ReadFile(path, &size));
   image->data = decode_buf_.get();
   const DecodeLimits limits{options_.max_width, options_.max_height};
-  return decoder_.Decode(file_buf_.get(), size, MessageName(path), limits,
-                         decode_capacity_, image);
+  PIRFNAV_TRY(decoder_.Decode(file_buf_.get(), size, MessageName(path), limits,
+                              decode_capacity_, image));
+  if (!options_.colour) return Status::Ok();
+  RgbImageSpan rgb{rgb_buf_.get(), 0, 0, 0};
+  bool colour = false;
+  PIRFNAV_TRY(decoder_.DecodeRgb(file_buf_.get(), size, MessageName(path), limits,
+                                 3 * decode_capacity_, &rgb, &colour));
+  if (colour) rgb_view_ = rgb.view();
+  return Status::Ok();
 }
 
 Status FileSource::DoNext(Frame* frame) {
@@ -442,6 +465,7 @@ Status FileSource::DoNext(Frame* frame) {
   }
   frame->image = GrayImageView{};
   frame->decode_ms = 0.0;
+  rgb_view_ = RgbImageView{};
   if (next_ >= DoSize()) {
     frame->index = next_;
     frame->name = "";

@@ -27,6 +27,13 @@ struct FileSourceOptions {
   // position; counts must match. A list file with two paths a line is the
   // other way to pair.
   const char* right = nullptr;
+  // Also decode each frame's colour (rgb()) when the file has colour: for
+  // the steps that need it, such as junction detection; Frame::image stays
+  // the same luma as without. Costs a 3 x max_width x max_height buffer
+  // and a second decode of each colour file (the luma is decoded exactly
+  // as before, so it cannot change). Needs scale 1 and no pairing
+  // (InvalidArgument otherwise).
+  bool colour = false;
 };
 
 class FileSource final : public FrameSource {
@@ -52,6 +59,10 @@ class FileSource final : public FrameSource {
   // Right image of frame i, or nullptr out of range or without pairing.
   const char* right_path(int i) const;
   bool paired() const { return !right_.empty(); }
+  // The colour view of the frame the last Next() returned, at the file's
+  // size: packed RGB, valid until the next Next(). Empty when `colour` is
+  // off, the file is grayscale (PGM, gray JPEG or PNG), or Next() failed.
+  RgbImageView rgb() const { return rgb_view_; }
   // Starts again from frame 0 (buffers are kept).
   void Rewind() { next_ = 0; }
   // Bytes of the frame buffers Open() took (file, decode, output, scaling
@@ -67,7 +78,8 @@ class FileSource final : public FrameSource {
 
   // Reads `path` whole into file_buf_.
   Status ReadFile(const char* path, std::size_t* size);
-  // Reads and decodes into decode_buf_.
+  // Reads and decodes into decode_buf_ (and, with options.colour, the
+  // colour view into rgb_buf_).
   Status Load(const char* path, GrayImageSpan* image);
 
   FileSourceOptions options_;
@@ -79,6 +91,8 @@ class FileSource final : public FrameSource {
   std::unique_ptr<std::uint8_t[]> decode_buf_;
   std::unique_ptr<std::uint8_t[]> out_buf_;  // scaled and/or paired frame
   std::unique_ptr<std::uint64_t[]> acc_;     // BoxResample scratch
+  std::unique_ptr<std::uint8_t[]> rgb_buf_;  // colour view (options.colour)
+  RgbImageView rgb_view_;
   std::size_t file_capacity_ = 0;
   std::size_t decode_capacity_ = 0;
   std::size_t buffer_bytes_ = 0;

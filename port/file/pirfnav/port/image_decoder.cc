@@ -51,7 +51,7 @@ namespace {
 
 Status CheckSize(const char* name, const char* format, std::uint64_t width,
                  std::uint64_t height, const DecodeLimits& limits,
-                 std::size_t capacity) {
+                 std::size_t capacity, std::uint64_t bytes_per_pixel = 1) {
   if (width == 0 || height == 0) {
     return Status::Error(StatusCode::kDataLoss, "%s: %s header gives empty size",
                          name, format);
@@ -64,7 +64,7 @@ Status CheckSize(const char* name, const char* format, std::uint64_t width,
                          static_cast<unsigned long long>(height),
                          limits.max_width, limits.max_height);
   }
-  if (width * height > capacity) {
+  if (width * height * bytes_per_pixel > capacity) {
     return Status::Error(StatusCode::kResourceExhausted,
                          "%s: %s image %llux%llu exceeds buffer of %zu bytes",
                          name, format, static_cast<unsigned long long>(width),
@@ -119,9 +119,18 @@ std::size_t RoundUp(std::size_t n, std::size_t to) {
   return (n + to - 1) / to * to;
 }
 
-std::size_t JpegImageArenaBytes(int max_width) {
-  return kArenaFixedBytes +
-         kArenaBytesPerColumn * RoundUp(static_cast<std::size_t>(max_width), 64);
+// Colour output (DecodeRgb) needs more of the arena than luma: the
+// YCbCr->RGB tables (6 KB) and a row buffer per upsampled chroma component
+// (up to 2 x v_samp rows of the width each), so an arena sized for colour
+// adds this on top of the figures above.
+constexpr std::size_t kRgbArenaFixedBytes = std::size_t{16} << 10;
+constexpr std::size_t kRgbArenaBytesPerColumn = 32;
+
+std::size_t JpegImageArenaBytes(int max_width, bool rgb) {
+  const std::size_t columns = RoundUp(static_cast<std::size_t>(max_width), 64);
+  std::size_t bytes = kArenaFixedBytes + kArenaBytesPerColumn * columns;
+  if (rgb) bytes += kRgbArenaFixedBytes + kRgbArenaBytesPerColumn * columns;
+  return bytes;
 }
 
 // The tables one file can define: 4 quantization tables, 4 DC and 4 AC
@@ -408,14 +417,20 @@ Status JpegFailure(const JpegDecoderState& j, const char* name, bool header) {
                        j.message);
 }
 
+// Luma into `out`, or with `rgb` set the colour view into it (a grayscale
+// JPEG then only clears *colour).
 Status DecodeJpegFile(JpegDecoderState* j, const std::uint8_t* file,
                       std::size_t size, const char* name,
                       const DecodeLimits& limits, std::size_t capacity,
-                      GrayImageSpan* out) {
+                      GrayImageSpan* out, RgbImageSpan* rgb, bool* colour) {
   if (!ReadJpegHeader(j, file, size)) return JpegFailure(*j, name, true);
   jpeg_decompress_struct* d = &j->cinfo;
+  if (rgb != nullptr) {
+    *colour = false;
+    if (d->jpeg_color_space == JCS_GRAYSCALE) return Status::Ok();
+  }
   PIRFNAV_TRY(CheckSize(name, "JPEG", d->image_width, d->image_height, limits,
-                        capacity));
+                        capacity, rgb != nullptr ? 3 : 1));
   if (d->jpeg_color_space == JCS_CMYK || d->jpeg_color_space == JCS_YCCK) {
     // libjpeg has no CMYK -> gray conversion.
     return Status::Error(StatusCode::kInvalidArgument,
@@ -425,6 +440,16 @@ Status DecodeJpegFile(JpegDecoderState* j, const std::uint8_t* file,
   // chroma components. Everything else stays at jpeg_read_header's
   // defaults (JDCT_ISLOW, fancy upsampling, no scaling), as TurboJPEG set
   // them for TJPF_GRAY, so the pixels are the same as before.
+  if (rgb != nullptr) {
+    d->out_color_space = JCS_RGB;
+    const std::size_t rgb_stride = 3 * std::size_t{d->image_width};
+    if (!ReadJpegPixels(j, rgb->data, rgb_stride)) return JpegFailure(*j, name, false);
+    rgb->width = static_cast<int>(d->output_width);
+    rgb->height = static_cast<int>(d->output_height);
+    rgb->stride = static_cast<std::ptrdiff_t>(rgb_stride);
+    *colour = true;
+    return Status::Ok();
+  }
   d->out_color_space = JCS_GRAYSCALE;
   const std::size_t stride = d->image_width;
   if (!ReadJpegPixels(j, out->data, stride)) return JpegFailure(*j, name, false);
@@ -437,9 +462,11 @@ Status DecodeJpegFile(JpegDecoderState* j, const std::uint8_t* file,
 Status DecodeJpeg(JpegDecoderState* j, const std::uint8_t* file,
                   std::size_t size, const char* name,
                   const DecodeLimits& limits, std::size_t capacity,
-                  GrayImageSpan* out) {
+                  GrayImageSpan* out, RgbImageSpan* rgb = nullptr,
+                  bool* colour = nullptr) {
   StartJpegFile(j);
-  const Status s = DecodeJpegFile(j, file, size, name, limits, capacity, out);
+  const Status s =
+      DecodeJpegFile(j, file, size, name, limits, capacity, out, rgb, colour);
   // Back to the start state whatever happened (after jpeg_finish_decompress
   // it is a no-op): a failed decode otherwise leaves the decompressor
   // mid-stream, and TurboJPEG 2.1, which did not abort after a header
@@ -451,9 +478,12 @@ Status DecodeJpeg(JpegDecoderState* j, const std::uint8_t* file,
   return s;
 }
 
+// Luma into `out`, or with `rgb` set the colour view (a gray PNG only
+// clears *colour).
 Status DecodePng(const std::uint8_t* file, std::size_t size, const char* name,
                  const DecodeLimits& limits, std::size_t capacity,
-                 GrayImageSpan* out) {
+                 GrayImageSpan* out, RgbImageSpan* rgb = nullptr,
+                 bool* colour = nullptr) {
   png_image image;
   std::memset(&image, 0, sizeof(image));
   image.version = PNG_IMAGE_VERSION;
@@ -462,11 +492,35 @@ Status DecodePng(const std::uint8_t* file, std::size_t size, const char* name,
     return Status::Error(StatusCode::kDataLoss, "%s: bad PNG header (%s)", name,
                          image.message);
   }
+  if (rgb != nullptr) {
+    *colour = false;
+    if ((image.format & PNG_FORMAT_FLAG_COLOR) == 0) {
+      png_image_free(&image);
+      return Status::Ok();
+    }
+  }
   Status size_ok = CheckSize(name, "PNG", image.width, image.height, limits,
-                             capacity);
+                             capacity, rgb != nullptr ? 3 : 1);
   if (!size_ok.ok()) {
     png_image_free(&image);
     return size_ok;
+  }
+  if (rgb != nullptr) {
+    image.format = PNG_FORMAT_RGB;
+    const png_color black = {0, 0, 0};
+    const auto w = static_cast<int>(image.width);
+    const auto h = static_cast<int>(image.height);
+    if (!png_image_finish_read(&image, &black, rgb->data,
+                               static_cast<png_int_32>(3 * w), nullptr)) {
+      return Status::Error(StatusCode::kDataLoss,
+                           "%s: corrupt or truncated PNG (%s)", name,
+                           image.message);
+    }
+    rgb->width = w;
+    rgb->height = h;
+    rgb->stride = 3 * static_cast<std::ptrdiff_t>(w);
+    *colour = true;
+    return Status::Ok();
   }
   // Color PNGs are reduced to gray by libpng (gamma-correct, so slightly
   // different from the PPM path's BT.601 on encoded values).
@@ -512,7 +566,7 @@ ImageFormat DetectImageFormat(const std::uint8_t* data, std::size_t size) {
 ImageDecoder::ImageDecoder() = default;
 ImageDecoder::~ImageDecoder() = default;
 
-Status ImageDecoder::Init(const DecodeLimits& jpeg_limits) {
+Status ImageDecoder::Init(const DecodeLimits& jpeg_limits, bool rgb) {
   if (jpeg_limits.max_width < 1 || jpeg_limits.max_width > 65535 ||
       jpeg_limits.max_height < 1 || jpeg_limits.max_height > 65535) {
     return Status::Error(StatusCode::kInvalidArgument,
@@ -533,7 +587,7 @@ Status ImageDecoder::Init(const DecodeLimits& jpeg_limits) {
     jpeg_ = std::move(j);
   }
   JpegDecoderState* j = jpeg_.get();
-  const std::size_t image_bytes = JpegImageArenaBytes(jpeg_limits.max_width);
+  const std::size_t image_bytes = JpegImageArenaBytes(jpeg_limits.max_width, rgb);
   if (static_cast<std::size_t>(j->image.end - j->image.begin) >= image_bytes) {
     return Status::Ok();
   }
@@ -576,6 +630,33 @@ Status ImageDecoder::Decode(const std::uint8_t* file, std::size_t size,
       return DecodeJpeg(jpeg_.get(), file, size, name, limits, capacity, out);
     case ImageFormat::kPng:
       return DecodePng(file, size, name, limits, capacity, out);
+    case ImageFormat::kUnknown:
+      break;
+  }
+  return Status::Error(StatusCode::kInvalidArgument,
+                       "%s: not a PGM/PPM, JPEG or PNG file", name);
+}
+
+Status ImageDecoder::DecodeRgb(const std::uint8_t* file, std::size_t size,
+                               const char* name, const DecodeLimits& limits,
+                               std::size_t capacity, RgbImageSpan* out,
+                               bool* colour) {
+  bool local = false;
+  bool* is_colour = colour != nullptr ? colour : &local;
+  *is_colour = false;
+  switch (DetectImageFormat(file, size)) {
+    case ImageFormat::kPnm:
+      return DecodePnmRgb(file, size, name, limits, capacity, out, is_colour);
+    case ImageFormat::kJpeg:
+      if (jpeg_ == nullptr) {
+        return Status::Error(StatusCode::kFailedPrecondition,
+                             "%s: ImageDecoder::Init() not called", name);
+      }
+      return DecodeJpeg(jpeg_.get(), file, size, name, limits, capacity,
+                        nullptr, out, is_colour);
+    case ImageFormat::kPng:
+      return DecodePng(file, size, name, limits, capacity, nullptr, out,
+                       is_colour);
     case ImageFormat::kUnknown:
       break;
   }

@@ -13,6 +13,7 @@
 
 #include "pirfnav/core/box_resample.h"  // ScaledLength, BoxResample (its --scale)
 #include "pirfnav/core/image.h"
+#include "pirfnav/core/rgb_image.h"
 #include "pirfnav/core/status.h"
 
 namespace pirfnav {
@@ -37,6 +38,16 @@ Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
                  const DecodeLimits& limits, std::size_t capacity,
                  GrayImageSpan* out);
 
+// The colour view of the same file (for the steps that need colour, e.g.
+// junction detection; the loop-closure core keeps reading luma): a P6/P3
+// PPM's samples (rescaled to 0..255 like DecodePnm) as packed RGB in
+// out->data, which must hold `capacity` bytes (3 per pixel); out->stride =
+// 3 * width. A grayscale file (P5/P2) sets *colour = false, leaves `out`
+// alone and returns Ok.
+Status DecodePnmRgb(const std::uint8_t* file, std::size_t size, const char* name,
+                    const DecodeLimits& limits, std::size_t capacity,
+                    RgbImageSpan* out, bool* colour);
+
 // libjpeg's decompressor and the arena (image_decoder.cc); opaque so users
 // need no jpeglib.h.
 struct JpegDecoderState;
@@ -55,7 +66,11 @@ class ImageDecoder {
   // formula in image_decoder.cc). Again with a wider limit: the arena is
   // remade larger; with the same or a narrower one: nothing happens.
   // Decode() fails before this.
-  Status Init(const DecodeLimits& jpeg_limits = DecodeLimits{});
+  // rgb = true also sizes the arena for DecodeRgb's colour output (the
+  // YCbCr->RGB tables and chroma upsampling rows: kRgbArena* in
+  // image_decoder.cc); DecodeRgb of a JPEG fails with ResourceExhausted
+  // on an arena sized without it.
+  Status Init(const DecodeLimits& jpeg_limits = DecodeLimits{}, bool rgb = false);
 
   // Same contract as DecodePnm, for any supported format. Errors:
   // kDataLoss corrupt/truncated, kInvalidArgument unknown or unsupported
@@ -64,6 +79,14 @@ class ImageDecoder {
   Status Decode(const std::uint8_t* file, std::size_t size, const char* name,
                 const DecodeLimits& limits, std::size_t capacity,
                 GrayImageSpan* out);
+
+  // The colour view, same contract as DecodePnmRgb, for any supported
+  // format: colour JPEGs (YCbCr or RGB; libjpeg's own YCbCr->RGB
+  // conversion and fancy upsampling) and colour PNGs (libpng's RGB output,
+  // alpha composited on black). Grayscale files: *colour = false, Ok.
+  Status DecodeRgb(const std::uint8_t* file, std::size_t size, const char* name,
+                   const DecodeLimits& limits, std::size_t capacity,
+                   RgbImageSpan* out, bool* colour);
 
   // Bytes Init() took (the JPEG arena and the decompressor state), for
   // memory budgets; 0 before Init(). libjpeg's own permanent objects (its

@@ -69,11 +69,12 @@ std::uint8_t To8Bit(std::uint32_t v, std::uint32_t maxval) {
   return static_cast<std::uint8_t>((v * 255u + maxval / 2) / maxval);
 }
 
-}  // namespace
-
-Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
-                 const DecodeLimits& limits, std::size_t capacity,
-                 GrayImageSpan* out) {
+// DecodePnm, or with `rgb` set DecodePnmRgb: a colour file then fills
+// rgb->data with its samples instead of out->data with their luma (the
+// capacity is then in bytes of RGB), and a gray file only sets *colour.
+Status DecodePnmImpl(const std::uint8_t* file, std::size_t size, const char* name,
+                     const DecodeLimits& limits, std::size_t capacity,
+                     GrayImageSpan* out, RgbImageSpan* rgb, bool* colour) {
   if (size < 2 || file[0] != 'P') {
     return Status::Error(StatusCode::kInvalidArgument,
                          "%s: not a PGM/PPM file", name);
@@ -86,6 +87,9 @@ Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
   }
   const bool color = kind == '3' || kind == '6';
   const bool binary = kind == '5' || kind == '6';
+  if (colour != nullptr) *colour = color;
+  if (rgb != nullptr && !color) return Status::Ok();
+  const bool to_rgb = rgb != nullptr;
 
   Cursor in(file + 2, file + size);
   std::uint64_t width = 0, height = 0, maxval = 0;
@@ -113,7 +117,7 @@ Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
                          limits.max_width, limits.max_height);
   }
   const std::uint64_t pixels = width * height;
-  if (pixels > capacity) {
+  if (pixels * (to_rgb ? 3u : 1u) > capacity) {
     return Status::Error(StatusCode::kResourceExhausted,
                          "%s: image %llux%llu exceeds buffer of %zu bytes",
                          name, static_cast<unsigned long long>(width),
@@ -156,7 +160,11 @@ Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
       if (bytes_per_sample == 2) v = (v << 8) | *src++;  // big-endian
       return To8Bit(v, max);
     };
-    for (int y = 0; y < h; ++y) {
+    for (int y = 0; y < h && to_rgb; ++y) {
+      std::uint8_t* dst = rgb->data + static_cast<std::ptrdiff_t>(y) * 3 * w;
+      for (int x = 0; x < 3 * w; ++x) dst[x] = static_cast<std::uint8_t>(next());
+    }
+    for (int y = 0; y < h && !to_rgb; ++y) {
       std::uint8_t* dst = out->data + static_cast<std::ptrdiff_t>(y) * w;
       for (int x = 0; x < w; ++x) {
         if (color) {
@@ -168,8 +176,8 @@ Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
       }
     }
   } else {
-    std::uint8_t* dst = out->data;
-    std::uint32_t rgb[3] = {};
+    std::uint8_t* dst = to_rgb ? rgb->data : out->data;
+    std::uint32_t sample[3] = {};
     for (std::uint64_t i = 0; i < samples; ++i) {
       std::uint64_t v = 0;
       if (!in.ReadNumber(&v)) {
@@ -182,18 +190,42 @@ Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
       }
       const std::uint8_t s =
           To8Bit(v > max ? max : static_cast<std::uint32_t>(v), max);
-      if (!color) {
+      if (!color || to_rgb) {
         *dst++ = s;
       } else {
-        rgb[i % 3] = s;
-        if (i % 3 == 2) *dst++ = Luma(rgb[0], rgb[1], rgb[2]);
+        sample[i % 3] = s;
+        if (i % 3 == 2) *dst++ = Luma(sample[0], sample[1], sample[2]);
       }
     }
+  }
+  if (to_rgb) {
+    rgb->width = w;
+    rgb->height = h;
+    rgb->stride = 3 * static_cast<std::ptrdiff_t>(w);
+    return Status::Ok();
   }
   out->width = w;
   out->height = h;
   out->stride = w;
   return Status::Ok();
+}
+
+}  // namespace
+
+Status DecodePnm(const std::uint8_t* file, std::size_t size, const char* name,
+                 const DecodeLimits& limits, std::size_t capacity,
+                 GrayImageSpan* out) {
+  return DecodePnmImpl(file, size, name, limits, capacity, out, nullptr, nullptr);
+}
+
+Status DecodePnmRgb(const std::uint8_t* file, std::size_t size, const char* name,
+                    const DecodeLimits& limits, std::size_t capacity,
+                    RgbImageSpan* out, bool* colour) {
+  bool is_colour = false;
+  const Status s =
+      DecodePnmImpl(file, size, name, limits, capacity, nullptr, out, &is_colour);
+  if (colour != nullptr) *colour = is_colour && s.ok();
+  return s;
 }
 
 }  // namespace pirfnav
