@@ -2,7 +2,7 @@
 # libjpeg's compressor (tests/jpeg_encode.h), PNG via
 # png_image_write_to_memory) are generated into a temp folder at run time,
 # so the codecs are linked here directly.
-add_executable(test_port_file test_file_source.cc)
+add_executable(test_port_file test_file_source.cc test_file_colour.cc)
 target_include_directories(test_port_file PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # jpeg_encode.h
 target_link_libraries(test_port_file PRIVATE
   pirfnav_port_file pirfnav_test_main PkgConfig::TURBOJPEG PkgConfig::JPEG PNG::PNG)
