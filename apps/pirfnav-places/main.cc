@@ -22,6 +22,7 @@
 #include "place_labels.h"
 #include "pirfnav/core/config.h"
 #include "pirfnav/features/sift_extractor.h"
+#include "pirfnav/junction/junction_detector.h"
 #include "pirfnav/places/place_recogniser.h"
 #include "pirfnav/port/file_source.h"
 
@@ -62,6 +63,10 @@ void PrintHelp() {
       "  --train-frames K    frames [0,K) are the training traverse (default:\n"
       "                      the first frame with a reference)\n"
       "  --frames-per-place L  training frames per place (default 5)\n"
+      "  --partition P       fixed (default: --frames-per-place) or junctions:\n"
+      "                      cut the training frames at detected junctions\n"
+      "                      (thesis 3.4; needs FRAMES in colour, panoramic,\n"
+      "                      road at the bottom: docs/junctions.md)\n"
       "\n"
       "parameters: --NAME VALUE for any field of pirfnav-run --help; the\n"
       "place_* fields are this program's (docs/places.md).\n"
@@ -77,6 +82,7 @@ struct Options {
   const char* out_dir = nullptr;
   int train_frames = -1;
   int frames_per_place = 5;
+  bool partition_junctions = false;
   int step = 5;
   int threads = 1;
   int timing_repeats = 5;
@@ -120,6 +126,11 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--out-dir")) o->out_dir = v;
     else if (!std::strcmp(a, "--train-frames")) return take(ParseIntArg(v, 0, kMax, &o->train_frames));
     else if (!std::strcmp(a, "--frames-per-place")) return take(ParseIntArg(v, 0, kMax, &o->frames_per_place));
+    else if (!std::strcmp(a, "--partition")) {
+      if (!std::strcmp(v, "junctions")) o->partition_junctions = true;
+      else if (!std::strcmp(v, "fixed")) o->partition_junctions = false;
+      else return ArgUse::kBadValue;
+    }
     else if (!std::strcmp(a, "--step")) return take(ParseIntArg(v, 2, kMax, &o->step));
     else if (!std::strcmp(a, "--threads")) return take(ParseIntArg(v, 1, 64, &o->threads));
     else if (!std::strcmp(a, "--timing-repeats")) return take(ParseIntArg(v, 1, kMax, &o->timing_repeats));
@@ -135,6 +146,68 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     case ArgsOutcome::kConfigMissing: return kExitInput;
   }
   return kExitUsage;
+}
+
+// Thesis 3.4: the training frames [0, train_frames) cut into places at
+// detected junctions (PartitionAtJunctions). The detector is sized from
+// the first frame; a frame that cannot be read or detected counts as no
+// junction (and is reported).
+int JunctionPartition(const Options& o, int train_frames, std::vector<int>* place_of,
+                      int* junction_frames) {
+  if (o.frames == nullptr) {
+    std::fprintf(stderr, "pirfnav-places: --partition junctions needs FRAMES\n");
+    return kExitUsage;
+  }
+  FileSource files;
+  FileSourceOptions fo;
+  fo.colour = true;
+  Status s = files.Open(o.frames, fo);
+  if (!s.ok()) {
+    std::fprintf(stderr, "pirfnav-places: %s\n", s.message());
+    return kExitInput;
+  }
+  if (files.size() < train_frames) {
+    std::fprintf(stderr, "pirfnav-places: %d training frames, FRAMES has %d\n", train_frames,
+                 files.size());
+    return kExitInput;
+  }
+  JunctionDetector detector;
+  std::vector<bool> junction(static_cast<std::size_t>(train_frames), false);
+  *junction_frames = 0;
+  for (int i = 0; i < train_frames; ++i) {
+    Frame frame;
+    s = files.Next(&frame);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-places: frame %d: %s (no junction)\n", frame.index, s.message());
+      continue;
+    }
+    const RgbImageView rgb = files.rgb();
+    if (rgb.empty()) {
+      std::fprintf(stderr, "pirfnav-places: frame %d (%s) has no colour: --partition "
+                   "junctions needs colour frames\n", frame.index, frame.name);
+      return kExitInput;
+    }
+    if (detector.memory_bytes() == 0) {
+      JunctionOptions jo;
+      jo.max_width = rgb.width;
+      jo.max_height = rgb.height;
+      s = detector.Init(jo);
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-places: %s\n", s.message());
+        return kExitRuntime;
+      }
+    }
+    JunctionResult r;
+    s = detector.Detect(rgb, &r);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-places: frame %d: %s (no junction)\n", frame.index, s.message());
+      continue;
+    }
+    junction[static_cast<std::size_t>(i)] = r.junction;
+    *junction_frames += r.junction ? 1 : 0;
+  }
+  *place_of = PartitionAtJunctions(junction, 2);
+  return kExitOk;
 }
 
 int MakeLabels(const Options& o) {
@@ -153,15 +226,27 @@ int MakeLabels(const Options& o) {
     if (gt.has_references(q)) train_frames = q;
   }
   std::vector<LabelledFrame> train, test;
-  s = LabelsFromGroundTruth(gt, train_frames, o.frames_per_place, &train, &test);
+  char comment[256];
+  if (o.partition_junctions) {
+    std::vector<int> place_of;
+    int junction_frames = 0;
+    const int code = JunctionPartition(o, train_frames, &place_of, &junction_frames);
+    if (code != kExitOk) return code;
+    s = LabelsFromPartition(gt, place_of, &train, &test);
+    std::snprintf(comment, sizeof comment,
+                  "from %s: frames 0..%d cut at detected junctions (%d junction frames, "
+                  "%d places)", o.make_labels, train_frames - 1, junction_frames,
+                  place_of.empty() ? 0 : place_of.back() + 1);
+  } else {
+    s = LabelsFromGroundTruth(gt, train_frames, o.frames_per_place, &train, &test);
+    std::snprintf(comment, sizeof comment,
+                  "from %s: frames 0..%d, %d frames per place", o.make_labels,
+                  train_frames - 1, o.frames_per_place);
+  }
   if (!s.ok()) {
     std::fprintf(stderr, "pirfnav-places: %s\n", s.message());
     return kExitUsage;
   }
-  char comment[256];
-  std::snprintf(comment, sizeof comment,
-                "from %s: frames 0..%d, %d frames per place", o.make_labels,
-                train_frames - 1, o.frames_per_place);
   const std::string train_path = std::string(o.out_dir) + "/train.csv";
   const std::string test_path = std::string(o.out_dir) + "/test.csv";
   s = WriteLabels(train_path.c_str(), train, comment);

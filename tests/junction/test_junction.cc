@@ -444,5 +444,51 @@ TEST_CASE("junction events are scored within +-K frames") {
   CHECK(TrueRuns(t).size() == 2);
 }
 
+TEST_CASE("places are cut at junctions (pirfnav-places --partition junctions)") {
+  std::vector<bool> j(20, false);
+  j[5] = j[6] = true;
+  j[12] = j[13] = true;
+  std::vector<int> p = PartitionAtJunctions(j, 2);
+  REQUIRE(p.size() == 20);
+  CHECK(p[0] == 0);
+  CHECK(p[4] == 0);
+  CHECK(p[5] == 1);  // the junction opens the next place
+  CHECK(p[11] == 1);
+  CHECK(p[12] == 2);
+  CHECK(p[19] == 2);
+  // A cut that would leave a place of one frame is skipped.
+  std::vector<bool> early(10, false);
+  early[1] = true;
+  p = PartitionAtJunctions(early, 2);
+  CHECK(p[1] == 0);
+  CHECK(p[9] == 0);
+  // A last place of one frame joins the one before.
+  std::vector<bool> late(10, false);
+  late[9] = true;
+  p = PartitionAtJunctions(late, 2);
+  CHECK(p[9] == 0);
+  late[9] = false;
+  late[8] = true;
+  p = PartitionAtJunctions(late, 2);
+  CHECK(p[8] == 1);
+  CHECK(p[9] == 1);
+  // Labels: training places from the partition, test frames by their
+  // references' place.
+  GroundTruth gt;
+  gt.Add(21, 3);
+  gt.Add(22, 15);
+  gt.Add(22, 16);
+  gt.Add(22, 2);
+  std::vector<LabelledFrame> train, test;
+  REQUIRE(LabelsFromPartition(gt, PartitionAtJunctions(j, 2), &train, &test).ok());
+  REQUIRE(train.size() == 20);
+  CHECK(train[5].place == "1");
+  REQUIRE(test.size() == 2);
+  CHECK(test[0].frame == 21);
+  CHECK(test[0].place == "0");
+  CHECK(test[1].place == "2");
+  CHECK(LabelsFromPartition(gt, {0, 2, 2}, &train, &test).code() == StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace pirfnav
