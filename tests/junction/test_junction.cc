@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -97,7 +98,12 @@ TEST_CASE("a path split by the panorama's left/right edge counts once") {
 }
 
 TEST_CASE("the profile is the smoothed road fraction per column") {
-  const JunctionResult r = DetectOn({{90, 40}, {270, 40}});
+  JunctionDetector d;  // the profile lives in the detector
+  REQUIRE(d.Init(SmallOptions()).ok());
+  TestPanorama p(kW, kH);
+  p.Draw({{90, 40}, {270, 40}});
+  JunctionResult r;
+  REQUIRE(d.Detect(p.view(), &r).ok());
   REQUIRE(r.profile != nullptr);
   CHECK(r.profile_width == kW);
   CHECK(r.profile[90] > r.profile_mean);
@@ -187,12 +193,12 @@ TEST_CASE("bad input gets a Status, never a crash") {
   TestPanorama big(kW + 1, kH);
   big.Draw({{90, 40}});
   CHECK(d.Detect(big.view(), &r).code() == StatusCode::kResourceExhausted);
-  // Two rows: the crop band (0.2-0.5 of 2 rows) has no row.
+  // Two rows: the bands (road: 0-0.1 of 2 rows) have no row.
   TestPanorama flat(kW, 2);
   flat.Fill(100, 100, 100);
   const Status tiny = d.Detect(flat.view(), &r);
   CHECK(tiny.code() == StatusCode::kInvalidArgument);
-  CHECK(std::strstr(tiny.message(), "crop") != nullptr);
+  CHECK(std::strstr(tiny.message(), "has no row") != nullptr);
   // All black: no road sample.
   TestPanorama black(kW, kH);
   black.Fill(0, 0, 0);

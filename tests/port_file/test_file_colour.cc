@@ -198,6 +198,7 @@ TEST_CASE("grayscale files have no colour view") {
   spec.width = 20;
   spec.height = 10;
   spec.components = 1;
+  spec.sampling[0][0] = 1;
   WriteFile(dir / "g.jpg", pirfnav_test::EncodeJpeg(spec, gray.data()));
   for (const char* name : {"g.pgm", "g.png", "g.jpg"}) {
     CAPTURE(name);
