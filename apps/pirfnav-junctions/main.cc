@@ -36,7 +36,8 @@ void PrintHelp() {
       "  --crop-bottom F --crop-top F  the detector's crop band (default 0.2, 0.5)\n"
       "  --per-frame        CSV line per frame: seed,frame,truth_paths,truth_junction,\n"
       "                     paths,junction,reason,distance_m\n"
-      "  --write-dir DIR    write frame_NNNNN.ppm and truth.csv (one seed: the first)\n"
+      "  --write-dir DIR    write frame_NNNNN.ppm, truth.csv and loops.csv (frames\n"
+      "                     within 2 m, 30+ frames apart) for the first seed only\n"
       "  --help             this text\n"
       "exit codes: 0 ok, 1 runtime failure, 2 bad command line\n");
 }
@@ -191,7 +192,28 @@ int main(int argc, char** argv) {
         std::fprintf(truth_csv, "%d,%d,%d\n", frame.index, t.paths, t.junction ? 1 : 0);
       }
     }
-    if (truth_csv != nullptr) std::fclose(truth_csv);
+    if (truth_csv != nullptr) {
+      std::fclose(truth_csv);
+      // Loop-closure ground truth of the same frames, for pirfnav-places
+      // --make-labels: frame q closes a loop to an earlier frame r that
+      // stood within 2 m of it, at least 30 frames before.
+      const std::string p = std::string(write_dir) + "/loops.csv";
+      std::FILE* loops = std::fopen(p.c_str(), "w");
+      if (loops == nullptr) {
+        std::fprintf(stderr, "pirfnav-junctions: %s: %s\n", p.c_str(), std::strerror(errno));
+        return 1;
+      }
+      std::fprintf(loops, "query,reference\n");
+      for (int q = 0; q < route.frames; ++q) {
+        const PanoramaTruth tq = source.Truth(q).value();
+        for (int r = 0; r + 30 <= q; ++r) {
+          const PanoramaTruth tr = source.Truth(r).value();
+          const double dx = tq.x_m - tr.x_m, dy = tq.y_m - tr.y_m;
+          if (dx * dx + dy * dy <= 4.0) std::fprintf(loops, "%d,%d\n", q, r);
+        }
+      }
+      std::fclose(loops);
+    }
     const JunctionScore sc = ScoreJunctions(truth, detected, k);
     int deg[5] = {};
     for (int n = 0; n < source.nodes(); ++n) {

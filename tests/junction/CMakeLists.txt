@@ -14,3 +14,13 @@ target_link_libraries(test_junction_alloc PRIVATE pirfnav_core pirfnav_port_gene
 target_compile_options(test_junction_alloc PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_junction_alloc)  # tests/CMakeLists.txt
 doctest_discover_tests(test_junction_alloc TEST_PREFIX "junction.")
+
+# pirfnav-places --partition junctions end to end: generated panoramas
+# written as PPM files (pirfnav-junctions --write-dir) are cut into places
+# at the junctions the detector finds in them.
+add_test(NAME junction.places_partition_junctions
+  COMMAND sh -c "d=$(mktemp -d) && trap 'rm -rf $d' EXIT && \
+$<TARGET_FILE:pirfnav-junctions> --seeds 1 --frames 240 --write-dir $d >/dev/null && \
+$<TARGET_FILE:pirfnav-places> $d --make-labels $d/loops.csv --out-dir $d --partition junctions && \
+grep -q 'cut at detected junctions' $d/train.csv && \
+test $(cut -d, -f2 $d/train.csv | grep -v place | sort -u | wc -l) -ge 3")
