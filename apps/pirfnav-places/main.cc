@@ -158,6 +158,11 @@ int JunctionPartition(const Options& o, int train_frames, std::vector<int>* plac
     std::fprintf(stderr, "pirfnav-places: --partition junctions needs FRAMES\n");
     return kExitUsage;
   }
+  if (train_frames < 2) {
+    std::fprintf(stderr, "pirfnav-places: need at least 2 training frames (got %d; "
+                 "see --train-frames)\n", train_frames);
+    return kExitUsage;
+  }
   FileSource files;
   FileSourceOptions fo;
   fo.colour = true;

@@ -20,7 +20,7 @@ doctest_discover_tests(test_junction_alloc TEST_PREFIX "junction.")
 # at the junctions the detector finds in them.
 add_test(NAME junction.places_partition_junctions
   COMMAND sh -c "d=$(mktemp -d) && trap 'rm -rf $d' EXIT && \
-$<TARGET_FILE:pirfnav-junctions> --seeds 1 --frames 240 --write-dir $d >/dev/null && \
-$<TARGET_FILE:pirfnav-places> $d --make-labels $d/loops.csv --out-dir $d --partition junctions && \
-grep -q 'cut at detected junctions' $d/train.csv && \
-test $(cut -d, -f2 $d/train.csv | grep -v place | sort -u | wc -l) -ge 3")
+$<TARGET_FILE:pirfnav-junctions> --seeds 1 --frames 300 --write-dir $d >/dev/null && \
+$<TARGET_FILE:pirfnav-places> $d --make-labels $d/loops.csv --out-dir $d --train-frames 240 \
+--partition junctions && grep -q 'cut at detected junctions' $d/train.csv && \
+test $(grep -v '^#' $d/train.csv | cut -d, -f2 | grep -v place | sort -u | wc -l) -ge 3")
