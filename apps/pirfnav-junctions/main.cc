@@ -33,6 +33,8 @@ void PrintHelp() {
       "  --k K              tolerance in frames (default 2)\n"
       "  --width W --height H  panorama size (default 360 x 120)\n"
       "  --noise N          per-channel noise of the generator (default 8)\n"
+      "  --concrete F       share of blocks with grey concrete ground (default 0)\n"
+      "  --overcast         grey sky instead of blue\n"
       "  --crop-bottom F --crop-top F  the detector's crop band (default 0.2, 0.5)\n"
       "  --per-frame        CSV line per frame: seed,frame,truth_paths,truth_junction,\n"
       "                     paths,junction,reason,distance_m\n"
@@ -91,6 +93,10 @@ int main(int argc, char** argv) {
       per_frame = true;
       continue;
     }
+    if (!std::strcmp(a, "--overcast")) {
+      route.overcast = true;
+      continue;
+    }
     if (i + 1 >= argc) {
       std::fprintf(stderr, "pirfnav-junctions: %s needs a value (see --help)\n", a);
       return 2;
@@ -103,6 +109,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(a, "--width")) ok = ParseIntArg(v, 8, 8192, &route.width);
     else if (!std::strcmp(a, "--height")) ok = ParseIntArg(v, 8, 8192, &route.height);
     else if (!std::strcmp(a, "--noise")) ok = ParseIntArg(v, 0, 64, &route.noise);
+    else if (!std::strcmp(a, "--concrete")) ok = ParseDoubleArg(v, 0.0, 1.0, &route.concrete_share);
     else if (!std::strcmp(a, "--crop-bottom")) ok = ParseDoubleArg(v, 0.0, 1.0, &jo.crop_bottom);
     else if (!std::strcmp(a, "--crop-top")) ok = ParseDoubleArg(v, 0.0, 1.0, &jo.crop_top);
     else if (!std::strcmp(a, "--write-dir")) write_dir = v;

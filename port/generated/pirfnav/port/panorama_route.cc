@@ -46,6 +46,8 @@ constexpr Colour kGround[] = {
     {160, 90, 70},   // brick paving
 };
 constexpr Colour kKerb = {190, 165, 135};
+constexpr Colour kConcrete = {128, 122, 114};
+constexpr Colour kOvercast = {200, 200, 206};
 constexpr Colour kBuildings[] = {
     {150, 70, 50},    // red brick
     {190, 170, 90},   // yellow render
@@ -114,6 +116,8 @@ Status PanoramaRouteSource::Open(const PanoramaRouteOptions& o) {
   PIRFNAV_TRY(Check(o.max_elevation_deg > 1.0 && o.max_elevation_deg < 89.0,
                     "max_elevation_deg", o.max_elevation_deg));
   PIRFNAV_TRY(Check(o.noise >= 0 && o.noise <= 64, "noise", o.noise));
+  PIRFNAV_TRY(Check(o.concrete_share >= 0.0 && o.concrete_share <= 1.0, "concrete_share",
+                    o.concrete_share));
   options_ = o;
   if (!BuildGraph()) {
     return Status::Error(StatusCode::kInternal, "panorama_route: graph construction failed");
@@ -334,8 +338,9 @@ Status PanoramaRouteSource::RenderTo(int index, const RgbImageSpan& rgb,
   const double tint_r = 8.0 * (Unit(Hash(seed, 1, 0)) - 0.5);
   const double tint_g = 8.0 * (Unit(Hash(seed, 2, 0)) - 0.5);
   const Colour road_base = {112.0 + tint_r, 112.0 + tint_g, 116.0};
-  const Colour sky_base = {105.0 + 20.0 * Unit(Hash(seed, 3, 0)),
-                           145.0 + 15.0 * Unit(Hash(seed, 4, 0)), 215.0};
+  const Colour sky_base = o.overcast ? kOvercast
+                                     : Colour{105.0 + 20.0 * Unit(Hash(seed, 3, 0)),
+                                              145.0 + 15.0 * Unit(Hash(seed, 4, 0)), 215.0};
   const double kerb_m = 1.5;
   for (int x = 0; x < o.width; ++x) {
     // Heading at the centre column; columns turn clockwise seen from above.
@@ -373,7 +378,9 @@ Status PanoramaRouteSource::RenderTo(int index, const RgbImageSpan& rgb,
           c = Scale(kKerb, 0.85 + 0.3 * Unit(Hash(seed, Cell(gx, 0.5), Cell(gy, 0.5), 13)));
         } else {
           const std::uint64_t cell = Hash(seed, Cell(gx, o.block_m * 0.5), Cell(gy, o.block_m * 0.5), 14);
-          const Colour g = kGround[cell % (sizeof(kGround) / sizeof(kGround[0]))];
+          const Colour g = Unit(Mix(cell)) < o.concrete_share
+                               ? kConcrete
+                               : kGround[cell % (sizeof(kGround) / sizeof(kGround[0]))];
           c = Scale(g, 0.8 + 0.4 * Unit(Hash(seed, Cell(gx, 0.3), Cell(gy, 0.3), 15)));
         }
       } else {

@@ -67,6 +67,12 @@ struct PanoramaRouteOptions {
   double max_depression_deg = 60.0; // bottom row
   double max_elevation_deg = 40.0;  // top row
   int noise = 8;                    // per-channel uniform noise in [-n, n]
+  // Harder worlds (0 / false by default: the clean case). concrete_share:
+  // the share of blocks whose off-road ground is grey concrete, a colour
+  // a chromaticity model cannot tell from the road. overcast: a grey sky
+  // instead of a blue one, so the background model also holds grey.
+  double concrete_share = 0.0;
+  bool overcast = false;
 };
 
 struct PanoramaTruth {
