@@ -436,10 +436,8 @@ Status DecodeJpegFile(JpegDecoderState* j, const std::uint8_t* file,
     return Status::Error(StatusCode::kInvalidArgument,
                          "%s: CMYK JPEG not supported", name);
   }
-  // Luma only: libjpeg then skips upsampling and color conversion of the
-  // chroma components. Everything else stays at jpeg_read_header's
-  // defaults (JDCT_ISLOW, fancy upsampling, no scaling), as TurboJPEG set
-  // them for TJPF_GRAY, so the pixels are the same as before.
+  // The colour view: libjpeg's YCbCr->RGB (or RGB) output, the header's
+  // defaults otherwise (JDCT_ISLOW, fancy upsampling).
   if (rgb != nullptr) {
     d->out_color_space = JCS_RGB;
     const std::size_t rgb_stride = 3 * std::size_t{d->image_width};
@@ -450,6 +448,10 @@ Status DecodeJpegFile(JpegDecoderState* j, const std::uint8_t* file,
     *colour = true;
     return Status::Ok();
   }
+  // Luma only: libjpeg then skips upsampling and color conversion of the
+  // chroma components. Everything else stays at jpeg_read_header's
+  // defaults (JDCT_ISLOW, fancy upsampling, no scaling), as TurboJPEG set
+  // them for TJPF_GRAY, so the pixels are the same as before.
   d->out_color_space = JCS_GRAYSCALE;
   const std::size_t stride = d->image_width;
   if (!ReadJpegPixels(j, out->data, stride)) return JpegFailure(*j, name, false);
