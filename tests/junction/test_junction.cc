@@ -430,10 +430,16 @@ TEST_CASE("bad route options are refused, naming the field") {
 
 // ---- scoring and partition
 
+std::vector<bool> Flags(const char* s) {
+  std::vector<bool> out;
+  for (; *s != '\0'; ++s) out.push_back(*s == '1');
+  return out;
+}
+
 TEST_CASE("junction events are scored within +-K frames") {
-  //                        0  1  2  3  4  5  6  7  8  9 10 11 12 13 14 15
-  const std::vector<bool> t{0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 1, 0, 0, 0};
-  const std::vector<bool> d{0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 1};
+  //                               0123456789012345
+  const std::vector<bool> t = Flags("0011100000011000");
+  const std::vector<bool> d = Flags("0000001000000001");
   JunctionScore s = ScoreJunctions(t, d, 2);
   CHECK(s.frames == 16);
   CHECK(s.passages == 2);
