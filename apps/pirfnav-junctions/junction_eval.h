@@ -10,6 +10,7 @@
 //    [s - K, e + K].
 #pragma once
 
+#include <utility>
 #include <vector>
 
 namespace pirfnav {
