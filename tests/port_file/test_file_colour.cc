@@ -136,7 +136,8 @@ TEST_CASE("colour JPEG frames give their RGB, luma unchanged") {
   for (int k = 0; k < 3; ++k) {
     CAPTURE(k);
     std::memcpy(spec.sampling, samplings[k], sizeof(spec.sampling));
-    const std::string path = dir / ("f" + std::to_string(k) + ".jpg");
+    const char* const names[3] = {"f0.jpg", "f1.jpg", "f2.jpg"};
+    const std::string path = dir / names[k];
     WriteFile(path, pirfnav_test::EncodeJpeg(spec, px.data()));
     int ow = 0, oh = 0;
     const Bytes rgb = FirstFrameColour(path, &ow, &oh);
@@ -189,9 +190,9 @@ TEST_CASE("the widest colour JPEG fits the arena sized for colour") {
 TEST_CASE("grayscale files have no colour view") {
   TempDir dir;
   const Bytes gray(static_cast<std::size_t>(20 * 10), 90);
-  std::string pgm = "P5\n20 10\n255\n";
-  Bytes file(pgm.begin(), pgm.end());
-  file.insert(file.end(), gray.begin(), gray.end());
+  static const char kHeader[] = "P5\n20 10\n255\n";
+  Bytes file(sizeof(kHeader) - 1 + gray.size(), 90);  // the raster is all 90
+  std::memcpy(file.data(), kHeader, sizeof(kHeader) - 1);
   WriteFile(dir / "g.pgm", file);
   WriteFile(dir / "g.png", MakePng(20, 10, gray, false));
   pirfnav_test::JpegSpec spec;
