@@ -428,6 +428,33 @@ TEST_CASE("bad route options are refused, naming the field") {
   CHECK(s.Open(o).code() == StatusCode::kInvalidArgument);
 }
 
+TEST_CASE("on the generated route the detector meets the issue's targets") {
+  // One route, 300 frames (docs/junctions.md has the ten-seed figures).
+  PanoramaRouteOptions ro;
+  ro.frames = 300;
+  ro.seed = 1;
+  PanoramaRouteSource source;
+  REQUIRE(source.Open(ro).ok());
+  JunctionOptions jo;
+  jo.max_width = ro.width;
+  jo.max_height = ro.height;
+  JunctionDetector detector;
+  REQUIRE(detector.Init(jo).ok());
+  std::vector<bool> truth, detected;
+  Frame frame;
+  while (source.Next(&frame).ok()) {
+    JunctionResult r;
+    REQUIRE(detector.Detect(source.rgb(), &r).ok());
+    truth.push_back(source.Truth(frame.index).value().junction);
+    detected.push_back(r.junction);
+  }
+  const JunctionScore score = ScoreJunctions(truth, detected, 2);
+  CHECK(score.frames == 300);
+  CHECK(score.passages >= 3);
+  CHECK(score.found_rate() >= 0.85);
+  CHECK(score.false_per_100() <= 1.0);
+}
+
 // ---- scoring and partition
 
 std::vector<bool> Flags(const char* s) {
