@@ -9,6 +9,7 @@
 // truth.csv, as input for the file port (pirfnav-places --partition
 // junctions).
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -138,6 +139,7 @@ int main(int argc, char** argv) {
     std::printf("seed,frame,truth_paths,truth_junction,paths,junction,reason,distance_m\n");
   }
   JunctionScore total;
+  double detect_ms = 0.0;
   int centre_frames = 0, centre_exact = 0, total_centre = 0, total_exact = 0;
   std::printf("%s| seed | frames | nodes (deg 1/2/3/4) | passages | found +-%d | missed | "
               "detections | false | false / 100 frames | paths exact at node centres |\n"
@@ -173,7 +175,10 @@ int main(int argc, char** argv) {
       }
       const PanoramaTruth t = source.Truth(frame.index).value();
       JunctionResult r;
+      const auto t0 = std::chrono::steady_clock::now();
       s = detector.Detect(source.rgb(), &r);
+      detect_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                       .count();
       if (!s.ok() && s.code() != StatusCode::kDataLoss) {
         std::fprintf(stderr, "pirfnav-junctions: frame %d: %s\n", frame.index, s.message());
         return 1;
@@ -243,5 +248,8 @@ int main(int argc, char** argv) {
               per_frame ? "# " : "", total.frames, total.passages, total.found,
               100.0 * total.found_rate(), total.passages - total.found, total.detections,
               total.false_detections, total.false_per_100(), total_exact, total_centre);
+  std::printf("%sdetector: %.3f ms a frame (mean over %d frames of %dx%d, %zu bytes)\n",
+              per_frame ? "# " : "", total.frames ? detect_ms / total.frames : 0.0,
+              total.frames, route.width, route.height, detector.memory_bytes());
   return 0;
 }

@@ -182,6 +182,17 @@ TEST_CASE("the widest colour JPEG fits the arena sized for colour") {
   const Bytes jpeg420 = pirfnav_test::EncodeJpeg(spec, px.data());
   CHECK(decoder.DecodeRgb(jpeg420.data(), jpeg420.size(), "wide420.jpg", DecodeLimits{w, h},
                           out.size(), &rgb, &colour).ok());
+  // The narrowest too (the arena's fixed part).
+  ImageDecoder narrow;
+  REQUIRE(narrow.Init(DecodeLimits{16, h}, true).ok());
+  spec.width = 16;
+  std::memcpy(spec.sampling, worst, sizeof(spec.sampling));
+  const Bytes small_px = Pattern(16, h);
+  const Bytes jpeg16 = pirfnav_test::EncodeJpeg(spec, small_px.data());
+  const auto s16 = narrow.DecodeRgb(jpeg16.data(), jpeg16.size(), "narrow.jpg",
+                                    DecodeLimits{16, h}, out.size(), &rgb, &colour);
+  CHECK_MESSAGE(s16.ok(), s16.message());
+  CHECK(rgb.width == 16);
   // Too small a buffer for colour: refused before decoding.
   CHECK(decoder.DecodeRgb(jpeg420.data(), jpeg420.size(), "small.jpg", DecodeLimits{w, h},
                           out.size() - 1, &rgb, &colour).code() == StatusCode::kResourceExhausted);
