@@ -28,6 +28,9 @@ constexpr std::uint64_t kJitterSalt = 0x6a6974;       // "jit"
 constexpr std::uint64_t kNoiseSalt = 0x6e6f6973;      // "nois"
 constexpr std::uint64_t kBackgroundSalt = 0x626b67;   // "bkg"
 constexpr std::uint64_t kGrainSalt = 0x6772616e;      // "gran"
+constexpr std::uint64_t kSessionSalt = 0x73657373;    // "sess"
+constexpr std::uint64_t kStartSalt = 0x73747274;      // "strt"
+constexpr int kMaxSession = 1 << 20;
 
 // The sequence's PRNG is defined here on purpose, not taken from
 // pirfnav/core/rng.h: a generated sequence is named by (seed, options), so
@@ -60,6 +63,15 @@ class SplitMix {
  private:
   std::uint64_t state_;
 };
+
+// The key of one of the sequence's random streams: session 0 keeps the
+// keys it always had, a later session mixes its number in (so its offsets,
+// looks, noise and detour are its own while the route stays the same).
+std::uint64_t StreamKey(const GeneratedSequenceOptions& o, std::uint64_t salt) {
+  const std::uint64_t base = Mix(o.seed, salt);
+  if (o.session == 0) return base;
+  return Mix(base, Mix(kSessionSalt, static_cast<std::uint64_t>(o.session)));
+}
 
 int Mod(int a, int m) {
   const int r = a % m;
@@ -320,7 +332,7 @@ struct LapLook {
 };
 
 LapLook LookOfLap(const GeneratedSequenceOptions& o, int lap) {
-  SplitMix rng(Mix(Mix(o.seed, kLapSalt), static_cast<std::uint64_t>(lap)));
+  SplitMix rng(Mix(StreamKey(o, kLapSalt), static_cast<std::uint64_t>(lap)));
   // Skip the two draws used for the lap's offset (see RevisitOffset16).
   rng.Next();
   rng.Next();
@@ -340,8 +352,8 @@ void RevisitOffset16(const GeneratedSequenceOptions& o, int lap, int index, int*
   const int max16 = static_cast<int>(std::lround(o.revisit_offset_px * 16.0f));
   const int lap16 = max16 * 3 / 4;
   const int jitter16 = max16 - lap16;
-  SplitMix lap_rng(Mix(Mix(o.seed, kLapSalt), static_cast<std::uint64_t>(lap)));
-  SplitMix frame_rng(Mix(Mix(o.seed, kJitterSalt), static_cast<std::uint64_t>(index)));
+  SplitMix lap_rng(Mix(StreamKey(o, kLapSalt), static_cast<std::uint64_t>(lap)));
+  SplitMix frame_rng(Mix(StreamKey(o, kJitterSalt), static_cast<std::uint64_t>(index)));
   *dx16 = lap_rng.Symmetric(lap16) + frame_rng.Symmetric(jitter16);
   *dy16 = lap_rng.Symmetric(lap16) + frame_rng.Symmetric(jitter16);
 }
@@ -365,6 +377,7 @@ Status GeneratedSource::Open(const GeneratedSequenceOptions& o) {
   block_.reset();
   block_bytes_ = 0;
   loop_ = detour_ = frame_ = nullptr;
+  start_place_ = 0;
   total_frames_ = 0;
   next_index_ = 0;
 
@@ -416,6 +429,15 @@ Status GeneratedSource::Open(const GeneratedSequenceOptions& o) {
   if (o.revisit_noise < 0 || o.revisit_noise > 64) {
     return Invalid("generated: revisit_noise must be in [0, 64], got %d", o.revisit_noise);
   }
+  if (o.start_place != kRandomStartPlace &&
+      (o.start_place < 0 || o.start_place >= o.frames_per_lap)) {
+    return Invalid("generated: start_place must be in [0, frames_per_lap) or -1 (random), "
+                   "got %d",
+                   o.start_place);
+  }
+  if (o.session < 0 || o.session > kMaxSession) {
+    return Invalid("generated: session must be in [0, 2^20], got %d", o.session);
+  }
 
   const int rows = o.height + 2 * kMarginRows;
   // The loop strip holds the periodic world plus a copy of its first
@@ -450,6 +472,11 @@ Status GeneratedSource::Open(const GeneratedSequenceOptions& o) {
   detour_stride_ = detour_cols;
   route_px_ = static_cast<int>(route);
   total_frames_ = static_cast<int>(total);
+  start_place_ = o.start_place;
+  if (o.start_place == kRandomStartPlace) {
+    SplitMix start_rng(Mix(StreamKey(o, kStartSalt), static_cast<std::uint64_t>(o.session)));
+    start_place_ = static_cast<int>(start_rng.Next() % static_cast<std::uint64_t>(o.frames_per_lap));
+  }
 
   const Canvas loop{loop_, route_px_, rows, loop_stride_, true};
   DrawWorld(loop, Mix(o.seed, kLoopSalt));
@@ -459,7 +486,7 @@ Status GeneratedSource::Open(const GeneratedSequenceOptions& o) {
   }
   if (detour_cols > 0) {
     const Canvas detour{detour_, detour_cols, rows, detour_stride_, false};
-    DrawWorld(detour, Mix(o.seed, kDetourSalt));
+    DrawWorld(detour, StreamKey(o, kDetourSalt));
   }
   return Status::Ok();
 }
@@ -491,22 +518,25 @@ GeneratedSource::Pose GeneratedSource::PoseOf(int index) const {
   const GeneratedSequenceOptions& o = options_;
   Pose pose;
   pose.y16 = kMarginRows * 16;
+  int place = 0;  // on the route
   if (index < o.frames_per_lap) {
-    pose.strip = loop_;
-    pose.stride = loop_stride_;
-    pose.x16 = index * o.step_px * 16;
-    return pose;
-  }
-  const int detour_index = index - o.frames_per_lap;
-  if (detour_index < o.new_territory_frames) {
+    place = Mod(start_place_ + index, o.frames_per_lap);
+    if (o.session == 0) {  // the first visit: plain crops
+      pose.strip = loop_;
+      pose.stride = loop_stride_;
+      pose.x16 = place * o.step_px * 16;
+      return pose;
+    }
+  } else if (index - o.frames_per_lap < o.new_territory_frames) {
     pose.strip = detour_;
     pose.stride = detour_stride_;
-    pose.x16 = detour_index * o.step_px * 16;
+    pose.x16 = (index - o.frames_per_lap) * o.step_px * 16;
     return pose;
+  } else {
+    const int revisit = index - o.frames_per_lap - o.new_territory_frames;
+    place = Mod(start_place_ + revisit % o.frames_per_lap, o.frames_per_lap);
+    pose.lap = 2 + revisit / o.frames_per_lap;
   }
-  const int revisit = detour_index - o.new_territory_frames;
-  const int place = revisit % o.frames_per_lap;
-  pose.lap = 2 + revisit / o.frames_per_lap;
   pose.perturbed = true;
   int dx16 = 0, dy16 = 0;
   RevisitOffset16(o, pose.lap, index, &dx16, &dy16);
@@ -543,7 +573,7 @@ Status GeneratedSource::RenderTo(int index, GrayImageSpan out) const {
   const int n = options_.revisit_noise;
   for (int b = 0; b < 256; ++b) noise[b] = ((b * (2 * n + 1)) >> 8) - n;
   const std::uint64_t noise_seed =
-      Mix(Mix(options_.seed, kNoiseSalt), static_cast<std::uint64_t>(index));
+      Mix(StreamKey(options_, kNoiseSalt), static_cast<std::uint64_t>(index));
   RenderPerturbed(pose.strip, pose.stride, pose.x16, pose.y16, tone, noise, noise_seed, out);
   return Status::Ok();
 }
@@ -584,6 +614,9 @@ Result<GeneratedFrameInfo> GeneratedSource::Info(int index) const {
     info.segment = GeneratedSegment::kRevisit;
     info.place = (index - f - options_.new_territory_frames) % f;
   }
+  info.route_place = info.segment == GeneratedSegment::kNewTerritory
+                         ? -1
+                         : Mod(start_place_ + info.place, f);
   info.lap = pose.lap;
   info.x_px = pose.x16 / 16.0;
   info.y_px = (pose.y16 - kMarginRows * 16) / 16.0;
@@ -625,13 +658,18 @@ void GeneratedSource::VisitReferences(int query, const GeneratedFrameInfo& q,
     last = centre + reach;
   }
   const double tol2 = tolerance_px * tolerance_px;
+  // j runs over route places; the lap-1 frame at place j is j - start.
   for (int j = first; j <= last; ++j) {
-    const int ref = Mod(j, f);
+    const int ref = Mod(j - start_place_, f);
     // Within lap 1 only the wrap-around counts: the last frames close the
     // loop onto the first ones. Frames just behind the query are the same
     // stretch of road seen a moment ago, not a revisit.
     if (q.segment == GeneratedSegment::kFirstLap && 2 * (query - ref) < f) continue;
-    if (LoopDistance2(q, ref * options_.step_px, route_px_) <= tol2) add(ref);
+    // Session 0's lap 1 is at whole places; a later session's has offsets.
+    const int ref_x = options_.session == 0
+                          ? Mod(j, f) * options_.step_px
+                          : static_cast<int>(std::lround(Info(ref).value().x_px));
+    if (LoopDistance2(q, ref_x, route_px_) <= tol2) add(ref);
   }
   if (q.segment != GeneratedSegment::kRevisit) return;
   // A revisit also sees the earlier revisit laps' frames of its place, and
@@ -642,13 +680,81 @@ void GeneratedSource::VisitReferences(int query, const GeneratedFrameInfo& q,
   const int own_lap_start = lap2 + (q.lap - 2) * f;
   for (int lap_start = lap2; lap_start <= query; lap_start += f) {
     for (int j = first; j <= last; ++j) {
-      const int ref = lap_start + Mod(j, f);
+      const int ref = lap_start + Mod(j - start_place_, f);
       if (ref >= query) continue;
       if (lap_start == own_lap_start && 2 * (query - ref) < f) continue;  // just behind
       const GeneratedFrameInfo r = Info(ref).value();
       if (LoopDistance2(q, static_cast<int>(std::lround(r.x_px)), route_px_) <= tol2) add(ref);
     }
   }
+}
+
+bool GeneratedSource::SameWorld(const GeneratedSource& other) const {
+  return is_open() && other.is_open() && options_.seed == other.options_.seed &&
+         options_.height == other.options_.height && route_px_ == other.route_px_;
+}
+
+Result<int> GeneratedSource::CrossReferences(const GeneratedSource& earlier, int query,
+                                             double tolerance_px, int* out,
+                                             int capacity) const {
+  Result<GeneratedFrameInfo> info_or = Info(query);
+  if (!info_or.ok()) return info_or.status();
+  if (!earlier.is_open()) {
+    return Status::Error(StatusCode::kFailedPrecondition,
+                         "generated: CrossReferences: the earlier source is not open");
+  }
+  if (!(tolerance_px >= 0.0) || capacity < 0 || (out == nullptr && capacity > 0)) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "generated: CrossReferences needs tolerance_px >= 0 and an output "
+                         "array for capacity %d",
+                         capacity);
+  }
+  int count = 0;
+  auto add = [&](int ref) {
+    if (count < capacity) out[count] = ref;
+    ++count;
+  };
+  if (!SameWorld(earlier)) return count;
+  const GeneratedFrameInfo q = info_or.value();
+  const GeneratedSequenceOptions& e = earlier.options_;
+  const double tol2 = tolerance_px * tolerance_px;
+  if (q.segment == GeneratedSegment::kNewTerritory) {
+    // The same detour only within one session (its strip is drawn from
+    // (seed, session) and its length).
+    if (e.session != options_.session || e.new_territory_frames != options_.new_territory_frames) {
+      return count;
+    }
+    for (int j = 0; j < e.new_territory_frames; ++j) {
+      const int ref = e.frames_per_lap + j;
+      const GeneratedFrameInfo r = earlier.Info(ref).value();
+      const double dx = q.x_px - r.x_px, dy = q.y_px - r.y_px;
+      if (dx * dx + dy * dy <= tol2) add(ref);
+    }
+    return count;
+  }
+  const int f = e.frames_per_lap;
+  const double step = e.step_px;
+  const double reach_steps = tolerance_px / step + 1.0;
+  int first = 0, last = f - 1;
+  if (2.0 * reach_steps + 1.0 < f) {
+    const int centre = static_cast<int>(std::floor(q.x_px / step + 0.5));
+    const int reach = static_cast<int>(reach_steps);
+    first = centre - reach;
+    last = centre + reach;
+  }
+  for (int lap = 1; lap <= e.laps; ++lap) {
+    const int lap_start = lap == 1 ? 0 : f + e.new_territory_frames + (lap - 2) * f;
+    for (int j = first; j <= last; ++j) {  // route places
+      const int ref = lap_start + Mod(j - earlier.start_place_, f);
+      const GeneratedFrameInfo r = earlier.Info(ref).value();
+      double dx = q.x_px - r.x_px;  // both in [0, route): the short way round
+      if (dx > 0.5 * route_px_) dx -= route_px_;
+      if (dx < -0.5 * route_px_) dx += route_px_;
+      const double dy = q.y_px - r.y_px;
+      if (dx * dx + dy * dy <= tol2) add(ref);
+    }
+  }
+  return count;
 }
 
 Status GeneratedSource::WriteGroundTruthCsv(std::FILE* file, double tolerance_px) const {
@@ -677,6 +783,13 @@ Status GeneratedSource::WriteGroundTruthCsv(std::FILE* file, double tolerance_px
                o.step_px, static_cast<double>(o.revisit_offset_px),
                static_cast<double>(o.revisit_gain), o.revisit_noise, f, f, f + n, f + n,
                total_frames_, o.laps, tolerance_px);
+  if (start_place_ != 0 || o.session != 0) {  // not written for the default sequence
+    std::fprintf(file,
+                 "# start_place=%d (laps start at this place of the route) session=%d%s\n",
+                 start_place_, o.session,
+                 o.session != 0 ? " (a later visit: lap 1 perturbed, a detour of its own)"
+                                : "");
+  }
   for (int query = 0; query < total_frames_; ++query) {
     Result<GeneratedFrameInfo> q = Info(query);
     if (!q.ok()) return q.status();

@@ -24,6 +24,15 @@
 // distributions, whose output differs between standard libraries), so a
 // (seed, options) pair names one sequence on every platform.
 //
+// Sessions (the kidnapped robot, thesis 4.4): `start_place` starts every
+// lap at another point of the same route, and `session` >= 1 makes the
+// sequence a later visit of the same world (same seed): every lap, the
+// first included, differs from session 0's pixels as a revisit does, and
+// the detour is a strip of its own. Two sources over one world can then be
+// run one after the other, and CrossReferences() gives the ground truth of
+// the second against the first. The defaults (start 0, session 0) are the
+// sequence described above, pixel for pixel.
+//
 // Memory: one block, allocated in Open() and stated by memory_bytes()
 // (5.2 MB at the defaults). Next() renders into it and never allocates.
 #pragma once
@@ -60,7 +69,23 @@ struct GeneratedSequenceOptions {
   float revisit_offset_px = 2.0f;  // max |camera offset| per axis, <= 8
   float revisit_gain = 0.10f;      // contrast in 1 +- gain, brightness +- gain*128
   int revisit_noise = 4;           // per-pixel uniform noise in [-n, n]
+
+  // Where on the route every lap starts, as a place (a frame of a lap that
+  // starts at 0): frame i of a lap shows place (start_place + i) mod
+  // frames_per_lap. In [0, frames_per_lap), or kRandomStartPlace: a place
+  // drawn from (seed, session), the same on every platform (see
+  // GeneratedSource::start_place() for the one drawn). 0 = today's route.
+  int start_place = 0;
+  // 0: the first visit of this world (the sequence as it always was).
+  // k >= 1: a later visit of the same world (the route drawn from `seed`):
+  // lap 1 is rendered like a revisit too (camera offset, look and noise
+  // drawn from (seed, session), never session 0's pixels) and the detour
+  // is new territory of its own (drawn from (seed, session)). In [0, 2^20].
+  int session = 0;
 };
+
+// GeneratedSequenceOptions::start_place: draw the start from (seed, session).
+constexpr int kRandomStartPlace = -1;
 
 enum class GeneratedSegment : unsigned char {
   kFirstLap,      // lap 1, new places
@@ -73,6 +98,9 @@ struct GeneratedFrameInfo {
   GeneratedSegment segment = GeneratedSegment::kFirstLap;
   int lap = 1;      // 1-based; the detour counts as lap 1
   int place = 0;    // frame index within its lap (or within the detour)
+  // The place on the route: (start_place + place) mod frames_per_lap; -1
+  // for the detour. Equal to `place` when the laps start at 0.
+  int route_place = 0;
   double x_px = 0;  // camera position along its strip, [0, route length)
   double y_px = 0;  // vertical offset from lap 1's camera height
 };
@@ -89,6 +117,12 @@ class GeneratedSource final : public FrameSource {
   Status Open(const GeneratedSequenceOptions& options);
   bool is_open() const { return block_ != nullptr; }
   const GeneratedSequenceOptions& options() const { return options_; }
+  // The place every lap starts at: options().start_place, or the one drawn
+  // for kRandomStartPlace. 0 before Open().
+  int start_place() const { return start_place_; }
+  // Whether `other` shows the same world: same seed, height and route
+  // length (frames_per_lap * step_px). Both must be open.
+  bool SameWorld(const GeneratedSource& other) const;
 
   // Bytes of the block taken by Open(): panorama, detour strip, frame.
   // Independent of `laps`.
@@ -133,6 +167,17 @@ class GeneratedSource final : public FrameSource {
   // listed as a query have no reference.
   Status WriteGroundTruthCsv(std::FILE* file, double tolerance_px) const;
 
+  // Ground truth across sessions: the frames of `earlier` (another source,
+  // run before this one in one stream) whose camera position is within
+  // tolerance_px of this source's frame `query` (Euclidean, both offsets
+  // counted, along the closed route): every lap of `earlier`, in lap
+  // order, each in route order. None when the worlds differ (SameWorld) or
+  // for a detour frame (unless both sources are the same session with the
+  // same detour, whose frames then count as the same strip). Indices are
+  // `earlier`'s own (0-based); output as References.
+  Result<int> CrossReferences(const GeneratedSource& earlier, int query,
+                              double tolerance_px, int* out, int capacity) const;
+
  private:
   // Calls add(ref) for every reference of `query` (info q), as References
   // lists them.
@@ -163,6 +208,7 @@ class GeneratedSource final : public FrameSource {
   std::ptrdiff_t loop_stride_ = 0;
   std::ptrdiff_t detour_stride_ = 0;
   int route_px_ = 0;
+  int start_place_ = 0;
   int total_frames_ = 0;
   int next_index_ = 0;
   char name_[32] = {};
