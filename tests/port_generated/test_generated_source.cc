@@ -468,4 +468,201 @@ TEST_CASE("SIFT tracks features across 5 frames and recognises revisits") {
   }
 }
 
+// ---- Sessions: a lap starting elsewhere, a later visit (kidnapped robot) --
+
+std::string GroundTruthText(const GeneratedSource& src) {
+  std::FILE* file = std::tmpfile();
+  REQUIRE(file != nullptr);
+  REQUIRE(src.WriteGroundTruthCsv(file, src.half_view_tolerance_px()).ok());
+  std::rewind(file);
+  std::string text;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, file)) > 0) text.append(buf, n);
+  std::fclose(file);
+  return text;
+}
+
+std::vector<int> Refs(const GeneratedSource& src, int q) {
+  std::vector<int> refs(64);
+  const Result<int> n = src.References(q, src.half_view_tolerance_px(), refs.data(), 64);
+  REQUIRE(n.ok());
+  refs.resize(static_cast<std::size_t>(std::min(n.value(), 64)));
+  return refs;
+}
+
+std::vector<int> CrossRefs(const GeneratedSource& later, const GeneratedSource& earlier, int q,
+                           double tol) {
+  std::vector<int> refs(64);
+  const Result<int> n = later.CrossReferences(earlier, q, tol, refs.data(), 64);
+  REQUIRE_MESSAGE(n.ok(), n.status().message());
+  refs.resize(static_cast<std::size_t>(std::min(n.value(), 64)));
+  return refs;
+}
+
+TEST_CASE("start_place 0 and session 0 given explicitly are the default sequence") {
+  GeneratedSequenceOptions o;
+  GeneratedSource a, b;
+  REQUIRE(a.Open(o).ok());
+  o.start_place = 0;
+  o.session = 0;
+  REQUIRE(b.Open(o).ok());
+  CHECK(b.start_place() == 0);
+  for (int index : {0, 57, 119, 120, 129, 130, 200, 249}) {
+    CAPTURE(index);
+    CHECK(Render(a, index) == Render(b, index));
+    CHECK(b.Info(index).value().route_place ==
+          (index < 120 ? index : index < 130 ? -1 : (index - 130) % 120));
+  }
+  CHECK(GroundTruthText(a) == GroundTruthText(b));
+  CHECK(GroundTruthText(a).find("start_place") == std::string::npos);
+}
+
+TEST_CASE("start_place and session are checked and name themselves") {
+  for (int bad : {-2, 120, 1000}) {
+    GeneratedSequenceOptions o;
+    o.start_place = bad;
+    GeneratedSource src;
+    const pirfnav::Status s = src.Open(o);
+    CAPTURE(bad);
+    CHECK(s.code() == StatusCode::kInvalidArgument);
+    CHECK(std::strstr(s.message(), "start_place") != nullptr);
+  }
+  for (int bad : {-1, (1 << 20) + 1}) {
+    GeneratedSequenceOptions o;
+    o.session = bad;
+    GeneratedSource src;
+    const pirfnav::Status s = src.Open(o);
+    CHECK(s.code() == StatusCode::kInvalidArgument);
+    CHECK(std::strstr(s.message(), "session") != nullptr);
+  }
+}
+
+TEST_CASE("a lap can start anywhere on the route") {
+  GeneratedSequenceOptions o;
+  GeneratedSource base, shifted;
+  REQUIRE(base.Open(o).ok());
+  o.start_place = 57;
+  REQUIRE(shifted.Open(o).ok());
+  CHECK(shifted.start_place() == 57);
+  CHECK(shifted.size() == base.size());
+  // Session 0, lap 1: the same plain crops, 57 places on (round the loop).
+  for (int i : {0, 10, 62, 63, 119}) {
+    CAPTURE(i);
+    CHECK(Render(shifted, i) == Render(base, (57 + i) % 120));
+    const pirfnav::GeneratedFrameInfo info = shifted.Info(i).value();
+    CHECK(info.place == i);
+    CHECK(info.route_place == (57 + i) % 120);
+    CHECK(info.x_px == ((57 + i) % 120) * o.step_px);
+  }
+  CHECK(Render(shifted, 125) == Render(base, 125));  // the detour is not on the route
+  // Revisits follow the same shifted route.
+  CHECK(shifted.Info(130).value().route_place == 57);
+  CHECK(std::abs(shifted.Info(130).value().x_px - 57 * o.step_px) <= 2.0);
+  // Its own ground truth: the revisit of frame 0 is frame 0 (same place).
+  const std::vector<int> refs = Refs(shifted, 130);
+  CHECK(std::find(refs.begin(), refs.end(), 0) != refs.end());
+  // Lap 1 closes onto its own start: frame 119 is place 56, next to 57.
+  const std::vector<int> wrap = Refs(shifted, 119);
+  CHECK(std::find(wrap.begin(), wrap.end(), 0) != wrap.end());
+  CHECK(GroundTruthText(shifted).find("start_place=57") != std::string::npos);
+}
+
+TEST_CASE("a random start is drawn from seed and session, the same every time") {
+  GeneratedSequenceOptions o;
+  o.start_place = pirfnav::kRandomStartPlace;
+  std::vector<int> starts;
+  for (int session = 0; session < 6; ++session) {
+    o.session = session;
+    GeneratedSource a, b;
+    REQUIRE(a.Open(o).ok());
+    REQUIRE(b.Open(o).ok());
+    CHECK(a.start_place() == b.start_place());
+    CHECK(a.start_place() >= 0);
+    CHECK(a.start_place() < o.frames_per_lap);
+    CHECK(a.options().start_place == pirfnav::kRandomStartPlace);
+    starts.push_back(a.start_place());
+  }
+  std::sort(starts.begin(), starts.end());
+  CHECK(std::unique(starts.begin(), starts.end()) - starts.begin() >= 3);
+  MESSAGE("random starts of sessions 0..5 (seed 1), sorted: ", starts[0], " ", starts[1], " ",
+          starts[2], " ", starts[3], " ", starts[4], " ", starts[5]);
+}
+
+TEST_CASE("a later session sees the same places, never the same pixels, and a detour of its own") {
+  GeneratedSequenceOptions o;
+  GeneratedSource first, later;
+  REQUIRE(first.Open(o).ok());
+  o.session = 1;
+  o.start_place = 30;
+  REQUIRE(later.Open(o).ok());
+  CHECK(later.SameWorld(first));
+  for (int i : {0, 45, 100}) {
+    CAPTURE(i);
+    const auto seen = Render(later, i);
+    const auto original = Render(first, (30 + i) % 120);
+    const auto far = Render(first, (30 + i + 60) % 120);
+    const double near_diff = MeanAbsDiff(seen, original);
+    CHECK(near_diff > 1.0);
+    CHECK(near_diff < 0.6 * MeanAbsDiff(seen, far));
+    CHECK(later.Info(i).value().segment == GeneratedSegment::kFirstLap);
+  }
+  CHECK(MeanAbsDiff(Render(later, 124), Render(first, 124)) > 20.0);  // detours differ
+  // Its revisit laps differ from session 0's too (own offsets and noise).
+  CHECK(Render(later, 130) != Render(first, 130 + 30));
+}
+
+TEST_CASE("CrossReferences: ground truth of a later session against an earlier one") {
+  GeneratedSequenceOptions o;
+  GeneratedSource first, later, elsewhere;
+  REQUIRE(first.Open(o).ok());
+  o.session = 1;
+  o.start_place = 30;
+  o.laps = 1;
+  REQUIRE(later.Open(o).ok());
+  const double tol = first.half_view_tolerance_px();
+  for (int i = 0; i < 120; ++i) {
+    CAPTURE(i);
+    const int place = (30 + i) % 120;
+    const std::vector<int> refs = CrossRefs(later, first, i, tol);
+    // Half a view (320 px, 5 steps): places within 4 steps, in both laps
+    // of the earlier session (its lap 2 starts at frame 130).
+    CHECK(std::find(refs.begin(), refs.end(), place) != refs.end());
+    CHECK(std::find(refs.begin(), refs.end(), 130 + place) != refs.end());
+    for (int r : refs) {
+      CAPTURE(r);
+      CHECK((r < 120 || r >= 130));  // never the earlier detour
+      const int rp = first.Info(r).value().route_place;
+      int d = rp - place;
+      if (d > 60) d -= 120;
+      if (d < -60) d += 120;
+      CHECK(std::abs(d) <= 5);
+    }
+  }
+  // Its detour is new territory for the earlier session.
+  for (int i = 120; i < 130; ++i) CHECK(CrossRefs(later, first, i, tol).empty());
+  // The same session's detour is the same strip.
+  const std::vector<int> same = CrossRefs(first, first, 125, 0.0);
+  REQUIRE(same.size() == 1);
+  CHECK(same[0] == 125);
+  // Another world: no shared place at all.
+  GeneratedSequenceOptions other;
+  other.seed = 2;
+  REQUIRE(elsewhere.Open(other).ok());
+  CHECK_FALSE(elsewhere.SameWorld(first));
+  for (int i : {0, 60, 200}) CHECK(CrossRefs(elsewhere, first, i, tol).empty());
+  // Arguments.
+  int refs[4];
+  CHECK(later.CrossReferences(first, 130, tol, refs, 4).status().code() ==
+        StatusCode::kInvalidArgument);  // later has 130 frames
+  CHECK(later.CrossReferences(first, 0, -1.0, refs, 4).status().code() ==
+        StatusCode::kInvalidArgument);
+  GeneratedSource closed;
+  CHECK(later.CrossReferences(closed, 0, tol, refs, 4).status().code() ==
+        StatusCode::kFailedPrecondition);
+  // snprintf-style count.
+  CHECK(later.CrossReferences(first, 10, tol, nullptr, 0).value() ==
+        static_cast<int>(CrossRefs(later, first, 10, tol).size()));
+}
+
 }  // namespace
