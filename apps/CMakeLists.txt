@@ -22,7 +22,7 @@ target_include_directories(pirfnav_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/com
 target_link_libraries(pirfnav_export PUBLIC pirfnav_eval pirfnav_core)
 target_compile_options(pirfnav_export PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
-add_executable(pirfnav-run pirfnav-run/main.cc)
+add_executable(pirfnav-run pirfnav-run/main.cc pirfnav-run/sequences.cc)
 target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_app_args pirfnav_eval pirfnav_export pirfnav_port_file pirfnav_port_generated)
 target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 

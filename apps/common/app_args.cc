@@ -39,12 +39,19 @@ ArgsOutcome WalkAppArgs(const AppArgsSpec& spec, int argc, char** argv,
         std::fprintf(spec.err, "%s: unexpected argument '%s' (see --help)\n", spec.app, a);
         return ArgsOutcome::kUsageError;
       }
-      if (*spec.positional != nullptr) {
-        std::fprintf(spec.err, "%s: more than one %s argument: %s\n", spec.app,
-                     spec.positional_name, a);
+      int slot = 0;
+      while (slot < spec.positional_max && spec.positional[slot] != nullptr) ++slot;
+      if (slot >= spec.positional_max) {
+        if (spec.positional_max <= 1) {
+          std::fprintf(spec.err, "%s: more than one %s argument: %s\n", spec.app,
+                       spec.positional_name, a);
+        } else {
+          std::fprintf(spec.err, "%s: more than %d %s arguments: %s\n", spec.app,
+                       spec.positional_max, spec.positional_name, a);
+        }
         return ArgsOutcome::kUsageError;
       }
-      *spec.positional = a;
+      spec.positional[slot] = a;
       continue;
     }
     if (i + 1 >= argc) {

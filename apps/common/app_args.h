@@ -1,9 +1,10 @@
 // The command line as every pirfnav app reads it: --help, then --profile and
 // --config (ReadConfigArgs: profile, then file, so that --PARAM overrides
-// both), then the app's own flags and options, at most one positional
-// argument, and --PARAM VALUE for every config field. One walker, so that
-// the apps agree on precedence, on what a missing value is and on how an
-// error is worded ("APP: --x needs a value (see --help)").
+// both), then the app's own flags and options, positional arguments (at
+// most one unless the app takes more), and --PARAM VALUE for every config
+// field. One walker, so that the apps agree on precedence, on what a
+// missing value is and on how an error is worded ("APP: --x needs a value
+// (see --help)").
 #pragma once
 
 #include <cstdio>
@@ -40,8 +41,11 @@ struct AppArgsSpec {
   void (*print_help)(std::FILE* out);
   const AppFlag* flags = nullptr;
   int flag_count = 0;
-  // Where the one positional argument goes; nullptr: the app takes none.
+  // Where positional arguments go, in order: positional[0 ..
+  // positional_max) (start them as nullptr; the first unset one takes the
+  // next argument, one too many is an error). nullptr: the app takes none.
   const char** positional = nullptr;
+  int positional_max = 1;
   const char* positional_name = "FRAMES";
   std::FILE* err = stderr;
   // false: the app reads no run-time config from its command line (no

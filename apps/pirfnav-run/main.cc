@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@
 #include "map_export.h"
 #include "output_files.h"
 #include "run_plots.h"
+#include "sequences.h"
 #include "pirfnav/core/config.h"
 #include "pirfnav/persist/map_file.h"
 #include "pirfnav/pipeline.h"
@@ -36,25 +38,35 @@ constexpr int kExitUsage = 2;    // bad command line or config value
 constexpr int kExitInput = 3;    // FRAMES, ground truth or config not readable
 constexpr int kExitMap = 4;      // --load-map refused (missing, corrupt, foreign, other config)
 
+// Frames after a jump whose closures are scored apart ("across the jump").
+constexpr int kJumpWindow = 20;
+
 void PrintHelp() {
   std::printf(
-      "usage: pirfnav-run [FRAMES] [options] [--PARAM VALUE ...]\n"
+      "usage: pirfnav-run [FRAMES ...] [options] [--PARAM VALUE ...]\n"
       "\n"
       "FRAMES  a folder of images (.pgm .ppm .jpg .png, natural order) or a\n"
       "        list file (one path a line, or 'left right' pairs). Without\n"
       "        FRAMES a GENERATED sequence with known revisits is used.\n"
+      "        Several FRAMES run as one stream, numbered on continuously;\n"
+      "        the core is not told where one ends (a kidnapped robot;\n"
+      "        docs/kidnapped.md).\n"
       "\n"
       "options:\n"
       "  --out FILE            per-frame CSV (default: none)\n"
       "  --ground-truth FILE   'query,reference' pairs (0-based; CSV, TSV or\n"
       "                        blanks; optional header; # comments) or an\n"
-      "                        N x N 0/1 matrix (row = query)\n"
+      "                        N x N 0/1 matrix (row = query). With several\n"
+      "                        sequences: once (stream numbering) or once per\n"
+      "                        sequence, in order, each shifted by its\n"
+      "                        sequence's first frame ('-' = none)\n"
       "  --tolerance K         a reported frame within K of a reference is\n"
       "                        correct (default 0)\n"
       "  --near-miss FILE      a looser ground truth (same format): a reported\n"
       "                        frame that is not correct but within K of one of\n"
       "                        its references is a near miss, neither true nor\n"
-      "                        false positive (needs ground truth)\n"
+      "                        false positive (needs ground truth; several\n"
+      "                        sequences: as --ground-truth)\n"
       "  --profile NAME        starting parameters: thesis (default) or\n"
       "                        realtime (SIFT at half size, PIRF index; docs/speed.md)\n"
       "  --config FILE         'name = value' lines for any parameter below\n"
@@ -62,10 +74,16 @@ void PrintHelp() {
       "  --right FRAMES        right images, paired side by side with FRAMES\n"
       "  --threads N           OpenCV threads (default 1)\n"
       "  --generated-laps N    laps of the generated sequence (default 2)\n"
+      "  --generated-start LIST  generated sequences over one world, one after\n"
+      "                        another: each entry a start place in [0,120) or\n"
+      "                        'random' (drawn from the seed and the entry's\n"
+      "                        position); entry k >= 1 is a later visit (session\n"
+      "                        k). Default 0: the one sequence as always\n"
       "  --range START:END     process only frames START..END (inclusive, 0-based,\n"
       "                        indices kept; END may be omitted: to the end)\n"
       "  --load-map FILE       start from a saved map (same config); without\n"
-      "                        --range, frames after the map's last one\n"
+      "                        --range, frames after the map's last one (with\n"
+      "                        several sequences: the next sequence, a new session)\n"
       "  --save-map FILE       save the map at the end (atomically)\n"
       "  --write-generated-gt FILE  write the generated sequence's ground truth\n"
       "  --write-generated DIR write the generated sequence as DIR/NNNN.pgm and\n"
@@ -90,10 +108,12 @@ void PrintHelp() {
 }
 
 struct Options {
-  const char* frames = nullptr;
+  static constexpr int kMaxSequences = 64;
+  const char* frames[kMaxSequences] = {};
   const char* out = nullptr;
-  const char* ground_truth = nullptr;
-  const char* near_miss = nullptr;
+  std::vector<const char*> ground_truth;  // one, or one per sequence
+  std::vector<const char*> near_miss;
+  std::vector<int> generated_starts;       // empty: the default sequence
   const char* right = nullptr;
   const char* write_generated_gt = nullptr;
   const char* write_generated = nullptr;
@@ -133,6 +153,27 @@ bool ParseRange(const char* s, int* begin, int* end) {
   return ParseIntArg(colon + 1, 0, kMaxIndex, end) && *end >= *begin;
 }
 
+// "0,57,random": start places of generated sequences (kRandomStartPlace
+// for random); at most max entries.
+bool ParseStarts(const char* s, std::size_t max, std::vector<int>* starts) {
+  starts->clear();
+  const char* p = s;
+  for (;;) {
+    const char* comma = std::strchr(p, ',');
+    const std::string entry = comma ? std::string(p, comma) : std::string(p);
+    int start = 0;
+    if (entry == "random") {
+      start = kRandomStartPlace;
+    } else if (!ParseIntArg(entry.c_str(), 0, kMaxIndex, &start)) {
+      return false;
+    }
+    if (starts->size() == max) return false;
+    starts->push_back(start);
+    if (comma == nullptr) return true;
+    p = comma + 1;
+  }
+}
+
 // Returns -1 to continue, or an exit code.
 int ParseArgs(int argc, char** argv, Options* o, Config* config) {
   bool params_markdown = false;  // docs/parameters.md's table
@@ -145,13 +186,14 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
   spec.print_help = [](std::FILE*) { PrintHelp(); };
   spec.flags = flags;
   spec.flag_count = 3;
-  spec.positional = &o->frames;
+  spec.positional = o->frames;
+  spec.positional_max = Options::kMaxSequences;
   const ArgsOutcome outcome = WalkAppArgs(spec, argc, argv, config,
                                           [o](const char* a, const char* v) {
     auto take = [](bool ok) { return ok ? ArgUse::kTaken : ArgUse::kBadValue; };
     if (!std::strcmp(a, "--out")) o->out = v;
-    else if (!std::strcmp(a, "--ground-truth")) o->ground_truth = v;
-    else if (!std::strcmp(a, "--near-miss")) o->near_miss = v;
+    else if (!std::strcmp(a, "--ground-truth")) o->ground_truth.push_back(v);
+    else if (!std::strcmp(a, "--near-miss")) o->near_miss.push_back(v);
     else if (!std::strcmp(a, "--right")) o->right = v;
     else if (!std::strcmp(a, "--write-generated-gt")) o->write_generated_gt = v;
     else if (!std::strcmp(a, "--write-generated")) o->write_generated = v;
@@ -163,6 +205,7 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--tolerance")) return take(ParseIntArg(v, 0, kMaxIndex, &o->tolerance));
     else if (!std::strcmp(a, "--threads")) return take(ParseIntArg(v, 1, 64, &o->threads));
     else if (!std::strcmp(a, "--generated-laps")) return take(ParseIntArg(v, 1, kMaxIndex, &o->generated_laps));
+    else if (!std::strcmp(a, "--generated-start")) return take(ParseStarts(v, Options::kMaxSequences, &o->generated_starts));
     else if (!std::strcmp(a, "--scale")) return take(ParseDoubleArg(v, 1e-6, 1.0, &o->scale));
     else return ArgUse::kUnknown;
     return ArgUse::kTaken;
@@ -305,9 +348,12 @@ void PrintSummary(const std::vector<FrameResult>& results,
 // port (and pirfnav-onboard --source file:DIR, whose speed docs/speed.md
 // reports at 640x480) can be run on it without ../shared. Binary PGM, one
 // file per frame, names that sort naturally; the ground truth beside them.
-Status WriteGeneratedFrames(const GeneratedSource& generated, const char* dir) {
+// Several sequences (--generated-start LIST): all their frames, numbered
+// on as the stream, and the stream's ground truth.
+Status WriteGeneratedFrames(const std::vector<const GeneratedSource*>& sequences,
+                            const std::vector<int>& offsets, const char* dir) {
   PIRFNAV_TRY(MakeDirectory(dir));
-  const GeneratedSequenceOptions& go = generated.options();
+  const GeneratedSequenceOptions& go = sequences[0]->options();
   char header[64];
   const int header_len = std::snprintf(header, sizeof header, "P5\n%d %d\n255\n",
                                        go.width, go.height);
@@ -319,11 +365,13 @@ Status WriteGeneratedFrames(const GeneratedSource& generated, const char* dir) {
   pixels.width = go.width;
   pixels.height = go.height;
   pixels.stride = go.width;
-  for (int i = 0; i < generated.size(); ++i) {
-    PIRFNAV_TRY(generated.RenderTo(i, pixels));
-    char name[32];
-    std::snprintf(name, sizeof name, "%04d.pgm", i);
-    PIRFNAV_TRY(WriteTextFile(JoinPath(dir, name), file));
+  for (std::size_t k = 0; k < sequences.size(); ++k) {
+    for (int i = 0; i < sequences[k]->size(); ++i) {
+      PIRFNAV_TRY(sequences[k]->RenderTo(i, pixels));
+      char name[32];
+      std::snprintf(name, sizeof name, "%04d.pgm", offsets[k] + i);
+      PIRFNAV_TRY(WriteTextFile(JoinPath(dir, name), file));
+    }
   }
   const std::string gt_path = JoinPath(dir, "ground_truth.csv");
   std::FILE* f = std::fopen(gt_path.c_str(), "w");
@@ -331,7 +379,8 @@ Status WriteGeneratedFrames(const GeneratedSource& generated, const char* dir) {
     return Status::Error(StatusCode::kInvalidArgument, "cannot write %s: %s",
                          gt_path.c_str(), std::strerror(errno));
   }
-  Status s = generated.WriteGroundTruthCsv(f, generated.half_view_tolerance_px());
+  Status s = WriteGeneratedTruthCsv(f, sequences, offsets,
+                                    sequences[0]->half_view_tolerance_px());
   if (std::fclose(f) != 0 && s.ok()) {
     s = Status::Error(StatusCode::kInvalidArgument, "cannot write %s", gt_path.c_str());
   }
@@ -357,52 +406,118 @@ int main(int argc, char** argv) {
   SetFeatureThreads(o.threads);
   RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
 
-  // The source: files, or the generated sequence.
-  FileSource files;
-  GeneratedSource generated;
-  FrameSource* source = nullptr;
-  GroundTruth gt;
-  bool have_gt = false;
-  if (o.frames != nullptr && o.write_generated != nullptr) {
+  // The input: one or more sequences (FRAMES, or generated ones) read as
+  // one stream; each boundary is an unannounced jump.
+  int sequence_count = 0;
+  while (sequence_count < Options::kMaxSequences && o.frames[sequence_count] != nullptr) {
+    ++sequence_count;
+  }
+  const bool from_files = sequence_count > 0;
+  if (from_files && o.write_generated != nullptr) {
     std::fprintf(stderr, "pirfnav-run: --write-generated writes the generated sequence: "
                  "give no FRAMES\n");
     return kExitUsage;
   }
-  if (o.frames != nullptr) {
-    FileSourceOptions fo;
-    fo.scale = o.scale;
-    fo.right = o.right;
-    Status s = files.Open(o.frames, fo);
-    if (!s.ok()) {
-      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
-      return kExitInput;
+  if (from_files && !o.generated_starts.empty()) {
+    std::fprintf(stderr, "pirfnav-run: --generated-start is for the generated sequence: "
+                 "give no FRAMES\n");
+    return kExitUsage;
+  }
+  if (sequence_count > 1 && o.right != nullptr) {
+    std::fprintf(stderr, "pirfnav-run: --right pairs one FRAMES; with several, give list "
+                 "files of 'left right' pairs\n");
+    return kExitUsage;
+  }
+  std::vector<std::unique_ptr<FileSource>> files;
+  std::vector<std::unique_ptr<GeneratedSource>> generated;
+  std::vector<const GeneratedSource*> generated_view;
+  std::vector<int> offsets;
+  SequenceChain chain;
+  GroundTruth gt;
+  bool have_gt = false;
+  if (from_files) {
+    for (int k = 0; k < sequence_count; ++k) {
+      FileSourceOptions fo;
+      fo.scale = o.scale;
+      fo.right = o.right;
+      files.push_back(std::make_unique<FileSource>());
+      Status s = files.back()->Open(o.frames[k], fo);
+      if (s.ok()) s = chain.Add(files.back().get(), o.frames[k]);
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+        return kExitInput;
+      }
     }
-    source = &files;
   } else {
-    GeneratedSequenceOptions go;
-    go.laps = o.generated_laps;
-    Status s = generated.Open(go);
-    if (!s.ok()) {
-      std::fprintf(stderr, "pirfnav-run: generated sequence: %s\n", s.message());
-      return kExitRuntime;
+    if (o.generated_starts.empty()) o.generated_starts.push_back(0);
+    sequence_count = static_cast<int>(o.generated_starts.size());
+    for (int k = 0; k < sequence_count; ++k) {
+      GeneratedSequenceOptions go;
+      go.laps = o.generated_laps;
+      go.start_place = o.generated_starts[static_cast<std::size_t>(k)];
+      go.session = k;
+      if (go.start_place >= go.frames_per_lap) {
+        std::fprintf(stderr, "pirfnav-run: --generated-start: %d is not a place of the route "
+                     "[0, %d) (or 'random')\n", go.start_place, go.frames_per_lap);
+        return kExitUsage;
+      }
+      generated.push_back(std::make_unique<GeneratedSource>());
+      Status s = generated.back()->Open(go);
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-run: generated sequence: %s\n", s.message());
+        return kExitRuntime;
+      }
+      generated_view.push_back(generated.back().get());
+      char label[96];
+      std::snprintf(label, sizeof label, "GENERATED start_place=%d%s session=%d",
+                    generated.back()->start_place(),
+                    go.start_place == kRandomStartPlace ? " (random)" : "", k);
+      s = chain.Add(generated.back().get(), label);
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
+        return kExitRuntime;
+      }
     }
-    std::printf("input: GENERATED sequence (no FRAMES given): %d frames %dx%d, "
-                "%d per lap, %d laps, %d new-territory frames; revisits known\n",
-                generated.size(), go.width, go.height, go.frames_per_lap,
-                go.laps, go.new_territory_frames);
-    if (o.ground_truth == nullptr) {
-      // Its own ground truth, from the camera poses.
-      std::vector<int> refs(64);
-      for (int q = 0; q < generated.size(); ++q) {
-        Result<int> n = generated.References(q, generated.half_view_tolerance_px(),
-                                             refs.data(), static_cast<int>(refs.size()));
-        for (int k = 0; n.ok() && k < n.value() && k < 64; ++k) gt.Add(q, refs[k]);
+    const GeneratedSequenceOptions& go = generated[0]->options();
+    if (sequence_count == 1) {
+      std::printf("input: GENERATED sequence (no FRAMES given): %d frames %dx%d, "
+                  "%d per lap, %d laps, %d new-territory frames; revisits known\n",
+                  generated[0]->size(), go.width, go.height, go.frames_per_lap,
+                  go.laps, go.new_territory_frames);
+      if (generated[0]->start_place() != 0) {
+        std::printf("input: laps start at place %d of the route\n", generated[0]->start_place());
+      }
+    } else {
+      std::printf("input: GENERATED stream (no FRAMES given): %d sequences over one world, "
+                  "%d frames %dx%d, each %d per lap, %d laps, %d new-territory frames; "
+                  "revisits known across sequences\n",
+                  sequence_count, chain.size(), go.width, go.height, go.frames_per_lap,
+                  go.laps, go.new_territory_frames);
+    }
+  }
+  for (int k = 0; k < chain.count(); ++k) offsets.push_back(chain.offset(k));
+  if (sequence_count > 1) {
+    if (from_files) {
+      std::printf("input: %d sequences, %d frames, one stream (numbered on; the core is not "
+                  "told where one ends):\n", sequence_count, chain.size());
+    }
+    chain.PrintTable(stdout);
+  }
+  if (!from_files) {
+    const double tolerance_px = generated[0]->half_view_tolerance_px();
+    if (o.ground_truth.empty()) {
+      // Its own ground truth, from the camera poses (across sequences too).
+      Status s = AddGeneratedTruth(generated_view, offsets, tolerance_px, &gt);
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-run: generated ground truth: %s\n", s.message());
+        return kExitRuntime;
       }
       have_gt = true;
     }
     if (o.write_generated_gt != nullptr) {
       std::FILE* f = std::fopen(o.write_generated_gt, "w");
-      if (f == nullptr || !generated.WriteGroundTruthCsv(f, generated.half_view_tolerance_px()).ok()) {
+      if (f == nullptr ||
+          !WriteGeneratedTruthCsv(f, generated_view, offsets, tolerance_px).ok()) {
         std::fprintf(stderr, "pirfnav-run: cannot write %s\n", o.write_generated_gt);
         if (f) std::fclose(f);
         return kExitRuntime;
@@ -410,36 +525,58 @@ int main(int argc, char** argv) {
       std::fclose(f);
     }
     if (o.write_generated != nullptr) {
-      Status w = WriteGeneratedFrames(generated, o.write_generated);
+      Status w = WriteGeneratedFrames(generated_view, offsets, o.write_generated);
       if (!w.ok()) {
         std::fprintf(stderr, "pirfnav-run: --write-generated: %s\n", w.message());
         return kExitRuntime;
       }
-      std::printf("wrote %d GENERATED frames and ground_truth.csv to %s\n",
-                  generated.size(), o.write_generated);
+      std::printf("wrote %d GENERATED frames and ground_truth.csv to %s\n", chain.size(),
+                  o.write_generated);
       return kExitOk;
     }
-    source = &generated;
   }
-  if (o.ground_truth != nullptr) {
-    Status s = gt.Load(o.ground_truth);
-    if (!s.ok()) {
-      std::fprintf(stderr, "pirfnav-run: %s\n", s.message());
-      return kExitInput;
+  FrameSource* source = &chain;
+  // Ground truth files: one in stream numbering, or one per sequence.
+  auto load_truth = [&](const std::vector<const char*>& paths, const char* option,
+                        GroundTruth* into) -> int {
+    if (paths.size() != 1 && paths.size() != static_cast<std::size_t>(sequence_count)) {
+      std::fprintf(stderr, "pirfnav-run: %s: give it once (stream numbering) or once per "
+                   "sequence (%d), got %zu\n", option, sequence_count, paths.size());
+      return kExitUsage;
     }
+    for (std::size_t k = 0; k < paths.size(); ++k) {
+      Status s;
+      if (paths.size() == 1) {  // as it is: stream numbering
+        s = into->Load(paths[k]);
+      } else if (std::strcmp(paths[k], "-") != 0) {
+        GroundTruth part;
+        s = part.Load(paths[k]);
+        const int n = static_cast<int>(k);
+        if (s.ok()) s = AddShiftedTruth(part, chain.offset(n), chain.length(n), paths[k], into);
+      }
+      if (!s.ok()) {
+        std::fprintf(stderr, "pirfnav-run: %s%s\n",
+                     std::strcmp(option, "--near-miss") == 0 ? "--near-miss: " : "",
+                     s.message());
+        return kExitInput;
+      }
+    }
+    return -1;
+  };
+  if (!o.ground_truth.empty()) {
+    gt = GroundTruth();
+    code = load_truth(o.ground_truth, "--ground-truth", &gt);
+    if (code >= 0) return code;
     have_gt = true;
   }
   GroundTruth near_miss;
-  if (o.near_miss != nullptr) {
+  if (!o.near_miss.empty()) {
     if (!have_gt) {
       std::fprintf(stderr, "pirfnav-run: --near-miss needs ground truth (--ground-truth)\n");
       return kExitUsage;
     }
-    Status s = near_miss.Load(o.near_miss);
-    if (!s.ok()) {
-      std::fprintf(stderr, "pirfnav-run: --near-miss: %s\n", s.message());
-      return kExitInput;
-    }
+    code = load_truth(o.near_miss, "--near-miss", &near_miss);
+    if (code >= 0) return code;
   }
 
   Pipeline pipeline;
@@ -467,12 +604,35 @@ int main(int argc, char** argv) {
     }
     if (o.range_begin < 0) {
       o.range_begin = last + 1;
+      // Several sequences: the map is an earlier session, and the run goes
+      // on with the sequence after it (a resume inside one needs --range).
+      if (sequence_count > 1) {
+        const int next = last + 1;
+        if (next >= chain.size()) {
+          std::fprintf(stderr, "pirfnav-run: --load-map: the map already holds frames up to %d "
+                       "and the %d sequences end at frame %d: nothing to run\n",
+                       last, sequence_count, chain.size() - 1);
+          return kExitUsage;
+        }
+        const int k = chain.SequenceOf(next);
+        if (chain.offset(k) != next) {
+          std::fprintf(stderr, "pirfnav-run: --load-map: the map ends at frame %d, inside "
+                       "sequence %d (frames %d..%d): a new session starts where a sequence "
+                       "starts; to resume inside this one, give --range %d:\n",
+                       last, k, chain.offset(k), chain.offset(k) + chain.length(k) - 1, next);
+          return kExitUsage;
+        }
+        std::printf("session: the loaded map holds frames up to %d; the run goes on with "
+                    "sequence %d (frames %d..%d)\n",
+                    last, k, next, chain.offset(k) + chain.length(k) - 1);
+      }
     } else if (o.range_begin <= last) {
       std::fprintf(stderr, "pirfnav-run: --range starts at frame %d but the map already holds "
                    "frames up to %d\n", o.range_begin, last);
       return kExitUsage;
     }
   }
+  if (o.range_begin > 0) chain.SkipSequencesBefore(o.range_begin);
 
   std::FILE* out = nullptr;
   if (o.out != nullptr) {
@@ -525,7 +685,13 @@ int main(int argc, char** argv) {
   }
   if (out) std::fclose(out);
   PrintSummary(results, skipped, have_gt ? &gt : nullptr, o.tolerance,
-               o.near_miss != nullptr ? &near_miss : nullptr);
+               !o.near_miss.empty() ? &near_miss : nullptr);
+  if (sequence_count > 1 && have_gt) {
+    const std::vector<JumpReport> jumps =
+        ReportJumps(chain, results, gt, o.tolerance,
+                    !o.near_miss.empty() ? &near_miss : nullptr, kJumpWindow);
+    PrintJumps(stdout, jumps, kJumpWindow);
+  }
   if (o.save_map != nullptr) {
     const auto t0 = std::chrono::steady_clock::now();
     Status s = map_file.Save(pipeline.core(), o.save_map);

@@ -21,3 +21,10 @@ add_test(NAME e2e.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_F
 add_test(NAME e2e.write_generated
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_generated.sh $<TARGET_FILE:pirfnav-run>)
 set_tests_properties(e2e.write_generated PROPERTIES TIMEOUT 300)
+
+# Several sequences in one stream, the kidnapped robot (docs/kidnapped.md):
+# numbering, ground-truth offsets, the generated start, no false closure
+# across a jump, a map saved after one sequence loaded for the next.
+add_test(NAME e2e.kidnap_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kidnap_cli.sh $<TARGET_FILE:pirfnav-run>)
+set_tests_properties(e2e.kidnap_cli PROPERTIES TIMEOUT 300)
