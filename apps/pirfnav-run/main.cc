@@ -205,7 +205,9 @@ int ParseArgs(int argc, char** argv, Options* o, Config* config) {
     else if (!std::strcmp(a, "--tolerance")) return take(ParseIntArg(v, 0, kMaxIndex, &o->tolerance));
     else if (!std::strcmp(a, "--threads")) return take(ParseIntArg(v, 1, 64, &o->threads));
     else if (!std::strcmp(a, "--generated-laps")) return take(ParseIntArg(v, 1, kMaxIndex, &o->generated_laps));
-    else if (!std::strcmp(a, "--generated-start")) return take(ParseStarts(v, Options::kMaxSequences, &o->generated_starts));
+    else if (!std::strcmp(a, "--generated-start")) {
+      return take(ParseStarts(v, Options::kMaxSequences, &o->generated_starts));
+    }
     else if (!std::strcmp(a, "--scale")) return take(ParseDoubleArg(v, 1e-6, 1.0, &o->scale));
     else return ArgUse::kUnknown;
     return ArgUse::kTaken;

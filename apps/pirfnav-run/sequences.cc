@@ -106,13 +106,17 @@ Status VisitGeneratedTruth(const std::vector<const GeneratedSource*>& sources,
         return s.References(q, tolerance_px, out, cap);
       });
       if (!n.ok()) return n.status();
-      for (int i = 0; i < n.value(); ++i) add(offsets[k] + q, offsets[k] + refs[static_cast<std::size_t>(i)]);
+      for (int i = 0; i < n.value(); ++i) {
+        add(offsets[k] + q, offsets[k] + refs[static_cast<std::size_t>(i)]);
+      }
       for (std::size_t m = 0; m < k; ++m) {
         Result<int> c = fetch([&](int* out, int cap) {
           return s.CrossReferences(*sources[m], q, tolerance_px, out, cap);
         });
         if (!c.ok()) return c.status();
-        for (int i = 0; i < c.value(); ++i) add(offsets[k] + q, offsets[m] + refs[static_cast<std::size_t>(i)]);
+        for (int i = 0; i < c.value(); ++i) {
+          add(offsets[k] + q, offsets[m] + refs[static_cast<std::size_t>(i)]);
+        }
       }
     }
   }

@@ -475,7 +475,8 @@ Status GeneratedSource::Open(const GeneratedSequenceOptions& o) {
   start_place_ = o.start_place;
   if (o.start_place == kRandomStartPlace) {
     SplitMix start_rng(Mix(StreamKey(o, kStartSalt), static_cast<std::uint64_t>(o.session)));
-    start_place_ = static_cast<int>(start_rng.Next() % static_cast<std::uint64_t>(o.frames_per_lap));
+    start_place_ =
+        static_cast<int>(start_rng.Next() % static_cast<std::uint64_t>(o.frames_per_lap));
   }
 
   const Canvas loop{loop_, route_px_, rows, loop_stride_, true};
