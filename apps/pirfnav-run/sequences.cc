@@ -201,7 +201,10 @@ std::vector<JumpReport> ReportJumps(const SequenceChain& chain,
       if (in_window) ++*window_counter;
     }
     if (!seen_first) continue;  // the run did not cross this jump
-    if (j.first_right >= 0) j.frames_to_right = j.first_right - begin + 1;
+    if (j.first_right >= 0) {
+      j.frames_to_right = j.first_right - begin + 1;
+      j.query_to_right = j.first_right - j.first_query + 1;
+    }
     jumps.push_back(j);
   }
   return jumps;
@@ -227,12 +230,12 @@ void PrintJumps(std::FILE* out, const std::vector<JumpReport>& jumps, int window
                  "jump: sequence=%d frame=%d first_query=%d first_right=%d frames_to_right=%d "
                  "wrong_before_right=%d window=%d window_tp=%d window_fp=%d window_near=%d "
                  "window_precision=%.4f tp=%d fp=%d near=%d queries=%d precision=%.4f "
-                 "recall=%.4f\n",
+                 "recall=%.4f query_to_right=%d\n",
                  j.sequence, j.first_frame, j.first_query, j.first_right, j.frames_to_right,
                  j.wrong_before_right, window, j.window.true_positives, j.window.false_positives,
                  j.window.near_misses, j.window.precision(), j.whole.true_positives,
                  j.whole.false_positives, j.whole.near_misses, j.whole.queries,
-                 j.whole.precision(), j.whole.recall());
+                 j.whole.precision(), j.whole.recall(), j.query_to_right);
   }
 }
 

@@ -93,6 +93,10 @@ struct JumpReport {
   // first_right - first_frame + 1: the closure came on this frame after
   // the jump (1 = the very first frame); -1 without one.
   int frames_to_right = -1;
+  // first_right - first_query + 1: the same counted from the first frame
+  // that could close (a jump into new territory has none at first); -1
+  // without a right closure.
+  int query_to_right = -1;
   int wrong_before_right = 0;  // false closures before first_right (or in all of it)
   Metrics window;         // its first `window` frames
   Metrics whole;          // all its processed frames
