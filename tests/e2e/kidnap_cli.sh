@@ -11,7 +11,8 @@
 #    as one run over A then B, and the refusals (nothing left, a map ending
 #    inside a sequence, another config).
 # The generated runs use the realtime profile and 1 lap (160 + 130 + 30
-# frames of SIFT at 320x240).  Usage: kidnap_cli.sh PATH/TO/pirfnav-run
+# frames of SIFT at 320x240): about 25 s on the 2-core VM, 40 s beside
+# another test.  Usage: kidnap_cli.sh PATH/TO/pirfnav-run
 set -u
 run="$1"
 tmp=$(mktemp -d)
