@@ -60,6 +60,13 @@ add_executable(pirfnav-map-bench pirfnav-map-bench/main.cc)
 target_link_libraries(pirfnav-map-bench PRIVATE pirfnav_core)
 target_compile_options(pirfnav-map-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
+# No test runs the two benchmarks: in a sanitizer build (never installed)
+# they are left out of `all` (build them by name), since compiling them
+# instrumented checks nothing the Release build does not.
+if(PIRFNAV_SANITIZE)
+  set_target_properties(pirfnav-bench pirfnav-map-bench PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
+
 # The apps are installed (bin/); their helper libraries above (eval,
 # app_args, export, place_labels, onboard) stay static and in the tree:
 # they are linked into the executables, not part of the exported package.

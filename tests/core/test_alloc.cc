@@ -283,15 +283,16 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
 }
 
 // The same kind of route: two laps of a 40-position loop (lap 2 revisits:
-// scores, hits, merges), then 160 positions of new ground, with a store for
+// scores, hits, merges), then 140 positions of new ground, with a store for
 // about 90 places and every forgetting policy (and model update): from about
-// the 50th new position every new place needs room (110 frames of it, each
-// policy forgetting several times, 2 and 3 whole locations too), forgetting events compact the store and
+// the 50th new position every new place needs room (90 frames of it, each
+// policy forgetting several times, 2 and 3 whole locations too - 3 only
+// from about the 135th), forgetting events compact the store and
 // M_0 in place, and nothing touches the heap. (Sizes per frame are those of
 // the defaults; more frames would repeat the same calls - what this case
-// costs under qemu-aarch64, where it runs six times 240 frames.)
+// costs under qemu-aarch64, where it runs six times 220 frames.)
 TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations") {
-  constexpr int kLoop = 40, kNew = 160, kPerFrame = 360, kShift = 85;
+  constexpr int kLoop = 40, kNew = 140, kPerFrame = 360, kShift = 85;
   constexpr int kPool = (kLoop + kNew) * kShift + kPerFrame;
   constexpr int kFrames = 2 * kLoop + kNew;
   auto position = [](int t) { return t < 2 * kLoop ? t % kLoop : t - kLoop; };

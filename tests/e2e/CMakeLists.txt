@@ -27,4 +27,10 @@ set_tests_properties(e2e.write_generated PROPERTIES TIMEOUT 300)
 # across a jump, a map saved after one sequence loaded for the next.
 add_test(NAME e2e.kidnap_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kidnap_cli.sh $<TARGET_FILE:pirfnav-run>)
-set_tests_properties(e2e.kidnap_cli PROPERTIES TIMEOUT 300)
+# no-sanitizer: SIFT of the generated frames in ~15 pirfnav-run processes
+# (129 s under ASan, like persist.resume_cli, left out there for the same
+# reason). What it drives in the library (the generated source's start
+# place and sessions, map save and load) runs under ASan in the
+# port_generated and persist doctests; the app's sequence bookkeeping
+# (apps/pirfnav-run/sequences.cc) is checked natively only.
+set_tests_properties(e2e.kidnap_cli PROPERTIES TIMEOUT 300 LABELS no-sanitizer)

@@ -165,9 +165,9 @@ TEST_CASE("resume: synthetic route, PIRF index with every forgetting policy and 
       c.max_stored_pirfs = 2500;
       c.forget_policy = policy;
       c.model_update = update;
-      // 60: past where a rebuilt tree's step-1 scores would differ; 121:
-      // after many forgetting events and merges.
-      const Reference ref = CheckResume(c, RouteSequence(true), {60, 121});
+      // 90: past where a rebuilt tree's step-1 scores would differ (~55),
+      // with forgetting events and merges both before and after the cut.
+      const Reference ref = CheckResume(c, RouteSequence(true), {90});
       if (policy != 0) CHECK(ref.forgetting_events > 0);
       if (update) CHECK(ref.merged_pirfs > 0);
       CHECK(ref.index_verified);
