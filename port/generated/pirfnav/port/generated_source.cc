@@ -78,6 +78,22 @@ int Mod(int a, int m) {
   return r < 0 ? r + m : r;
 }
 
+// The route places [*first, *last] (not reduced mod the lap) a frame at
+// x_px can be within tolerance_px of: only those within reach steps of its
+// own place; all of a lap when that window covers it.
+void PlacesWithinReach(double x_px, double tolerance_px, int frames_per_lap, double step_px,
+                       int* first, int* last) {
+  const double reach_steps = tolerance_px / step_px + 1.0;
+  *first = 0;
+  *last = frames_per_lap - 1;
+  if (2.0 * reach_steps + 1.0 < frames_per_lap) {
+    const int centre = static_cast<int>(std::floor(x_px / step_px + 0.5));
+    const int reach = static_cast<int>(reach_steps);
+    *first = centre - reach;
+    *last = centre + reach;
+  }
+}
+
 std::size_t AlignUp(std::size_t n) { return (n + 63) & ~std::size_t{63}; }
 
 // ---- World texture -------------------------------------------------------
@@ -647,17 +663,8 @@ void GeneratedSource::VisitReferences(int query, const GeneratedFrameInfo& q,
                                       double tolerance_px, Visit&& add) const {
   if (q.segment == GeneratedSegment::kNewTerritory) return;
   const int f = options_.frames_per_lap;
-  const double step = options_.step_px;
-  // Only frames within reach steps of the query's place can qualify; scan
-  // that window (all of a lap if the window covers it).
-  const double reach_steps = tolerance_px / step + 1.0;
-  int first = 0, last = f - 1;
-  if (2.0 * reach_steps + 1.0 < f) {
-    const int centre = static_cast<int>(std::floor(q.x_px / step + 0.5));
-    const int reach = static_cast<int>(reach_steps);
-    first = centre - reach;
-    last = centre + reach;
-  }
+  int first = 0, last = 0;
+  PlacesWithinReach(q.x_px, tolerance_px, f, options_.step_px, &first, &last);
   const double tol2 = tolerance_px * tolerance_px;
   // j runs over route places; the lap-1 frame at place j is j - start.
   for (int j = first; j <= last; ++j) {
@@ -734,15 +741,8 @@ Result<int> GeneratedSource::CrossReferences(const GeneratedSource& earlier, int
     return count;
   }
   const int f = e.frames_per_lap;
-  const double step = e.step_px;
-  const double reach_steps = tolerance_px / step + 1.0;
-  int first = 0, last = f - 1;
-  if (2.0 * reach_steps + 1.0 < f) {
-    const int centre = static_cast<int>(std::floor(q.x_px / step + 0.5));
-    const int reach = static_cast<int>(reach_steps);
-    first = centre - reach;
-    last = centre + reach;
-  }
+  int first = 0, last = 0;
+  PlacesWithinReach(q.x_px, tolerance_px, f, e.step_px, &first, &last);
   for (int lap = 1; lap <= e.laps; ++lap) {
     const int lap_start = lap == 1 ? 0 : f + e.new_territory_frames + (lap - 2) * f;
     for (int j = first; j <= last; ++j) {  // route places
