@@ -37,6 +37,14 @@ add_library(pirfnav_core
   pirfnav/persist/map_file.cc
 )
 pirfnav_public_includes(pirfnav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+if(PIRFNAV_SANITIZE)
+  # The exact search's float GEMM (Eigen's gebp kernel, instantiated in this
+  # file only) without per-packet instrumentation: instrumented it was ~90 %
+  # of the sanitizer test run's index cases (10x their Release time). Its
+  # entry checks the whole ranges instead (pirfnav/core/checked_range.h).
+  set_source_files_properties(pirfnav/core/descriptor_search.cc PROPERTIES
+                              COMPILE_OPTIONS "-fno-sanitize=address,undefined")
+endif()
 # The headers need C++20 (<bit> in persist/byte_io.h): users get it too.
 target_compile_features(pirfnav_core PUBLIC cxx_std_20)
 # zlib: CRC-32 of the map file's sections (pirfnav/persist).

@@ -2,10 +2,17 @@
 
 #include <Eigen/Core>
 
+#include "pirfnav/core/checked_range.h"
+
 namespace pirfnav {
 
 void DotBlock(const Descriptor* queries, int nq, const Descriptor* refs,
               int nr, float* out) {
+  // Compiled without the sanitizers in their build (checked_range.h): the
+  // three ranges are checked here, whole, instead of per packet.
+  PIRFNAV_CHECK_RANGE(queries, nq);
+  PIRFNAV_CHECK_RANGE(refs, nr);
+  PIRFNAV_CHECK_RANGE(out, static_cast<std::size_t>(nq) * nr);
   using RowMajor =
       Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   Eigen::Map<const RowMajor> q(queries[0].v, nq, kDescriptorLength);

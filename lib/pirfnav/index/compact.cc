@@ -1,5 +1,7 @@
 #include "pirfnav/index/compact.h"
 
+#include "pirfnav/core/checked_range.h"
+
 
 // Load-time dispatch on x86-64 (see compact.h); elsewhere one plain build.
 #if defined(PIRFNAV_DISPATCH) && defined(__x86_64__) && defined(__GNUC__) && \
@@ -9,12 +11,26 @@
 #define PIRFNAV_KERNEL
 #endif
 
+// The kernels and their inner loops are PIRFNAV_UNSANITIZED: left out of
+// the sanitizer build's per-element instrumentation so that they stay
+// vectorised there, each kernel checking the whole ranges it touches on
+// entry instead (core/checked_range.h). The one per-element check that does
+// not become a range check, UBSan's signed overflow of the sums, cannot
+// fire: the static_assert below proves it for every input.
+
 namespace pirfnav {
 namespace {
 
-// The inner product every kernel is made of: 128 int16 x int16 -> int32.
+constexpr std::int64_t kQueryLimit = static_cast<std::int64_t>(kQueryScale);  // WidenQuery clamps
+constexpr std::int64_t kStoredLimit = 255;                                    // uint8
+static_assert(kDescriptorLength * kQueryLimit * kStoredLimit < INT32_MAX,
+              "the int32 sums of the kernels must not be able to overflow");
+
+// The inner product every kernel is made of: 128 int16 x int16 -> int32,
+// a (query, clamped to +-4096) against b (a widened uint8, 0..255).
 // GCC -O3 vectorises it as a dot-product reduction (pmaddwd / vpmaddwd /
 // smlal); inline so each dispatched clone gets its own copy.
+PIRFNAV_UNSANITIZED
 inline std::int32_t Dot128(const std::int16_t* __restrict a,
                            const std::int16_t* __restrict b) {
   std::int32_t s = 0;
@@ -22,12 +38,14 @@ inline std::int32_t Dot128(const std::int16_t* __restrict a,
   return s;
 }
 
+PIRFNAV_UNSANITIZED
 inline void Widen(const std::uint8_t* __restrict in, std::int16_t* __restrict out) {
   for (int k = 0; k < kDescriptorLength; ++k) out[k] = in[k];
 }
 
 // One query against one stored descriptor, widening on the fly: for a
 // reference used by a single query, cheaper than widening it first.
+PIRFNAV_UNSANITIZED
 inline std::int32_t DotMixed(const std::int16_t* __restrict a,
                              const std::uint8_t* __restrict b) {
   std::int32_t s = 0;
@@ -36,6 +54,7 @@ inline std::int32_t DotMixed(const std::int16_t* __restrict a,
 }
 
 // nq queries (by index) against one reference.
+PIRFNAV_UNSANITIZED
 inline void DotsSubsetOne(const QueryDescriptor* queries,
                           const std::int32_t* qidx, int nq,
                           const std::uint8_t* ref, std::int32_t* out) {
@@ -46,6 +65,14 @@ inline void DotsSubsetOne(const QueryDescriptor* queries,
   alignas(64) std::int16_t wide[kDescriptorLength];
   Widen(ref, wide);
   for (int k = 0; k < nq; ++k) out[k] = Dot128(queries[qidx[k]].v, wide);
+}
+
+// The subset kernels' queries, one range check per query they read.
+inline void CheckSubset(const QueryDescriptor* queries, const std::int32_t* qidx, int nq) {
+  PIRFNAV_CHECK_RANGE(qidx, nq);
+  for (int k = 0; k < nq; ++k) PIRFNAV_CHECK_RANGE(queries + qidx[k], 1);
+  (void)queries;  // used only by the checks
+  (void)qidx;
 }
 
 }  // namespace
@@ -82,20 +109,28 @@ void WidenQuery(const Descriptor& d, QueryDescriptor* out) {
 }
 
 void WidenStored(const CompactDescriptor& c, QueryDescriptor* out) {
+  PIRFNAV_CHECK_RANGE(&c, 1);
+  PIRFNAV_CHECK_RANGE(out, 1);
   Widen(c.v, out->v);
 }
 
-PIRFNAV_KERNEL
+PIRFNAV_KERNEL PIRFNAV_UNSANITIZED
 void DotsQueriesRef(const QueryDescriptor* queries, int nq,
                     const CompactDescriptor& ref, std::int32_t* out) {
+  PIRFNAV_CHECK_RANGE(queries, nq);
+  PIRFNAV_CHECK_RANGE(&ref, 1);
+  PIRFNAV_CHECK_RANGE(out, nq);
   alignas(64) std::int16_t wide[kDescriptorLength];
   Widen(ref.v, wide);
   for (int i = 0; i < nq; ++i) out[i] = Dot128(queries[i].v, wide);
 }
 
-PIRFNAV_KERNEL
+PIRFNAV_KERNEL PIRFNAV_UNSANITIZED
 void DotsQueriesRefs(const QueryDescriptor* queries, int nq,
                      const CompactDescriptor* refs, int nr, std::int32_t* out) {
+  PIRFNAV_CHECK_RANGE(queries, nq);
+  PIRFNAV_CHECK_RANGE(refs, nr);
+  PIRFNAV_CHECK_RANGE(out, static_cast<std::size_t>(nr) * nq);
   alignas(64) std::int16_t wide[kDescriptorLength];
   for (int j = 0; j < nr; ++j) {
     Widen(refs[j].v, wide);
@@ -104,39 +139,53 @@ void DotsQueriesRefs(const QueryDescriptor* queries, int nq,
   }
 }
 
-PIRFNAV_KERNEL
+PIRFNAV_KERNEL PIRFNAV_UNSANITIZED
 void DotsQueryGather(const QueryDescriptor& query, const CompactDescriptor* base,
                      const std::int32_t* ids, int n, std::int32_t* out) {
+  PIRFNAV_CHECK_RANGE(&query, 1);
+  PIRFNAV_CHECK_RANGE(ids, n);
+  PIRFNAV_CHECK_RANGE(out, n);
   alignas(64) std::int16_t wide[kDescriptorLength];
   for (int k = 0; k < n; ++k) {
+    PIRFNAV_CHECK_RANGE(base + ids[k], 1);
     Widen(base[ids[k]].v, wide);
     out[k] = Dot128(query.v, wide);
   }
 }
 
-PIRFNAV_KERNEL
+PIRFNAV_KERNEL PIRFNAV_UNSANITIZED
 void DotsQueriesRefIndexed(const QueryDescriptor* queries,
                            const std::int32_t* qidx, int n,
                            const CompactDescriptor& ref, std::int32_t* out) {
+  CheckSubset(queries, qidx, n);
+  PIRFNAV_CHECK_RANGE(&ref, 1);
+  PIRFNAV_CHECK_RANGE(out, n);
   alignas(64) std::int16_t wide[kDescriptorLength];
   Widen(ref.v, wide);
   for (int k = 0; k < n; ++k) out[k] = Dot128(queries[qidx[k]].v, wide);
 }
 
-PIRFNAV_KERNEL
+PIRFNAV_KERNEL PIRFNAV_UNSANITIZED
 void DotsSubsetRefs(const QueryDescriptor* queries, const std::int32_t* qidx,
                     int nq, const CompactDescriptor* refs, int nr,
                     std::int32_t* out) {
+  CheckSubset(queries, qidx, nq);
+  PIRFNAV_CHECK_RANGE(refs, nr);
+  PIRFNAV_CHECK_RANGE(out, static_cast<std::size_t>(nr) * nq);
   for (int j = 0; j < nr; ++j) {
     DotsSubsetOne(queries, qidx, nq, refs[j].v, out + static_cast<std::size_t>(j) * nq);
   }
 }
 
-PIRFNAV_KERNEL
+PIRFNAV_KERNEL PIRFNAV_UNSANITIZED
 void DotsSubsetGather(const QueryDescriptor* queries, const std::int32_t* qidx,
                       int nq, const CompactDescriptor* base,
                       const std::uint32_t* ids, int n, std::int32_t* out) {
+  CheckSubset(queries, qidx, nq);
+  PIRFNAV_CHECK_RANGE(ids, n);
+  PIRFNAV_CHECK_RANGE(out, static_cast<std::size_t>(n) * nq);
   for (int j = 0; j < n; ++j) {
+    PIRFNAV_CHECK_RANGE(base + ids[j], 1);
     DotsSubsetOne(queries, qidx, nq, base[ids[j]].v, out + static_cast<std::size_t>(j) * nq);
   }
 }
