@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
     // any stride); GeneratedSource::RenderTo plays that driver here. Small
     // frames and a short lap keep the run to a few seconds.
     GeneratedSequenceOptions go;
-    go.width = 320, go.height = 240, go.step_px = 32, go.frames_per_lap = 40;
+    go.width = 320, go.height = 240, go.step_px = 32, go.frames_per_lap = 20;
     go.new_territory_frames = 5;
     GeneratedSource camera;
     if (!(s = camera.Open(go)).ok()) return std::fprintf(stderr, "%s\n", s.message()), 2;
