@@ -113,8 +113,14 @@ bool InImage(const Eigen::Vector2d& p) {
 // `surface`, kept when it is in front of and inside the stored camera.
 bool MakePoint(const Motion& m, Surface surface, Draw* draw,
                Eigen::Vector2d* x1, Eigen::Vector2d* x2) {
-  const Eigen::Vector3d pixel(draw->Uniform(0.0, kWidth),
-                              draw->Uniform(0.0, kHeight), 1.0);
+  // One draw per statement, here and below: the order in which a call's
+  // arguments are evaluated is unspecified (GCC takes them right to left on
+  // x86-64, left to right on AArch64), and drawing inside one call's
+  // arguments gave the two platforms different scenes. The statements keep
+  // x86-64's order, so its scenes are the ones the bounds were set on.
+  const double v = draw->Uniform(0.0, kHeight);
+  const double u = draw->Uniform(0.0, kWidth);
+  const Eigen::Vector3d pixel(u, v, 1.0);
   const Eigen::Vector3d ray = m.K.inverse() * pixel;  // z = 1
   double depth = 0.0;
   if (surface == Surface::kVolume) {
@@ -142,9 +148,11 @@ PointPair AsPair(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 }
 
 PointPair RandomPair(Draw* draw) {
-  return AsPair(
-      Eigen::Vector2d(draw->Uniform(0.0, kWidth), draw->Uniform(0.0, kHeight)),
-      Eigen::Vector2d(draw->Uniform(0.0, kWidth), draw->Uniform(0.0, kHeight)));
+  const double v2 = draw->Uniform(0.0, kHeight);  // sequenced: see MakePoint
+  const double u2 = draw->Uniform(0.0, kWidth);
+  const double v1 = draw->Uniform(0.0, kHeight);
+  const double u1 = draw->Uniform(0.0, kWidth);
+  return AsPair(Eigen::Vector2d(u1, v1), Eigen::Vector2d(u2, v2));
 }
 
 // `inliers` true correspondences with Gaussian noise of noise_px on each
@@ -159,8 +167,12 @@ Scene MakeScene(const Motion& m, Surface surface, int inliers, int outliers,
     Eigen::Vector2d x1, x2;
     if (!MakePoint(m, surface, &draw, &x1, &x2)) continue;
     s.exact.push_back(AsPair(x1, x2));
-    const Eigen::Vector2d n1(draw.Gaussian(), draw.Gaussian());
-    const Eigen::Vector2d n2(draw.Gaussian(), draw.Gaussian());
+    const double n1y = draw.Gaussian();  // sequenced: see MakePoint
+    const double n1x = draw.Gaussian();
+    const double n2y = draw.Gaussian();
+    const double n2x = draw.Gaussian();
+    const Eigen::Vector2d n1(n1x, n1y);
+    const Eigen::Vector2d n2(n2x, n2y);
     s.pairs.push_back(AsPair(x1 + noise_px * n1, x2 + noise_px * n2));
     s.inlier.push_back(1);
   }
