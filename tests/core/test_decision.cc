@@ -545,6 +545,40 @@ TEST_CASE("InlierZoom: median distance ratio of the inliers, whatever the model"
   CHECK(LoopDetector::InlierZoom(pairs, none, n, logs) == 0.0);
 }
 
+TEST_CASE("InlierZoom spread: even for a scaled view, wide for an oblique one") {
+  // The 5 x 5 grid seen twice as large: every distance ratio is 2, so the
+  // 10-90 % range of their logs is 0. Seen through a strong projective map
+  // (a facade square-on in the stored view, obliquely in the query: its
+  // near side enlarged, its far side shrunk), the ratios spread although
+  // their median stays near 1.
+  PointPair pairs[25];
+  std::uint8_t inliers[25];
+  float logs[kMaxPirfsPerImageCap * LoopDetector::kZoomPartners];
+  double spread = -1.0;
+  for (int k = 0; k < 25; ++k) {
+    const float x = 40.f * static_cast<float>(k % 5), y = 40.f * static_cast<float>(k / 5);
+    pairs[k] = PointPair{2.f * x + 11.f, 2.f * y - 3.f, x, y};
+    inliers[k] = 1;
+  }
+  CHECK(LoopDetector::InlierZoom(pairs, inliers, 25, logs, &spread) ==
+        doctest::Approx(2.0).epsilon(0.001));
+  CHECK(spread == doctest::Approx(0.0).epsilon(1e-4));
+  for (int k = 0; k < 25; ++k) {
+    // x' = H x with H = [1.6 0 0; 0 1.6 0; 0.006 0 1]: w grows from 1 to
+    // 1.96 across the grid, the local scale from 1.6 to about 0.4.
+    const float x = pairs[k].x2, y = pairs[k].y2, w = 1.f + 0.006f * x;
+    pairs[k] = PointPair{1.6f * x / w, 1.6f * y / w, x, y};
+  }
+  const double zoom = LoopDetector::InlierZoom(pairs, inliers, 25, logs, &spread);
+  CHECK(zoom > 0.6);
+  CHECK(zoom < 1.2);
+  CHECK(spread > 0.5);
+  // Too few pairs: no zoom, and no spread either.
+  spread = -1.0;
+  CHECK(LoopDetector::InlierZoom(pairs, inliers, 4, logs, &spread) == 0.0);
+  CHECK(spread == 0.0);
+}
+
 TEST_CASE("Names of decisions, reasons and store outcomes") {
   CHECK(std::string(DecisionName(Decision::kNewPlace)) == "new_place");
   CHECK(std::string(DecisionName(Decision::kLoopClosure)) == "loop_closure");

@@ -88,6 +88,7 @@ struct FrameResult {
   int geom_inliers = 0;          // of candidate_location's model
   double geom_share = 0.0;       // geom_inliers / PIRFs of M_t
   double geom_zoom = 0.0;        // LoopDetector::InlierZoom of the best fit (0: too few)
+  double geom_zoom_spread = 0.0;  // its 10-90 % range of ln distance ratios (0: too few)
   GeometryModel geom_model = GeometryModel::kNone;
   GeometryReason geom_reason = GeometryReason::kTooFewCorrespondences;
   // A bad image queried with its raw keypoints (Config::bad_image_query):

@@ -479,7 +479,8 @@ int LoopDetector::Correspondences(int g, const LocationMap& map,
 }
 
 double LoopDetector::InlierZoom(const PointPair* pairs, const std::uint8_t* inliers,
-                                int n, float* logs) {
+                                int n, float* logs, double* spread) {
+  if (spread != nullptr) *spread = 0.0;
   // Distance ratios rather than a fitted model: F says nothing about
   // scale, and a forward step along a street (the view a revisit must not
   // be confused with) enlarges everything both views share.
@@ -505,7 +506,17 @@ double LoopDetector::InlierZoom(const PointPair* pairs, const std::uint8_t* inli
   if (count < kZoomMinPairs) return 0.0;
   float* mid = logs + count / 2;
   std::nth_element(logs, mid, logs + count);
-  return std::exp(static_cast<double>(*mid));
+  const double median = static_cast<double>(*mid);
+  if (spread != nullptr) {
+    // nth_element left [0, mid) <= *mid <= (mid, count): each quantile is
+    // found within its own side.
+    float* low = logs + count / 10;
+    float* high = logs + (9 * count) / 10;
+    std::nth_element(logs, low, mid);
+    std::nth_element(mid, high, logs + count);
+    *spread = static_cast<double>(*high) - static_cast<double>(*low);
+  }
+  return std::exp(median);
 }
 
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
@@ -521,6 +532,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   int best = -1;
   GeometryResult best_fit;
   double best_zoom = 0.0;
+  double best_spread = 0.0;
   auto verify = [&](int k) {
     const int n_pairs = Correspondences(k, map, query_points, pairs_);
     // Same input, same answer: the seed depends on the frame and the
@@ -533,7 +545,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     if (best < 0 || fit.inliers > best_fit.inliers) {
       best = k;
       best_fit = fit;
-      best_zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
+      best_zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_, &best_spread);
     }
   };
   // j first, then outwards, so that a tie keeps the nearer location.
@@ -581,6 +593,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   // a sweep over the score moves the thresholds together.
   result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
   result->geom_zoom = best_zoom;
+  result->geom_zoom_spread = best_spread;
   double margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
   if (config_.geom_min_share > 0.0) {
     margin = std::min(margin, result->geom_share / config_.geom_min_share);

@@ -191,9 +191,11 @@ class LoopDetector {
   // between inliers (each paired with its next kZoomPartners inliers,
   // pairs closer than kZoomMinPx in either image left out); 0 when fewer
   // than kZoomMinPairs remain. logs holds kMaxPirfsPerImageCap x
-  // kZoomPartners floats.
+  // kZoomPartners floats. *spread (when given): the 10-90 % range of those
+  // log ratios, how unevenly the views are scaled across what they share
+  // (a measurement, reported per frame; no decision uses it yet).
   static double InlierZoom(const PointPair* pairs, const std::uint8_t* inliers,
-                           int n, float* logs);
+                           int n, float* logs, double* spread = nullptr);
   static constexpr int kZoomPartners = 8;
   static constexpr int kZoomMinPairs = 8;
   static constexpr float kZoomMinPx = 8.f;
