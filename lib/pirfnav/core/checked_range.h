@@ -56,5 +56,6 @@ inline void CheckRange(const T* p, std::size_t count) {
 #define PIRFNAV_CHECK_RANGE(p, count) ::pirfnav::sanitizer::CheckRange((p), (count))
 #else
 #define PIRFNAV_UNSANITIZED
-#define PIRFNAV_CHECK_RANGE(p, count) ((void)0)
+// Unevaluated: nothing runs, but the arguments count as used.
+#define PIRFNAV_CHECK_RANGE(p, count) ((void)sizeof(p), (void)sizeof(count))
 #endif

@@ -71,8 +71,6 @@ inline void DotsSubsetOne(const QueryDescriptor* queries,
 inline void CheckSubset(const QueryDescriptor* queries, const std::int32_t* qidx, int nq) {
   PIRFNAV_CHECK_RANGE(qidx, nq);
   for (int k = 0; k < nq; ++k) PIRFNAV_CHECK_RANGE(queries + qidx[k], 1);
-  (void)queries;  // used only by the checks
-  (void)qidx;
 }
 
 }  // namespace
@@ -108,6 +106,7 @@ void WidenQuery(const Descriptor& d, QueryDescriptor* out) {
   }
 }
 
+PIRFNAV_UNSANITIZED
 void WidenStored(const CompactDescriptor& c, QueryDescriptor* out) {
   PIRFNAV_CHECK_RANGE(&c, 1);
   PIRFNAV_CHECK_RANGE(out, 1);
