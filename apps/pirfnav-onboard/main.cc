@@ -75,7 +75,9 @@ bool EmitMemory(const MemoryParts& m, const OnboardOptions& o) {
       .UInt("window", m.core.window)
       .UInt("locations", m.core.locations)
       .UInt("pirf_store", m.core.pirf_store)
+      .UInt("index", m.core.index)
       .UInt("virtual_location", m.core.virtual_location)
+      .UInt("forgetting", m.core.forgetting)
       .UInt("scratch", m.core.scratch)
       .UInt("total", m.core.total)
       .EndObject();

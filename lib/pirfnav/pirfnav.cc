@@ -19,11 +19,16 @@ double MsSince(std::chrono::steady_clock::time_point start) {
 void MemoryBudget::Print(std::FILE* out) const {
   char index_part[48] = "";
   if (index > 0) std::snprintf(index_part, sizeof index_part, "index %zu B, ", index);
+  char forgetting_part[48] = "";
+  if (forgetting > 0) {
+    std::snprintf(forgetting_part, sizeof forgetting_part, "forgetting %zu B, ", forgetting);
+  }
   std::fprintf(out,
                "memory: window %zu B, locations %zu B, PIRF store %zu B, %s"
-               "virtual location %zu B, scratch %zu B, total %zu B (%.1f MiB)\n",
+               "virtual location %zu B, %sscratch %zu B, total %zu B (%.1f MiB)\n",
                window, locations, pirf_store, index_part, virtual_location,
-               scratch, total, static_cast<double>(total) / (1024.0 * 1024.0));
+               forgetting_part, scratch, total,
+               static_cast<double>(total) / (1024.0 * 1024.0));
 }
 
 // One carving routine serves both sizing and filling, so the budget can
@@ -53,7 +58,9 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   }
   ok = extractor_.Init(arena, config_) && ok;
   ok = detector_.Init(arena, config_) && ok;
+  const std::size_t before_forgetting = arena->used();
   ok = forgetting_.Init(arena, config_) && ok;
+  budget->forgetting = arena->used() - before_forgetting;
   model_ = arena->Take<Descriptor>(
       static_cast<std::size_t>(config_.max_pirfs_per_image));
   ok = model_ != nullptr && ok;
@@ -80,6 +87,7 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   budget->index = map_.index_bytes() + detector_.index_scratch_bytes();
   budget->pirf_store -= map_.index_bytes();
   budget->scratch -= detector_.index_scratch_bytes();
+  budget->scratch -= budget->forgetting;
   budget->total = arena->used();
   if (!ok) {
     return Status::Error(StatusCode::kInternal,

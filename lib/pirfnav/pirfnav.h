@@ -34,6 +34,7 @@ struct MemoryBudget {
   std::size_t pirf_store = 0;  // all models' PIRFs
   std::size_t index = 0;       // PIRF index and its search scratch (pirf_index)
   std::size_t virtual_location = 0;
+  std::size_t forgetting = 0;  // marks, id map, order (forget_policy > 0)
   std::size_t scratch = 0;     // M_t, step-1 scores, search blocks
   std::size_t total = 0;
   void Print(std::FILE* out) const;

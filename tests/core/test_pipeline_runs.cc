@@ -27,6 +27,7 @@ TEST_CASE("Budget: hand-computed byte counts") {
   c.max_stored_pirfs = 120000;
   c.virtual_capacity = 3000;
   c.max_pirfs_per_image = 150;
+  c.forget_policy = 3;
   Result<MemoryBudget> b = PirfNav::Budget(c);
   REQUIRE(b.ok());
   // Every Take pads by 64 in the sizing pass.
@@ -61,11 +62,21 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   2 x (600 + 64)) = 7048 -> 468776; M_t 150 x 512 + 64 =
   //   76864; I_t's keypoint positions 1500 x 8 + 64 = 12064, M_t's feature
   //   indices 600 + 64, positions 1200 + 64 and stored positions 600 + 64
-  //   = 2592. Total 738248 (no forgetting scratch: forget_policy 0).
+  //   = 2592. Total 738248 without forgetting (forget_policy 0). Forgetting
+  //   (policy 3, the default): PIRF marks 120000 bits = 1876 words x 8 =
+  //   15008 + 64, location marks 4000 + 64, id map 120000 x 4 = 480000 + 64,
+  //   location order 4000 x 4 = 16000 + 64 = 515264, reported apart.
   CHECK(b.value().scratch == 738248u);
-  CHECK(b.value().total == window + 62256388u + 1563256u + 738248u);
+  CHECK(b.value().forgetting == 515264u);
+  CHECK(b.value().total == window + 62256388u + 1563256u + 515264u + 738248u);
+  c.forget_policy = 0;
+  Result<MemoryBudget> none = PirfNav::Budget(c);
+  REQUIRE(none.ok());
+  CHECK(none.value().forgetting == 0u);
+  CHECK(none.value().scratch == 738248u);
+  CHECK(none.value().total == b.value().total - 515264u);
   CHECK(b.value().window + b.value().locations + b.value().pirf_store +
-            b.value().virtual_location + b.value().scratch ==
+            b.value().virtual_location + b.value().forgetting + b.value().scratch ==
         b.value().total);
 
   Config bad;
@@ -267,7 +278,10 @@ TEST_CASE("PirfNav run: bad image, no candidates, rejections added, revisits acc
 }
 
 TEST_CASE("PirfNav run: a full store still decides every frame") {
+  // Without forgetting (policy 0): the store stays as it is and every frame
+  // still gets its decision. The policies are tests/forgetting's.
   Config c = RouteConfig();
+  c.forget_policy = 0;
   c.max_locations = 20;
   PirfNav nav;
   REQUIRE(nav.Init(c).ok());
@@ -298,6 +312,7 @@ TEST_CASE("PirfNav run: a full store still decides every frame") {
   // PIRF store full instead of the location records: 54 + 48 + 48 = 150
   // PIRFs after frames 1..3; max 160 refuses frame 4's 48.
   Config p = RouteConfig();
+  p.forget_policy = 0;
   p.max_stored_pirfs = 160;
   PirfNav nav_p;
   REQUIRE(nav_p.Init(p).ok());

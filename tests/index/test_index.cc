@@ -22,6 +22,7 @@
 #include "pirfnav/features/sift_extractor.h"
 #include "pirfnav/index/compact.h"
 #include "pirfnav/index/pirf_index.h"
+#include "pirfnav/map/forgetting.h"
 #include "pirfnav/map/location_map.h"
 #include "pirfnav/map/virtual_location.h"
 #include "pirfnav/pirfnav.h"
@@ -459,13 +460,21 @@ TEST_CASE("PirfNav with the index: same loop closures as exact, no allocation, b
   Result<MemoryBudget> b = PirfNav::Budget(index_config);
   REQUIRE(b.ok());
   const MemoryBudget& m = b.value();
-  CHECK(m.window + m.locations + m.pirf_store + m.index + m.virtual_location + m.scratch ==
+  CHECK(m.window + m.locations + m.pirf_store + m.index + m.virtual_location +
+            m.forgetting + m.scratch ==
         m.total);
-  const double per_pirf = static_cast<double>(m.pirf_store + m.index) /
-                          index_config.max_stored_pirfs;
-  MESSAGE("bytes per stored PIRF with the index: " << per_pirf);
-  // The issue's bound: 150 B per stored PIRF, index and keypoint position
-  // (4 B) included.
+  // Forgetting is on by default; its per-PIRF part (mark bit, id map)
+  // counts, its 5 B per location go with the location records.
+  REQUIRE(index_config.forget_policy != 0);
+  const std::size_t forgetting_per_pirfs = Forgetting::PirfCapacityBytes(
+      static_cast<std::size_t>(index_config.max_stored_pirfs));
+  CHECK(m.forgetting > forgetting_per_pirfs);
+  const double per_pirf =
+      static_cast<double>(m.pirf_store + m.index + forgetting_per_pirfs) /
+      index_config.max_stored_pirfs;
+  MESSAGE("bytes per stored PIRF with the index and forgetting: " << per_pirf);
+  // The issue's bound: 150 B per stored PIRF, index, keypoint position
+  // (4 B) and forgetting (4.1 B) included.
   CHECK(per_pirf <= 150.0);
 
   const CoreRun exact = RunCore(exact_config, g);

@@ -70,7 +70,7 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   X(bool, virtual_skip_recent, true, 0, 1, "map",                               \
     "ignore M_0 samples from locations inside the exclusion window")            \
   /* ---- long-term operation (thesis 3.3.4, 4.3.2.4; pirfnav/map/forgetting.h) */ \
-  X(int, forget_policy, 0, 0, 3, "forget",                                      \
+  X(int, forget_policy, 3, 0, 3, "forget",                                      \
     "full store: 0 none (frame not stored), 1 drop least useful PIRFs (each place keeps 1), 2 forget least useful places, 3 PIRFs down to n_pirf_min a place, then places") \
   X(double, forget_fraction, 0.05, 0.0001, 0.5, "forget",                       \
     "share of the store's capacity freed per forgetting event (amortises the in-place compaction)") \

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "pirfnav/core/bits.h"
+
 namespace pirfnav {
 
 bool LoopDetector::Init(Arena* arena, const Config& config) {
@@ -69,7 +71,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
     m0_query_index_ = arena->Take<int>(q);
     slot_id_ = arena->Take<std::uint32_t>(v);
     m0_member_ = arena->Take<std::uint64_t>(
-        static_cast<std::size_t>(config.max_stored_pirfs) / 64 + 1);
+        BitWords(static_cast<std::size_t>(config.max_stored_pirfs)));
     ok = hits_ && hit_count_ && loc_head_ && pair_next_ && pair_query_ &&
          pair_location_ && loc_queries_ && m0_queries_ &&
          m0_query_index_ && slot_id_ && m0_member_ && ok;
@@ -95,7 +97,7 @@ void LoopDetector::SyncVirtual(const VirtualLocation& v, const LocationMap& map)
   const bool indexed = slot_id_ != nullptr;
   if (all && indexed) {
     std::memset(m0_member_, 0,
-                (static_cast<std::size_t>(config_.max_stored_pirfs) / 64 + 1) *
+                BitWords(static_cast<std::size_t>(config_.max_stored_pirfs)) *
                     sizeof(std::uint64_t));
     for (int i = 0; i < config_.virtual_capacity; ++i) slot_id_[i] = kNoId;
   }
@@ -132,7 +134,7 @@ void LoopDetector::MapSlot(int slot, const LocationMap& map) {
   for (std::uint32_t i = map.group_begin()[loc]; i < map.group_begin()[loc + 1]; ++i) {
     if (std::memcmp(map.compact_pirfs()[i].v, sample.v, sizeof sample.v) == 0) {
       slot_id_[slot] = i;
-      m0_member_[i / 64] |= std::uint64_t{1} << (i % 64);
+      BitSet(m0_member_, i);
       return;
     }
   }
@@ -292,7 +294,7 @@ void LoopDetector::MatchIndexed(int frame, const Descriptor* m_t, int n_pirf,
     const IndexHit* h = hits_ + static_cast<std::size_t>(q) * max_hits;
     bool trigger = unmapped_slots_ > 0 && hit_count_[q] > 0;
     for (int k = 0; k < hit_count_[q] && !trigger; ++k) {
-      trigger = (m0_member_[h[k].id / 64] >> (h[k].id % 64)) & 1u;
+      trigger = BitTest(m0_member_, h[k].id);
     }
     if (!trigger) continue;
     m0_queries_[n_m0] = queries_[q];

@@ -36,7 +36,7 @@ bool Forgetting::Init(Arena* arena, const Config& config) {
   if (!enabled()) return true;
   const auto p = static_cast<std::size_t>(config.max_stored_pirfs);
   const auto l = static_cast<std::size_t>(config.max_locations);
-  drop_pirf_ = arena->Take<std::uint8_t>(p);
+  drop_pirf_ = arena->Take<std::uint64_t>(BitWords(p));
   drop_location_ = arena->Take<std::uint8_t>(l);
   ids_ = arena->Take<std::uint32_t>(p);
   order_ = arena->Take<std::int32_t>(l);
@@ -46,14 +46,18 @@ bool Forgetting::Init(Arena* arena, const Config& config) {
 std::uint32_t Forgetting::MarkPirfs(const LocationMap& map,
                                     std::uint32_t target, int keep) {
   const std::int16_t* score = map.scores();
-  // drop_pirf_ holds each PIRF's rank in its model during the selection
-  // (< kMaxPirfsPerImageCap, fits a byte), the marks after it.
-  std::uint8_t* rank = drop_pirf_;
+  // A PIRF's rank in its model, from the map (a binary search over the
+  // locations): a byte per PIRF for it would be most of forgetting's memory,
+  // and an event is rare (each frees forget_fraction of the store).
+  auto rank = [&map](std::uint32_t id) {
+    return id - map.location(map.LocationOfPirf(id)).first_pirf;
+  };
   // Less useful first: (score, later in its model first, id), a total
   // order, so every choice below is unique.
-  auto lower = [score, rank](std::uint32_t a, std::uint32_t b) {
+  auto lower = [score, &rank](std::uint32_t a, std::uint32_t b) {
     if (score[a] != score[b]) return score[a] < score[b];
-    if (rank[a] != rank[b]) return rank[a] > rank[b];
+    const std::uint32_t ra = rank(a), rb = rank(b);
+    if (ra != rb) return ra > rb;
     return a < b;
   };
   std::uint32_t m = 0;
@@ -61,18 +65,14 @@ std::uint32_t Forgetting::MarkPirfs(const LocationMap& map,
     const Location& loc = map.location(i);
     const std::uint32_t n = loc.n_pirf;
     const std::uint32_t k = std::min<std::uint32_t>(n, static_cast<std::uint32_t>(keep));
-    for (std::uint32_t r = 0; r < n; ++r) {
-      rank[loc.first_pirf + r] = static_cast<std::uint8_t>(r);
-      ids_[m + r] = loc.first_pirf + r;
-    }
+    for (std::uint32_t r = 0; r < n; ++r) ids_[m + r] = loc.first_pirf + r;
     // The place's n - k least useful PIRFs become candidates.
     if (k > 0 && k < n) std::nth_element(ids_ + m, ids_ + m + (n - k), ids_ + m + n, lower);
     m += n - k;
   }
   const std::uint32_t d = std::min(target, m);
   if (d < m) std::nth_element(ids_, ids_ + d, ids_ + m, lower);
-  std::memset(drop_pirf_, 0, map.stored_pirfs());
-  for (std::uint32_t k = 0; k < d; ++k) drop_pirf_[ids_[k]] = 1;
+  for (std::uint32_t k = 0; k < d; ++k) BitSet(drop_pirf_, ids_[k]);
   return d;
 }
 
@@ -94,7 +94,7 @@ int Forgetting::MarkLocations(const LocationMap& map, int min_locations,
     const Location& loc = map.location(order_[r]);
     drop_location_[order_[r]] = 1;
     for (std::uint32_t id = loc.first_pirf; id < loc.first_pirf + loc.n_pirf; ++id) {
-      freed += drop_pirf_[id] == 0;
+      freed += !BitTest(drop_pirf_, id);
     }
     ++marked;
   }
@@ -107,7 +107,7 @@ ForgetOutcome Forgetting::MakeRoom(int n_pirf, LocationMap* map,
   if (!enabled() || map->Fits(n_pirf)) return out;
   const std::uint32_t stored = map->stored_pirfs();
   const std::uint32_t cap = map->pirf_capacity();
-  std::memset(drop_pirf_, 0, stored);
+  std::memset(drop_pirf_, 0, BitWords(stored) * sizeof(std::uint64_t));
   std::memset(drop_location_, 0, static_cast<std::size_t>(map->size()));
 
   const std::uint32_t need = stored + static_cast<std::uint32_t>(n_pirf) > cap

@@ -60,9 +60,11 @@
 // samples of what was removed (VirtualLocation::Remap).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "pirfnav/core/arena.h"
+#include "pirfnav/core/bits.h"
 #include "pirfnav/core/config.h"
 #include "pirfnav/map/location_map.h"
 #include "pirfnav/map/virtual_location.h"
@@ -91,6 +93,13 @@ class Forgetting {
  public:
   // Takes the scratch only when a policy is configured.
   bool Init(Arena* arena, const Config& config);
+  // Of what Init takes, the part that grows with the PIRF capacity (a mark
+  // bit and a 4 B id each; the rest is 5 B per location): what forgetting
+  // adds to the bytes per stored PIRF.
+  static std::size_t PirfCapacityBytes(std::size_t max_stored_pirfs) {
+    return BitWords(max_stored_pirfs) * sizeof(std::uint64_t) +
+           max_stored_pirfs * sizeof(std::uint32_t);
+  }
   bool enabled() const { return policy_ != ForgetPolicy::kNone; }
 
   // Frees room for one location of n_pirf PIRFs (n_pirf <= pirf capacity)
@@ -121,7 +130,7 @@ class Forgetting {
   double fraction_ = 0.0;
   std::int64_t hit_frames_ = 0;
   int keep_floor_ = 1;  // policy both: PIRFs a place keeps (n_pirf_min)
-  std::uint8_t* drop_pirf_ = nullptr;      // pirf capacity
+  std::uint64_t* drop_pirf_ = nullptr;     // pirf capacity bits (BitWords)
   std::uint8_t* drop_location_ = nullptr;  // location capacity
   std::uint32_t* ids_ = nullptr;           // pirf capacity: sort buffer, then new ids
   std::int32_t* order_ = nullptr;          // location capacity

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstring>
 
+#include "pirfnav/core/bits.h"
+
 namespace pirfnav {
 
 bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs) {
@@ -166,7 +168,7 @@ void LocationMap::RebuildIndex() {
   for (std::uint32_t i = 0; i < stored_pirfs(); ++i) index_.Insert(i);
 }
 
-std::uint32_t LocationMap::Compact(const std::uint8_t* drop_pirf,
+std::uint32_t LocationMap::Compact(const std::uint64_t* drop_pirf,
                                    const std::uint8_t* drop_location,
                                    std::uint32_t* new_id) {
   const std::uint32_t before = group_begin_[size_];
@@ -178,7 +180,7 @@ std::uint32_t LocationMap::Compact(const std::uint8_t* drop_pirf,
     const std::uint32_t first = w;
     const std::uint32_t end = loc.first_pirf + loc.n_pirf;
     for (std::uint32_t id = loc.first_pirf; id < end; ++id) {
-      if (gone || (drop_pirf != nullptr && drop_pirf[id] != 0)) {
+      if (gone || (drop_pirf != nullptr && BitTest(drop_pirf, id))) {
         new_id[id] = kRemovedPirf;
         continue;
       }

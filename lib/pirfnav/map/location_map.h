@@ -68,12 +68,13 @@ class LocationMap {
   bool Fits(int n_pirf) const;
   void Clear();
 
-  // Removes, in place, every PIRF with drop_pirf[id] != 0 and every
+  // Removes, in place, every PIRF whose bit is set in drop_pirf (bit id % 64
+  // of word id / 64) and every
   // location with drop_location[i] != 0 (all its PIRFs with it; a location
   // left without PIRFs goes too). What remains keeps its order. new_id
   // (pirf_capacity() entries) receives each old id's new id, kRemovedPirf
   // for the removed; the index follows. Returns the PIRFs removed.
-  std::uint32_t Compact(const std::uint8_t* drop_pirf,
+  std::uint32_t Compact(const std::uint64_t* drop_pirf,
                         const std::uint8_t* drop_location, std::uint32_t* new_id);
   // Appends n PIRFs to location i's model (score 0, position unknown: they
   // were seen from another frame than the location's), moving the models
