@@ -148,6 +148,7 @@ void PirfNav::Reset() {
   map_.Clear();
   virtual_.Reset(static_cast<std::uint64_t>(config_.seed));
   detector_.InvalidateVirtualCache();
+  detector_.ClearTrack();
   compact_matcher_.Reset();
   forgetting_.ResetCounters();
   last_window_ = config_.window_initial;
@@ -394,6 +395,7 @@ void PirfNav::FinishFrame(FrameResult* result,
       frames_processed_ % config_.virtual_rebuild_period == 0) {
     virtual_.Rebuild(map_);
   }
+  detector_.EndFrame(*result, map_);
   result->n_locations = map_.size();
   result->n_stored_pirfs = map_.stored_pirfs();
   result->time.steps24_ms = MsSince(start) - result->time.geometry_ms;

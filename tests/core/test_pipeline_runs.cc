@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <algorithm>
 #include <cstdlib>
@@ -169,7 +170,12 @@ Config RouteConfig() {
 }
 
 // How RunRoute gives keypoint positions to the core.
-enum class Positions { kNone, kRoute, kScrambled };
+// kTrack: as kRoute, but on lap 2 every frame other than an anchor (lap-2
+// positions 2, 22 and 42) knows the position of only its first kTrackTrue
+// features (the rest NaN, which verification drops): too few inliers for
+// the full test, enough for a continuation of the track.
+enum class Positions { kNone, kRoute, kScrambled, kTrack };
+constexpr int kTrackTrue = 10;
 
 RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
                 Positions positions = Positions::kNone) {
@@ -188,6 +194,11 @@ RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
         q = ImagePoint{static_cast<float>(scramble.Below(640)),
                        static_cast<float>(scramble.Below(480))};
       }
+    }
+    if (positions == Positions::kTrack && t >= route.length() &&
+        (t - route.length()) % 20 != 2) {
+      const float unknown = std::numeric_limits<float>::quiet_NaN();
+      for (std::size_t i = kTrackTrue; i < p.size(); ++i) p[i] = ImagePoint{unknown, unknown};
     }
     FrameResult r;
     REQUIRE(nav->ProcessFrame(t, d.data(),
@@ -399,6 +410,16 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
     if (r[t].geom_zoom > 0.0 && r[t].geom_zoom != 1.0) {
       expected = std::min(expected, std::log(c.geom_max_zoom) / std::fabs(std::log(r[t].geom_zoom)));
     }
+    // On the track (it continues the previous frame's closure) the
+    // continuation's margin counts too: inliers against the track's bar,
+    // the zoom limit as for any closure.
+    if (r[t].geom_on_track) {
+      double track = static_cast<double>(r[t].geom_inliers) / c.geom_track_min_inliers;
+      if (r[t].geom_zoom > 0.0 && r[t].geom_zoom != 1.0) {
+        track = std::min(track, std::log(c.geom_max_zoom) / std::fabs(std::log(r[t].geom_zoom)));
+      }
+      expected = std::max(expected, track);
+    }
     CHECK(r[t].score == doctest::Approx(expected));
     if (r[t].geom_zoom > 0.0) {  // 0: too few pairs to measure
       CHECK(r[t].geom_zoom * c.geom_max_zoom >= 1.0);
@@ -414,6 +435,70 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
   for (int t = 12; t <= 45; ++t) {
     CHECK_FALSE(r[t].verified);
     CHECK(r[t].geom_locations == 0);
+  }
+}
+
+TEST_CASE("PirfNav run with geometry: the track carries a revisit past frames too weak to verify alone") {
+  Config c = GeometryRouteConfig();
+  c.geom_min_share = 0.0;  // inliers alone decide, to isolate the track
+  REQUIRE(c.geom_track_ordinals > 0);
+  REQUIRE(c.geom_track_min_inliers < kTrackTrue);
+  REQUIRE(kTrackTrue < c.geom_min_inliers);
+  auto run = [](const Config& config) {
+    PirfNav nav;
+    REQUIRE(nav.Init(config).ok());
+    return RunRoute(&nav, 120, 0, Positions::kTrack);
+  };
+  const RunLog on = run(c);
+  Config off_config = c;
+  off_config.geom_track_ordinals = 0;
+  const RunLog off = run(off_config);
+  int accepted_on = 0, accepted_off = 0, on_track = 0;
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    const FrameResult& r = on.results[static_cast<std::size_t>(t)];
+    const FrameResult& q = off.results[static_cast<std::size_t>(t)];
+    accepted_off += q.decision == Decision::kLoopClosure;
+    CHECK_FALSE(q.geom_on_track);
+    if (q.decision == Decision::kLoopClosure) CHECK(q.geom_inliers >= c.geom_min_inliers);
+    if (r.decision != Decision::kLoopClosure) continue;
+    ++accepted_on;
+    const int d = std::abs(r.matched_frame - t % 60);
+    CHECK(std::min(d, 60 - d) < 8);  // the right place
+    CHECK(r.score >= 1.0);
+    if (r.geom_inliers >= c.geom_min_inliers) continue;
+    // Accepted below the full test's bar: only as a continuation of the
+    // previous frame's closure, a few locations on.
+    ++on_track;
+    CHECK(r.geom_on_track);
+    CHECK(r.geom_inliers >= c.geom_track_min_inliers);
+    const FrameResult& before = on.results[static_cast<std::size_t>(t - 1)];
+    REQUIRE(before.decision == Decision::kLoopClosure);
+    // Nothing is forgotten here: location indices are the creation ordinals.
+    CHECK(r.matched_location >= before.matched_location);
+    CHECK(r.matched_location - before.matched_location <= c.geom_track_ordinals);
+    // The route's views of the wall are the same size: the zoom is 1.
+    CHECK(r.geom_zoom == doctest::Approx(1.0).epsilon(0.05));
+    CHECK(r.score == doctest::Approx(static_cast<double>(r.geom_inliers) /
+                                     c.geom_track_min_inliers));
+  }
+  MESSAGE("lap 2: " << accepted_on << " loop closures with the track (" << on_track
+                    << " on it below the full bar), " << accepted_off << " without");
+  // Without the track only the anchors (and frames that happen to keep
+  // enough consistent positions) verify; with it the revisit carries on.
+  CHECK(accepted_off <= 10);
+  CHECK(on_track >= 30);
+  CHECK(accepted_on >= accepted_off + 30);
+
+  // A track starts only at a closure that passed the full test: with a bar
+  // no anchor reaches (48 inliers), nothing is accepted, track or not.
+  Config unreachable = c;
+  unreachable.geom_min_inliers = 49;
+  const RunLog none = run(unreachable);
+  for (const FrameResult& r : none.results) {
+    CAPTURE(r.frame);
+    CHECK(r.decision != Decision::kLoopClosure);
+    CHECK_FALSE(r.geom_on_track);
   }
 }
 

@@ -6,6 +6,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -184,6 +185,48 @@ TEST_CASE("resume: synthetic route, PIRF index of 600,000 PIRFs (INDX checked in
   REQUIRE(probe.Init(c).ok());
   REQUIRE(persist::IndexSection::Passes(*probe.map().index()) == 3);
   CheckResume(c, RouteSequence(true), {60, 121});
+}
+
+TEST_CASE("resume: synthetic route, a revisit's track carried across the save") {
+  // Lap 2 (frames 75..134) knows the position of only 10 features a frame
+  // (too few inliers for the full test), but at anchors every 20 frames:
+  // the frames after an anchor close on its track (geom_track_ordinals).
+  // The track is not in the file: the loader finds it from the location
+  // the last frame marked seen.
+  Sequence seq = RouteSequence();
+  REQUIRE(seq.size() == 135u);
+  const float unknown = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t f = 75; f < seq.size(); ++f) {
+    if ((f - 75) % 20 == 2) continue;
+    for (std::size_t i = 10; i < seq[f].points.size(); ++i) {
+      seq[f].points[i] = ImagePoint{unknown, unknown};
+    }
+  }
+  const Config c;
+  REQUIRE(c.geom_min_inliers > 10);
+  std::vector<FrameResult> results;
+  {
+    PirfNav nav;
+    REQUIRE(nav.Init(c).ok());
+    REQUIRE(Run(&nav, seq, 0, static_cast<int>(seq.size()), &results).ok());
+  }
+  // Cut where the next frame is accepted only thanks to the track.
+  std::vector<int> cuts;
+  for (std::size_t f = 75; f + 1 < results.size() && cuts.size() < 2; ++f) {
+    const FrameResult& next = results[f + 1];
+    if (results[f].decision == Decision::kLoopClosure &&
+        next.decision == Decision::kLoopClosure && next.geom_on_track &&
+        next.geom_inliers < c.geom_min_inliers) {
+      cuts.push_back(static_cast<int>(f));
+      f += 20;  // one per anchor's track
+    }
+  }
+  REQUIRE(cuts.size() == 2u);
+  for (int k : cuts) {
+    const std::string dir = TempDir();
+    const Reference ref = Uninterrupted(c, seq, dir);
+    CheckResumeAt(c, seq, ref, k, dir);
+  }
 }
 
 TEST_CASE("resume: generated image sequence (SIFT once, default config)") {

@@ -122,6 +122,10 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "reject a closure whose inliers see the scene scaled by more than this (or less than 1/this); <= 1 = off") \
   X(int, geom_top_matches, 3, 0, 16, "geometry",                               \
     "also verify this many locations with the most step-1 matches elsewhere in the map") \
+  X(int, geom_track_ordinals, 2, 0, 100, "geometry",                          \
+    "track: after a loop closure, a location at most this many creation ordinals on needs only geom_track_min_inliers; 0 = off") \
+  X(int, geom_track_min_inliers, 6, 4, 150, "geometry",                        \
+    "inliers a closure on the track needs (no share required; the zoom limit stays)") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \

@@ -89,6 +89,9 @@ struct FrameResult {
   double geom_share = 0.0;       // geom_inliers / PIRFs of M_t
   double geom_zoom = 0.0;        // LoopDetector::InlierZoom of the best fit (0: too few)
   double geom_zoom_spread = 0.0;  // its 10-90 % range of ln distance ratios (0: too few)
+  // The verified location continues the previous frame's loop closure
+  // (geom_track_ordinals): judged by geom_track_min_inliers as well.
+  bool geom_on_track = false;
   GeometryModel geom_model = GeometryModel::kNone;
   GeometryReason geom_reason = GeometryReason::kTooFewCorrespondences;
   // A bad image queried with its raw keypoints (Config::bad_image_query):

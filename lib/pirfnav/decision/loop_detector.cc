@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "pirfnav/core/bits.h"
 
@@ -596,16 +597,55 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
   result->geom_zoom = best_zoom;
   result->geom_zoom_spread = best_spread;
+  const double zoom_off = best_zoom > 0.0 ? std::fabs(std::log(best_zoom)) : 0.0;
+  const double zoom_margin = config_.geom_max_zoom > 1.0 && zoom_off > 0.0
+                                 ? std::log(config_.geom_max_zoom) / zoom_off
+                                 : std::numeric_limits<double>::infinity();
   double margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
   if (config_.geom_min_share > 0.0) {
     margin = std::min(margin, result->geom_share / config_.geom_min_share);
   }
-  const double zoom_off = best_zoom > 0.0 ? std::fabs(std::log(best_zoom)) : 0.0;
-  if (config_.geom_max_zoom > 1.0 && zoom_off > 0.0) {
-    margin = std::min(margin, std::log(config_.geom_max_zoom) / zoom_off);
+  margin = std::min(margin, zoom_margin);
+  // The track: a revisit runs along the earlier pass, so after a verified
+  // loop closure the next frames close on the same location or the next
+  // few (creation ordinals; geom_track_ordinals covers a revisit up to that
+  // many times the earlier pass's speed). Such a continuation has already
+  // been vouched for by its predecessor, so it needs only enough inliers
+  // to be more than a chance fit (geom_track_min_inliers; H fits any 4
+  // pairs): a wrong street cannot start a track, it has to pass the full
+  // test first. Only forward: a pass the other way sees other facades.
+  // The zoom limit stays: a track must not follow the camera down the
+  // street while it keeps closing on the location it has left behind.
+  if (track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 &&
+      best_fit.model != GeometryModel::kNone) {
+    const std::int64_t o = ordinal[best];
+    if (o >= track_ordinal_ && o - track_ordinal_ <= config_.geom_track_ordinals) {
+      result->geom_on_track = true;
+      margin = std::max(margin, std::min(static_cast<double>(best_fit.inliers) /
+                                             config_.geom_track_min_inliers,
+                                         zoom_margin));
+    }
   }
   result->score = best_fit.model == GeometryModel::kNone ? 0.0 : margin;
   return result->score >= 1.0;
+}
+
+void LoopDetector::EndFrame(const FrameResult& result, const LocationMap& map) {
+  track_ordinal_ = result.decision == Decision::kLoopClosure && result.matched_location >= 0
+                       ? static_cast<std::int64_t>(map.ordinals()[result.matched_location])
+                       : -1;
+}
+
+void LoopDetector::RestoreTrack(const LocationMap& map, int last_frame) {
+  track_ordinal_ = -1;
+  if (last_frame < 0) return;
+  for (int i = 0; i < map.size(); ++i) {
+    const Location& loc = map.location(i);
+    if (loc.last_seen == last_frame && loc.source_frame != last_frame) {
+      track_ordinal_ = map.ordinals()[i];
+      return;
+    }
+  }
 }
 
 void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,

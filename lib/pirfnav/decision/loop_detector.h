@@ -148,6 +148,17 @@ class LoopDetector {
   // The geometry of the last verified location (inlier mask and all).
   const TwoViewVerifier& verifier() const { return verifier_; }
 
+  // The track (geom_track_ordinals): after every frame, whether it closed a
+  // loop and on which location; the next frame's verification reads it.
+  void EndFrame(const FrameResult& result, const LocationMap& map);
+  void ClearTrack() { track_ordinal_ = -1; }
+  // After loading a map whose last frame was last_frame: a loop closure
+  // there marked its location seen at that frame (LocationMap::MarkSeen),
+  // and only then is a location last seen after the frame it was made at.
+  void RestoreTrack(const LocationMap& map, int last_frame);
+  // Creation ordinal of the location the previous frame closed on; -1: none.
+  std::int64_t track_ordinal() const { return track_ordinal_; }
+
   // Per-candidate scores of the last frame (valid up to n_candidates).
   const double* step1_scores() const { return s_; }
   // Whether PIRF q of the last M_t matched candidate g (g < n_candidates) /
@@ -265,6 +276,7 @@ class LoopDetector {
   std::uint32_t* match_ids_ = nullptr;  // kMaxMatchIds
   std::uint8_t* match_query_ = nullptr;  // PIRF of M_t of each match id
   int n_query_ = 0;                      // PIRFs of M_t at the last step 1
+  std::int64_t track_ordinal_ = -1;      // EndFrame's: -1 none
   TwoViewVerifier verifier_;
   PointPair* pairs_ = nullptr;           // kMaxPirfsPerImageCap
   float* zoom_logs_ = nullptr;           // kMaxPirfsPerImageCap x kZoomPartners

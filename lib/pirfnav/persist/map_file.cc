@@ -1004,6 +1004,7 @@ Status MapFile::LoadFrom(const ByteSource& source, PirfNav* nav) {
     nav->forgetting_.ResetCounters();
   }
   nav->detector_.InvalidateVirtualCache();
+  nav->detector_.RestoreTrack(nav->map_, nav->last_frame_);
   nav->compact_matcher_.Reset();
   stats_.bytes = source.size();
   stats_.locations = nav->map_.size();
