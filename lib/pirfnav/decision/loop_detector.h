@@ -156,8 +156,6 @@ class LoopDetector {
   // there marked its location seen at that frame (LocationMap::MarkSeen),
   // and only then is a location last seen after the frame it was made at.
   void RestoreTrack(const LocationMap& map, int last_frame);
-  // Creation ordinal of the location the previous frame closed on; -1: none.
-  std::int64_t track_ordinal() const { return track_ordinal_; }
 
   // Per-candidate scores of the last frame (valid up to n_candidates).
   const double* step1_scores() const { return s_; }
@@ -276,7 +274,9 @@ class LoopDetector {
   std::uint32_t* match_ids_ = nullptr;  // kMaxMatchIds
   std::uint8_t* match_query_ = nullptr;  // PIRF of M_t of each match id
   int n_query_ = 0;                      // PIRFs of M_t at the last step 1
-  std::int64_t track_ordinal_ = -1;      // EndFrame's: -1 none
+  // Creation ordinal of the location the previous frame closed on (EndFrame,
+  // RestoreTrack); -1: none.
+  std::int64_t track_ordinal_ = -1;
   TwoViewVerifier verifier_;
   PointPair* pairs_ = nullptr;           // kMaxPirfsPerImageCap
   float* zoom_logs_ = nullptr;           // kMaxPirfsPerImageCap x kZoomPartners
