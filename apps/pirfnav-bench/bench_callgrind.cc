@@ -60,7 +60,7 @@ int RunCallgrind(const Options& o, const Config& config) {
     FrameResult r;
     if (core->ProcessFrame(offset + static_cast<int>(f), run.sift[f].data(),
                            run.points[f].data(),
-                           static_cast<int>(run.sift[f].size()), &r).ok()) {
+                           static_cast<int>(run.sift[f].size()), run.widths[f], &r).ok()) {
       ++processed;
     }
   }

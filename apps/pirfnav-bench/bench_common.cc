@@ -88,8 +88,9 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
     const double features_ms = MsBetween(t0, Clock::now());
     const int n_desc = n.ok() ? n.value() : 0;
     FrameResult r;
+    const float width = static_cast<float>(frame.image.width);
     PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), points.data(),
-                                   n_desc, &r));
+                                   n_desc, width, &r));
     run->e2e_cpu_ms.push_back(ThreadCpuMs() - cpu0);
     r.time.decode_ms = frame.decode_ms;
     r.time.features_ms = features_ms;
@@ -97,6 +98,7 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
     if (keep_sift) {
       run->sift.emplace_back(descriptors.begin(), descriptors.begin() + n_desc);
       run->points.emplace_back(points.begin(), points.begin() + n_desc);
+      run->widths.push_back(width);
     } else {
       std::vector<Descriptor> sub;
       for (int k = 0; k < sift_sample && n_desc > 0; ++k) {
@@ -179,7 +181,8 @@ Accuracy Score(const std::vector<FrameResult>& results, const GroundTruth& gt,
 Status RunCore(const Config& config,
                const std::vector<std::vector<Descriptor>>& distractors,
                const std::vector<std::vector<Descriptor>>& frames,
-               const std::vector<std::vector<ImagePoint>>& points, int offset,
+               const std::vector<std::vector<ImagePoint>>& points,
+               const std::vector<float>& widths, int offset,
                std::vector<FrameResult>* results, std::vector<double>* cpu_ms) {
   auto core = std::make_unique<PirfNav>();
   PIRFNAV_TRY(core->Init(config));
@@ -194,7 +197,7 @@ Status RunCore(const Config& config,
     const double c0 = ThreadCpuMs();
     PIRFNAV_TRY(core->ProcessFrame(offset + static_cast<int>(f), frames[f].data(),
                                    points[f].data(),
-                                   static_cast<int>(frames[f].size()), &r));
+                                   static_cast<int>(frames[f].size()), widths[f], &r));
     const double c1 = ThreadCpuMs();
     results->push_back(r);
     if (r.n_candidates > 0) cpu_ms->push_back(c1 - c0);  // as core_step1

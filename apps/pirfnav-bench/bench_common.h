@@ -62,6 +62,7 @@ struct SequenceRun {
   std::vector<FrameResult> results;
   std::vector<std::vector<Descriptor>> sift;    // per frame (keep_sift)
   std::vector<std::vector<ImagePoint>> points;  // their positions (keep_sift)
+  std::vector<float> widths;                    // image width per frame (keep_sift)
   std::vector<std::vector<Descriptor>> models;  // per frame M_t (may be empty)
   std::vector<double> e2e_cpu_ms;  // thread CPU of decode + SIFT + core per frame
   int skipped = 0;
@@ -99,11 +100,13 @@ Accuracy Score(const std::vector<FrameResult>& results, const GroundTruth& gt,
 
 // Core only (cached SIFT), optionally behind a preloaded map of distractor
 // locations. Returns the per-frame results.
-// points: each frame's keypoint positions (for geometric verification).
+// points: each frame's keypoint positions (for geometric verification),
+// widths: its image width (the shift limit's scale).
 Status RunCore(const Config& config,
                const std::vector<std::vector<Descriptor>>& distractors,
                const std::vector<std::vector<Descriptor>>& frames,
-               const std::vector<std::vector<ImagePoint>>& points, int offset,
+               const std::vector<std::vector<ImagePoint>>& points,
+               const std::vector<float>& widths, int offset,
                std::vector<FrameResult>* results, std::vector<double>* cpu_ms);
 
 // ------------------------------------------------------------- headline

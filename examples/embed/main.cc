@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
   auto feed = [&](int index, const GrayImageView& image) {
     Result<int> n = sift.Extract(image, desc.get(), points.get());
     FrameResult r;  // a failed feature step still reaches the core (no features)
-    Status p = core.ProcessFrame(index, desc.get(), points.get(), n.ok() ? n.value() : 0, &r);
+    Status p = core.ProcessFrame(index, desc.get(), points.get(), n.ok() ? n.value() : 0,
+                                 static_cast<float>(image.width), &r);
     if (!p.ok()) std::fprintf(stderr, "frame %d: %s\n", index, p.message());
     if (r.decision != Decision::kLoopClosure) return;
     ++closures;

@@ -42,8 +42,8 @@ Status Pipeline::Process(int frame_index, const GrayImageView& image,
   // On failure the core still sees the frame, with no features: chains
   // break and the frame is reported, not silently dropped.
   Status core_status =
-      core_.ProcessFrame(frame_index, descriptors_, points_,
-                                            n.ok() ? n.value() : 0, result);
+      core_.ProcessFrame(frame_index, descriptors_, points_, n.ok() ? n.value() : 0,
+                         static_cast<float>(image.width), result);
   result->time.features_ms = features_ms;
   if (!n.ok()) {
     result->reason = Reason::kFeatureError;

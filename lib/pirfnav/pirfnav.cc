@@ -1,7 +1,10 @@
 #include "pirfnav/pirfnav.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -235,6 +238,25 @@ void PirfNav::OnLoopClosure(int frame, int j, int n_pirf, FrameResult* result) {
   result->merged_pirfs = k;
 }
 
+namespace {
+
+// The width of the view when the caller does not give it: the span of the
+// frame's keypoints (a frame whose keypoints span less than its image is
+// judged more strictly by the shift limit, never less). Non-finite
+// positions are left out.
+float KeypointSpan(const ImagePoint* points, int n) {
+  float lo = std::numeric_limits<float>::infinity();
+  float hi = -lo;
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(points[i].x)) continue;
+    lo = std::min(lo, points[i].x);
+    hi = std::max(hi, points[i].x);
+  }
+  return hi > lo ? hi - lo : 0.f;
+}
+
+}  // namespace
+
 Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                              int n, FrameResult* result) {
   return ProcessFrame(frame_index, descriptors, nullptr, n, result);
@@ -242,6 +264,12 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
 
 Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                              const ImagePoint* points, int n,
+                             FrameResult* result) {
+  return ProcessFrame(frame_index, descriptors, points, n, 0.f, result);
+}
+
+Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
+                             const ImagePoint* points, int n, float image_width,
                              FrameResult* result) {
   if (!initialised_) {
     return Status::Error(StatusCode::kFailedPrecondition,
@@ -295,6 +323,9 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   if (have_points_) {
     std::memcpy(points_, points, static_cast<std::size_t>(current.count) * sizeof(ImagePoint));
   }
+  detector_.SetViewWidth(!have_points_     ? 0.f
+                         : image_width > 0.f ? image_width
+                                             : KeypointSpan(points_, current.count));
   const WindowFrame* previous = window_.size() > 1 ? &window_.Back(1) : nullptr;
   result->n_keypoints = current.count;
   const float lone_angle =

@@ -67,6 +67,14 @@ class PirfNav {
   // so with geom_verify every candidate is rejected_by_geometry.
   Status ProcessFrame(int frame_index, const Descriptor* descriptors,
                       const ImagePoint* points, int n, FrameResult* result);
+  // The same with the width in pixels of the image the points lie in, which
+  // the shift limit (geom_max_shift) is a fraction of. Without it (<= 0,
+  // or the overload above) the width is taken as the span of the frame's
+  // keypoints, which SIFT spreads from border to border of a frame with
+  // texture enough to close a loop on.
+  Status ProcessFrame(int frame_index, const Descriptor* descriptors,
+                      const ImagePoint* points, int n, float image_width,
+                      FrameResult* result);
 
   // Adds a location to the map as if frame `source_frame` had been a new
   // place (M_0 samples included): for loading a map built elsewhere or for

@@ -545,6 +545,39 @@ TEST_CASE("InlierZoom: median distance ratio of the inliers, whatever the model"
   CHECK(LoopDetector::InlierZoom(pairs, none, n, logs) == 0.0);
 }
 
+TEST_CASE("InlierShift: median move of the inliers, outliers and mismatches aside") {
+  // 21 inliers moved 30 px right and 40 px down (50 px), two gross
+  // mismatches flagged as inliers, which the median must shrug off, and
+  // outliers flagged as such, which do not count.
+  PointPair pairs[30];
+  std::uint8_t inliers[30] = {};
+  int n = 0;
+  for (int k = 0; k < 21; ++k) {
+    const float x = 10.f * static_cast<float>(k), y = 5.f * static_cast<float>(k);
+    pairs[n] = PointPair{x + 30.f, y + 40.f, x, y};
+    inliers[n++] = 1;
+  }
+  pairs[n] = PointPair{600.f, 0.f, 0.f, 0.f};
+  inliers[n++] = 1;
+  pairs[n] = PointPair{0.f, 400.f, 0.f, 0.f};
+  inliers[n++] = 1;
+  for (int k = 0; k < 5; ++k) {
+    pairs[n] = PointPair{900.f, 900.f, 0.f, 0.f};
+    inliers[n++] = 0;
+  }
+  float scratch[kMaxPirfsPerImageCap];
+  CHECK(LoopDetector::InlierShift(pairs, inliers, n, scratch) == doctest::Approx(50.0));
+  // The views the other way round move as far.
+  for (int k = 0; k < n; ++k) {
+    pairs[k] = PointPair{pairs[k].x2, pairs[k].y2, pairs[k].x1, pairs[k].y1};
+  }
+  CHECK(LoopDetector::InlierShift(pairs, inliers, n, scratch) == doctest::Approx(50.0));
+  // No inliers: nothing to measure.
+  const std::uint8_t none[30] = {};
+  CHECK(LoopDetector::InlierShift(pairs, none, n, scratch) == 0.0);
+  CHECK(LoopDetector::InlierShift(pairs, inliers, 0, scratch) == 0.0);
+}
+
 TEST_CASE("InlierZoom spread: even for a scaled view, wide for an oblique one") {
   // The 5 x 5 grid seen twice as large: every distance ratio is 2, so the
   // 10-90 % range of their logs is 0. Seen through a strong projective map

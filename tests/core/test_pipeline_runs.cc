@@ -174,8 +174,12 @@ Config RouteConfig() {
 // positions 2, 22 and 42) knows the position of only its first kTrackTrue
 // features (the rest NaN, which verification drops): too few inliers for
 // the full test, enough for a continuation of the track.
-enum class Positions { kNone, kRoute, kScrambled, kTrack };
+enum class Positions { kNone, kRoute, kScrambled, kTrack, kTurned };
 constexpr int kTrackTrue = 10;
+// kTurned: lap 2 sees each feature this far right of where lap 1 saw it
+// (of a 640 px frame): the same facade from a camera turned so that what
+// both views share has moved nearly half across the frame.
+constexpr float kTurnedPx = 295.f;
 
 RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
                 Positions positions = Positions::kNone) {
@@ -200,10 +204,14 @@ RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
       const float unknown = std::numeric_limits<float>::quiet_NaN();
       for (std::size_t i = kTrackTrue; i < p.size(); ++i) p[i] = ImagePoint{unknown, unknown};
     }
+    if (positions == Positions::kTurned && t >= route.length()) {
+      for (ImagePoint& q : p) q.x += kTurnedPx;
+    }
     FrameResult r;
+    // The route's camera is 640 px wide (WallPoints spans 590 of it).
     REQUIRE(nav->ProcessFrame(t, d.data(),
                               positions == Positions::kNone ? nullptr : p.data(),
-                              route.per_frame, &r).ok());
+                              route.per_frame, 640.f, &r).ok());
     log.results.push_back(r);
     log.n_locations.push_back(nav->map().size());
   }
@@ -407,24 +415,27 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
     // Every margin is 1 at its threshold, the score the weakest of them.
     double expected = std::min(static_cast<double>(r[t].geom_inliers) / c.geom_min_inliers,
                                r[t].geom_share / c.geom_min_share);
+    // The view limits, zoom and shift, bound every closure's margin.
+    double view = std::numeric_limits<double>::infinity();
     if (r[t].geom_zoom > 0.0 && r[t].geom_zoom != 1.0) {
-      expected = std::min(expected, std::log(c.geom_max_zoom) / std::fabs(std::log(r[t].geom_zoom)));
+      view = std::log(c.geom_max_zoom) / std::fabs(std::log(r[t].geom_zoom));
     }
+    CHECK(r[t].geom_shift > 0.0);  // positions and a view width are known
+    view = std::min(view, c.geom_max_shift / r[t].geom_shift);
+    expected = std::min(expected, view);
     // On the track (it continues the previous frame's closure) the
     // continuation's margin counts too: inliers against the track's bar,
-    // the zoom limit as for any closure.
+    // the view limits as for any closure.
     if (r[t].geom_on_track) {
-      double track = static_cast<double>(r[t].geom_inliers) / c.geom_track_min_inliers;
-      if (r[t].geom_zoom > 0.0 && r[t].geom_zoom != 1.0) {
-        track = std::min(track, std::log(c.geom_max_zoom) / std::fabs(std::log(r[t].geom_zoom)));
-      }
-      expected = std::max(expected, track);
+      const double track = static_cast<double>(r[t].geom_inliers) / c.geom_track_min_inliers;
+      expected = std::max(expected, std::min(track, view));
     }
     CHECK(r[t].score == doctest::Approx(expected));
     if (r[t].geom_zoom > 0.0) {  // 0: too few pairs to measure
       CHECK(r[t].geom_zoom * c.geom_max_zoom >= 1.0);
       CHECK(r[t].geom_zoom <= c.geom_max_zoom);
     }
+    CHECK(r[t].geom_shift <= c.geom_max_shift);
     CHECK(r[t].score >= 1.0);
     CHECK(r[t].in_sweep);
     const int d = std::abs(r[t].matched_frame - t % 60);
@@ -436,6 +447,40 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
     CHECK_FALSE(r[t].verified);
     CHECK(r[t].geom_locations == 0);
   }
+}
+
+TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revisit") {
+  // The features are the revisited place's and their layout fits one
+  // homography exactly (inliers, share and zoom all pass); only where the
+  // shared part lies in the frame tells the views apart.
+  const Config c = GeometryRouteConfig();
+  REQUIRE(kTurnedPx / 640.f > c.geom_max_shift);
+  PirfNav nav;
+  const RunLog turned = RunGeometryRoute(&nav, 120, Positions::kTurned);
+  Config off = c;
+  off.geom_max_shift = 0.0;
+  PirfNav nav_off;
+  REQUIRE(nav_off.Init(off).ok());
+  const RunLog without = RunRoute(&nav_off, 120, 0, Positions::kTurned);
+  int verified = 0, accepted_without = 0;
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    const FrameResult& r = turned.results[static_cast<std::size_t>(t)];
+    // Lap 2's own new places are seen the same way by its later frames.
+    if (r.candidate_frame >= 60) continue;
+    CHECK(r.decision != Decision::kLoopClosure);
+    if (r.verified && r.geom_model != GeometryModel::kNone) {
+      ++verified;
+      CHECK(r.reason == Reason::kRejectedByGeometry);
+      CHECK(r.geom_inliers >= c.geom_min_inliers);
+      CHECK(r.geom_shift > c.geom_max_shift);
+      CHECK(r.score < 1.0);
+    }
+    accepted_without += without.results[static_cast<std::size_t>(t)].decision ==
+                        Decision::kLoopClosure;
+  }
+  CHECK(verified >= 55);
+  CHECK(accepted_without >= 55);  // the limit, nothing else, turned them away
 }
 
 TEST_CASE("PirfNav run with geometry: the track carries a revisit past frames too weak to verify alone") {

@@ -120,6 +120,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "locations each side of the re-localised match also verified; best agrees") \
   X(double, geom_max_zoom, 1.25, 0.0, 10.0, "geometry",                           \
     "reject a closure whose inliers see the scene scaled by more than this (or less than 1/this); <= 1 = off") \
+  X(double, geom_max_shift, 0.35, 0.0, 1.0, "geometry",                       \
+    "reject a closure whose inliers moved by more than this fraction of the view's width (median); 0 = off") \
   X(int, geom_top_matches, 3, 0, 16, "geometry",                               \
     "also verify this many locations with the most step-1 matches elsewhere in the map") \
   X(int, geom_track_ordinals, 2, 0, 100, "geometry",                          \

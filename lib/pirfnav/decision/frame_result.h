@@ -89,6 +89,7 @@ struct FrameResult {
   double geom_share = 0.0;       // geom_inliers / PIRFs of M_t
   double geom_zoom = 0.0;        // LoopDetector::InlierZoom of the best fit (0: too few)
   double geom_zoom_spread = 0.0;  // its 10-90 % range of ln distance ratios (0: too few)
+  double geom_shift = 0.0;  // LoopDetector::InlierShift / view width (0: unknown)
   // The verified location continues the previous frame's loop closure
   // (geom_track_ordinals): judged by geom_track_min_inliers as well.
   bool geom_on_track = false;

@@ -522,6 +522,20 @@ double LoopDetector::InlierZoom(const PointPair* pairs, const std::uint8_t* inli
   return std::exp(median);
 }
 
+double LoopDetector::InlierShift(const PointPair* pairs, const std::uint8_t* inliers,
+                                 int n, float* scratch) {
+  int m = 0;
+  for (int i = 0; i < n && m < kMaxPirfsPerImageCap; ++i) {
+    if (inliers[i] != 0) {
+      scratch[m++] = std::hypot(pairs[i].x1 - pairs[i].x2, pairs[i].y1 - pairs[i].y2);
+    }
+  }
+  if (m == 0) return 0.0;
+  float* mid = scratch + m / 2;
+  std::nth_element(scratch, mid, scratch + m);
+  return static_cast<double>(*mid);
+}
+
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
                                        const ImagePoint* query_points, int n_query,
                                        int frame, FrameResult* result) {
@@ -536,6 +550,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   GeometryResult best_fit;
   double best_zoom = 0.0;
   double best_spread = 0.0;
+  double best_shift = 0.0;
   auto verify = [&](int k) {
     const int n_pairs = Correspondences(k, map, query_points, pairs_);
     // Same input, same answer: the seed depends on the frame and the
@@ -549,6 +564,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       best = k;
       best_fit = fit;
       best_zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_, &best_spread);
+      best_shift = InlierShift(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
     }
   };
   // j first, then outwards, so that a tie keeps the nearer location.
@@ -597,6 +613,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
   result->geom_zoom = best_zoom;
   result->geom_zoom_spread = best_spread;
+  result->geom_shift = view_width_ > 0.f ? best_shift / view_width_ : 0.0;
   const double zoom_off = best_zoom > 0.0 ? std::fabs(std::log(best_zoom)) : 0.0;
   const double zoom_margin = config_.geom_max_zoom > 1.0 && zoom_off > 0.0
                                  ? std::log(config_.geom_max_zoom) / zoom_off
@@ -605,7 +622,14 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   if (config_.geom_min_share > 0.0) {
     margin = std::min(margin, result->geom_share / config_.geom_min_share);
   }
-  margin = std::min(margin, zoom_margin);
+  // The shift margin, 1 at geom_max_shift: the same place seen turned
+  // away by 45-50 degrees, or from a few metres on along a facade, shares
+  // a strip of the view that has moved across most of the frame; at a
+  // revisit what both views share stays near where it was.
+  const double shift_margin = config_.geom_max_shift > 0.0 && result->geom_shift > 0.0
+                                  ? config_.geom_max_shift / result->geom_shift
+                                  : std::numeric_limits<double>::infinity();
+  margin = std::min(margin, std::min(zoom_margin, shift_margin));
   // The track: a revisit runs along the earlier pass, so after a verified
   // loop closure the next frames close on the same location or the next
   // few (creation ordinals; geom_track_ordinals covers a revisit up to that
@@ -623,7 +647,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       result->geom_on_track = true;
       margin = std::max(margin, std::min(static_cast<double>(best_fit.inliers) /
                                              config_.geom_track_min_inliers,
-                                         zoom_margin));
+                                         std::min(zoom_margin, shift_margin)));
     }
   }
   result->score = best_fit.model == GeometryModel::kNone ? 0.0 : margin;

@@ -145,6 +145,10 @@ class LoopDetector {
   // position). Writes at most kMaxPirfsPerImageCap pairs; returns how many.
   int Correspondences(int g, const LocationMap& map,
                       const ImagePoint* query_points, PointPair* pairs) const;
+  // Width in pixels of the view the next Steps24() query comes from (the
+  // span of its keypoints; PirfNav sets it per frame): the shift limit
+  // (geom_max_shift) is a fraction of it. 0: unknown, no shift limit.
+  void SetViewWidth(float width) { view_width_ = width; }
   // The geometry of the last verified location (inlier mask and all).
   const TwoViewVerifier& verifier() const { return verifier_; }
 
@@ -206,6 +210,11 @@ class LoopDetector {
   static double InlierZoom(const PointPair* pairs, const std::uint8_t* inliers,
                            int n, float* logs, double* spread = nullptr);
   static constexpr int kZoomPartners = 8;
+  // How far what both views share moved between them: the median of
+  // |query - stored| over the inliers, in input pixels (0 without
+  // inliers). scratch holds kMaxPirfsPerImageCap floats.
+  static double InlierShift(const PointPair* pairs, const std::uint8_t* inliers,
+                            int n, float* scratch);
   static constexpr int kZoomMinPairs = 8;
   static constexpr float kZoomMinPx = 8.f;
 
@@ -277,6 +286,7 @@ class LoopDetector {
   // Creation ordinal of the location the previous frame closed on (EndFrame,
   // RestoreTrack); -1: none.
   std::int64_t track_ordinal_ = -1;
+  float view_width_ = 0.f;  // SetViewWidth
   TwoViewVerifier verifier_;
   PointPair* pairs_ = nullptr;           // kMaxPirfsPerImageCap
   float* zoom_logs_ = nullptr;           // kMaxPirfsPerImageCap x kZoomPartners
