@@ -17,6 +17,21 @@ double MsSince(std::chrono::steady_clock::time_point start) {
       .count();
 }
 
+// The width of the view when the caller does not give it: the span of the
+// frame's keypoints (a frame whose keypoints span less than its image is
+// judged more strictly by the shift limit, never less). Non-finite
+// positions are left out.
+float KeypointSpan(const ImagePoint* points, int n) {
+  float lo = std::numeric_limits<float>::infinity();
+  float hi = -lo;
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(points[i].x)) continue;
+    lo = std::min(lo, points[i].x);
+    hi = std::max(hi, points[i].x);
+  }
+  return hi > lo ? hi - lo : 0.f;
+}
+
 }  // namespace
 
 void MemoryBudget::Print(std::FILE* out) const {
@@ -237,25 +252,6 @@ void PirfNav::OnLoopClosure(int frame, int j, int n_pirf, FrameResult* result) {
   result->store = StoreOutcome::kMerged;
   result->merged_pirfs = k;
 }
-
-namespace {
-
-// The width of the view when the caller does not give it: the span of the
-// frame's keypoints (a frame whose keypoints span less than its image is
-// judged more strictly by the shift limit, never less). Non-finite
-// positions are left out.
-float KeypointSpan(const ImagePoint* points, int n) {
-  float lo = std::numeric_limits<float>::infinity();
-  float hi = -lo;
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(points[i].x)) continue;
-    lo = std::min(lo, points[i].x);
-    hi = std::max(hi, points[i].x);
-  }
-  return hi > lo ? hi - lo : 0.f;
-}
-
-}  // namespace
 
 Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                              int n, FrameResult* result) {
