@@ -73,8 +73,10 @@ struct FrameResult {
   bool has_score = false;     // steps 2-3 ran
   // What a precision-recall sweep thresholds: with geom_verify,
   // min(geom_inliers / geom_min_inliers, geom_share / geom_min_share,
-  // ln geom_max_zoom / |ln geom_zoom|) of candidate_location (accepted iff >= 1; frames that reached
-  // verification, `verified`); without, beta_j - T of step 3.
+  // ln geom_max_zoom / |ln geom_zoom|, geom_max_shift / geom_shift) of
+  // candidate_location, on the track at least its track margin (accepted
+  // iff >= 1; frames that reached verification, `verified`); without,
+  // beta_j - T of step 3.
   double score = 0.0;
   // Whether `score` alone decides this frame, so a threshold sweep over it
   // is the decision's own curve: past step 1 (M_0, tau1) without geometry,

@@ -56,11 +56,13 @@
 // cities: wrong closures explain <= 0.21 of M_t, right ones 0.26 median).
 // Steps 1-4 keep their role: they choose where to look; geometry only
 // vetoes. A third test, the zoom (InlierZoom), turns away views from
-// further along the line of sight. A frame's `score` is then
+// further along the line of sight; a fourth, the shift (InlierShift, a
+// fraction of the image width), views turned away or moved along a facade,
+// whose shared part has moved across the frame. A frame's `score` is then
 // min(inliers / geom_min_inliers, share / geom_min_share,
-// ln geom_max_zoom / |ln zoom|), the weakest of the three margins: accepted
-// exactly when score >= 1, and a sweep over it ranks right closures above
-// wrong ones where beta_j - T cannot.
+// ln geom_max_zoom / |ln zoom|, geom_max_shift / shift), the weakest of the
+// four margins: accepted exactly when score >= 1, and a sweep over it ranks
+// right closures above wrong ones where beta_j - T cannot.
 #pragma once
 
 #include <cstdint>
@@ -145,9 +147,10 @@ class LoopDetector {
   // position). Writes at most kMaxPirfsPerImageCap pairs; returns how many.
   int Correspondences(int g, const LocationMap& map,
                       const ImagePoint* query_points, PointPair* pairs) const;
-  // Width in pixels of the view the next Steps24() query comes from (the
-  // span of its keypoints; PirfNav sets it per frame): the shift limit
-  // (geom_max_shift) is a fraction of it. 0: unknown, no shift limit.
+  // Width in pixels of the image the next Steps24() query comes from
+  // (PirfNav sets it per frame: the caller's image width, else the span of
+  // the frame's keypoints): the shift limit (geom_max_shift) is a fraction
+  // of it. 0: unknown, no shift limit.
   void SetViewWidth(float width) { view_width_ = width; }
   // The geometry of the last verified location (inlier mask and all).
   const TwoViewVerifier& verifier() const { return verifier_; }
@@ -210,13 +213,13 @@ class LoopDetector {
   static double InlierZoom(const PointPair* pairs, const std::uint8_t* inliers,
                            int n, float* logs, double* spread = nullptr);
   static constexpr int kZoomPartners = 8;
+  static constexpr int kZoomMinPairs = 8;
+  static constexpr float kZoomMinPx = 8.f;
   // How far what both views share moved between them: the median of
   // |query - stored| over the inliers, in input pixels (0 without
   // inliers). scratch holds kMaxPirfsPerImageCap floats.
   static double InlierShift(const PointPair* pairs, const std::uint8_t* inliers,
                             int n, float* scratch);
-  static constexpr int kZoomMinPairs = 8;
-  static constexpr float kZoomMinPx = 8.f;
 
   static constexpr int kMaxOmega = 100;  // Config range of omega
   static constexpr int kMaxTopMatches = 16;  // Config range of geom_top_matches
