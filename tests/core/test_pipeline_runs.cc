@@ -181,8 +181,10 @@ constexpr int kTrackTrue = 10;
 // both views share has moved nearly half across the frame.
 constexpr float kTurnedPx = 295.f;
 
+// image_width: what ProcessFrame is told (0: the core takes the span of the
+// frame's keypoints, 590 px on the route).
 RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
-                Positions positions = Positions::kNone) {
+                Positions positions = Positions::kNone, float image_width = 640.f) {
   test::Route route;
   RunLog log;
   std::vector<Descriptor> d(route.per_frame);
@@ -211,7 +213,7 @@ RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
     // The route's camera is 640 px wide (WallPoints spans 590 of it).
     REQUIRE(nav->ProcessFrame(t, d.data(),
                               positions == Positions::kNone ? nullptr : p.data(),
-                              route.per_frame, 640.f, &r).ok());
+                              route.per_frame, image_width, &r).ok());
     log.results.push_back(r);
     log.n_locations.push_back(nav->map().size());
   }
@@ -462,6 +464,10 @@ TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revi
   PirfNav nav_off;
   REQUIRE(nav_off.Init(off).ok());
   const RunLog without = RunRoute(&nav_off, 120, 0, Positions::kTurned);
+  // Without the image width the keypoints' span (590 px) stands in.
+  PirfNav nav_span;
+  REQUIRE(nav_span.Init(c).ok());
+  const RunLog span = RunRoute(&nav_span, 120, 0, Positions::kTurned, 0.f);
   int verified = 0, accepted_without = 0;
   for (int t = 60; t < 120; ++t) {
     CAPTURE(t);
@@ -469,6 +475,15 @@ TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revi
     // Lap 2's own new places are seen the same way by its later frames.
     if (r.candidate_frame >= 60) continue;
     CHECK(r.decision != Decision::kLoopClosure);
+    const FrameResult& q = span.results[static_cast<std::size_t>(t)];
+    CHECK(q.decision != Decision::kLoopClosure);
+    if (q.verified && q.geom_model != GeometryModel::kNone) {
+      CHECK(q.geom_shift > c.geom_max_shift);
+      // The same move in pixels, over the span instead of the width.
+      if (q.candidate_location == r.candidate_location) {
+        CHECK(q.geom_shift * 590.0 == doctest::Approx(r.geom_shift * 640.0).epsilon(0.01));
+      }
+    }
     if (r.verified && r.geom_model != GeometryModel::kNone) {
       ++verified;
       CHECK(r.reason == Reason::kRejectedByGeometry);

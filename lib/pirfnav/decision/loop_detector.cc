@@ -97,9 +97,7 @@ void LoopDetector::SyncVirtual(const VirtualLocation& v, const LocationMap& map)
                    v.size() < virtual_cached_size_;
   const bool indexed = slot_id_ != nullptr;
   if (all && indexed) {
-    std::memset(m0_member_, 0,
-                BitWords(static_cast<std::size_t>(config_.max_stored_pirfs)) *
-                    sizeof(std::uint64_t));
+    BitClear(m0_member_, static_cast<std::size_t>(config_.max_stored_pirfs));
     for (int i = 0; i < config_.virtual_capacity; ++i) slot_id_[i] = kNoId;
   }
   const int* frames = v.source_frames();

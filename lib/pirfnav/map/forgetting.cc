@@ -107,7 +107,7 @@ ForgetOutcome Forgetting::MakeRoom(int n_pirf, LocationMap* map,
   if (!enabled() || map->Fits(n_pirf)) return out;
   const std::uint32_t stored = map->stored_pirfs();
   const std::uint32_t cap = map->pirf_capacity();
-  std::memset(drop_pirf_, 0, BitWords(stored) * sizeof(std::uint64_t));
+  BitClear(drop_pirf_, stored);
   std::memset(drop_location_, 0, static_cast<std::size_t>(map->size()));
 
   const std::uint32_t need = stored + static_cast<std::uint32_t>(n_pirf) > cap
