@@ -127,7 +127,7 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   X(int, geom_track_ordinals, 2, 0, 100, "geometry",                          \
     "track: after a loop closure, a location at most this many creation ordinals on needs only geom_track_min_inliers; 0 = off") \
   X(int, geom_track_min_inliers, 6, 4, 150, "geometry",                        \
-    "inliers a closure on the track needs (no share required; the zoom limit stays)") \
+    "inliers a closure on the track needs (no share required; the zoom and shift limits stay)") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \

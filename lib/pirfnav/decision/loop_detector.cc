@@ -627,7 +627,10 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   const double shift_margin = config_.geom_max_shift > 0.0 && result->geom_shift > 0.0
                                   ? config_.geom_max_shift / result->geom_shift
                                   : std::numeric_limits<double>::infinity();
-  margin = std::min(margin, std::min(zoom_margin, shift_margin));
+  // Zoom and shift: whether the views were taken from the same place,
+  // which every closure must pass, on the track too.
+  const double view_margin = std::min(zoom_margin, shift_margin);
+  margin = std::min(margin, view_margin);
   // The track: a revisit runs along the earlier pass, so after a verified
   // loop closure the next frames close on the same location or the next
   // few (creation ordinals; geom_track_ordinals covers a revisit up to that
@@ -636,7 +639,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   // to be more than a chance fit (geom_track_min_inliers; H fits any 4
   // pairs): a wrong street cannot start a track, it has to pass the full
   // test first. Only forward: a pass the other way sees other facades.
-  // The zoom limit stays: a track must not follow the camera down the
+  // The view limits stay: a track must not follow the camera down the
   // street while it keeps closing on the location it has left behind.
   if (track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 &&
       best_fit.model != GeometryModel::kNone) {
@@ -645,7 +648,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       result->geom_on_track = true;
       margin = std::max(margin, std::min(static_cast<double>(best_fit.inliers) /
                                              config_.geom_track_min_inliers,
-                                         std::min(zoom_margin, shift_margin)));
+                                         view_margin));
     }
   }
   result->score = best_fit.model == GeometryModel::kNone ? 0.0 : margin;
