@@ -261,7 +261,7 @@ void WriteCsvRow(std::FILE* f, const FrameResult& r) {
 void WriteSkippedRow(std::FILE* f, int frame, double decode_ms) {
   std::fprintf(f,
                "%d,-1,-1,0.0000,skipped,decode_error,not_stored,-1,-1,0,0,0,0,"
-               "0,0,0,0,0,0,%.3f,0,0,0,0,0,0.0000,0,0,0,0,none,-,0,0,0,0,0,0\n",
+               "0,0,0,0,0,0,%.3f,0,0,0,0,0,0.0000,0,0,0,0,none,-,0,0,0,0,0,0,0\n",
                frame, decode_ms);
 }
 

@@ -43,4 +43,7 @@ grep -q "f10.jpg" "$tmp/e" || fail "wrong-format file not named"
 head -1 "$tmp/d.csv" | grep -q "^frame,match,candidate,score," || fail "CSV header"
 # Natural order: f10 is the last frame (index 7).
 grep -q "^7,-1,-1,0.0000,skipped,decode_error" "$tmp/d.csv" || fail "f10 not frame 7"
+# Every row, skipped ones included, has the header's columns.
+awk -F, 'NR == 1 { n = NF } NF != n { bad = 1 } END { exit bad }' "$tmp/d.csv" ||
+  fail "a CSV row has another column count than the header"
 echo PASS
