@@ -455,10 +455,16 @@ TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revi
   // The features are the revisited place's and their layout fits one
   // homography exactly (inliers, share and zoom all pass); only where the
   // shared part lies in the frame tells the views apart.
-  const Config c = GeometryRouteConfig();
+  // Only j' is verified: on this wall the turned view is exactly the
+  // picture of the place 5 frames back (300 px of wall), which the
+  // neighbourhood would find (next test); here the limit alone is judged.
+  Config c = GeometryRouteConfig();
+  c.geom_neighbours = 0;
+  c.geom_top_matches = 0;
   REQUIRE(kTurnedPx / 640.f > c.geom_max_shift);
   PirfNav nav;
-  const RunLog turned = RunGeometryRoute(&nav, 120, Positions::kTurned);
+  REQUIRE(nav.Init(c).ok());
+  const RunLog turned = RunRoute(&nav, 120, 0, Positions::kTurned);
   Config off = c;
   off.geom_max_shift = 0.0;
   PirfNav nav_off;
@@ -496,6 +502,36 @@ TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revi
   }
   CHECK(verified >= 55);
   CHECK(accepted_without >= 55);  // the limit, nothing else, turned them away
+}
+
+TEST_CASE("PirfNav run with geometry: the neighbour whose view agrees is reported, not the one with most inliers") {
+  // The turned lap 2 again, with the neighbourhood verified: the place
+  // itself shares the most inliers but its view moved 295 px; a location
+  // made b frames earlier sees the wall 60 b px on, so its picture lies
+  // within the shift limit of the query's for b = 2..8. Judged by the
+  // acceptance test, one of those is reported, never the place itself.
+  const Config c = GeometryRouteConfig();
+  REQUIRE(c.geom_neighbours >= 2);
+  PirfNav nav;
+  const RunLog turned = RunGeometryRoute(&nav, 120, Positions::kTurned);
+  int accepted = 0;
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    const FrameResult& r = turned.results[static_cast<std::size_t>(t)];
+    if (r.decision != Decision::kLoopClosure) continue;
+    ++accepted;
+    CHECK(r.geom_shift <= c.geom_max_shift);
+    CHECK(r.score >= 1.0);
+    CHECK(r.matched_frame == r.candidate_frame);
+    if (r.matched_frame < 60) {
+      const int back = ((t % 60) - r.matched_frame + 60) % 60;
+      CHECK(back >= 1);  // never the place the camera turned away from
+      // Its picture is where the query sees it, within the limit.
+      CHECK(std::fabs(kTurnedPx - 60.f * static_cast<float>(back)) <=
+            c.geom_max_shift * 640.0 + 5.0);
+    }
+  }
+  CHECK(accepted >= 40);
 }
 
 TEST_CASE("PirfNav run with geometry: the track carries a revisit past frames too weak to verify alone") {

@@ -534,6 +534,56 @@ double LoopDetector::InlierShift(const PointPair* pairs, const std::uint8_t* inl
   return static_cast<double>(*mid);
 }
 
+double LoopDetector::JudgeFit(const GeometryResult& fit, int n_query, std::int64_t ordinal,
+                              Judgement* j) const {
+  j->share = n_query > 0 ? static_cast<double>(fit.inliers) / n_query : 0.0;
+  j->on_track = false;
+  if (fit.model == GeometryModel::kNone) return 0.0;
+  // Margins, each 1 at its threshold: enough inliers to be more than a
+  // chance fit; a share of M_t's PIRFs large enough to be the view rather
+  // than one repeated object in it; and a zoom near 1: a view that sees
+  // what both share larger or smaller by more than geom_max_zoom was taken
+  // from elsewhere along the line of sight (the same street, facades seen
+  // from 10-30 m further on fit F or H well), not at the place. The score
+  // is the weakest margin, so the decision is exactly score >= 1 and a
+  // sweep over the score moves the thresholds together.
+  const double zoom_off = j->zoom > 0.0 ? std::fabs(std::log(j->zoom)) : 0.0;
+  const double zoom_margin = config_.geom_max_zoom > 1.0 && zoom_off > 0.0
+                                 ? std::log(config_.geom_max_zoom) / zoom_off
+                                 : std::numeric_limits<double>::infinity();
+  double margin = static_cast<double>(fit.inliers) / config_.geom_min_inliers;
+  if (config_.geom_min_share > 0.0) margin = std::min(margin, j->share / config_.geom_min_share);
+  // The shift margin, 1 at geom_max_shift: the same place seen turned
+  // away by 45-50 degrees, or from a few metres on along a facade, shares
+  // a strip of the view that has moved across most of the frame; at a
+  // revisit what both views share stays near where it was.
+  const double shift_margin = config_.geom_max_shift > 0.0 && j->shift > 0.0
+                                  ? config_.geom_max_shift / j->shift
+                                  : std::numeric_limits<double>::infinity();
+  // Zoom and shift: whether the views were taken from the same place,
+  // which every closure must pass, on the track too.
+  const double view_margin = std::min(zoom_margin, shift_margin);
+  margin = std::min(margin, view_margin);
+  // The track: a revisit runs along the earlier pass, so after a verified
+  // loop closure the next frames close on the same location or the next
+  // few (creation ordinals; geom_track_ordinals covers a revisit up to that
+  // many times the earlier pass's speed). Such a continuation has already
+  // been vouched for by its predecessor, so it needs only enough inliers
+  // to be more than a chance fit (geom_track_min_inliers; H fits any 4
+  // pairs): a wrong street cannot start a track, it has to pass the full
+  // test first. Only forward: a pass the other way sees other facades.
+  // The view limits stay: a track must not follow the camera down the
+  // street while it keeps closing on the location it has left behind.
+  if (track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 && ordinal >= track_ordinal_ &&
+      ordinal - track_ordinal_ <= config_.geom_track_ordinals) {
+    j->on_track = true;
+    margin = std::max(margin, std::min(static_cast<double>(fit.inliers) /
+                                           config_.geom_track_min_inliers,
+                                       view_margin));
+  }
+  return margin;
+}
+
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
                                        const ImagePoint* query_points, int n_query,
                                        int frame, FrameResult* result) {
@@ -546,9 +596,13 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   const int reach = config_.geom_neighbours;
   int best = -1;
   GeometryResult best_fit;
-  double best_zoom = 0.0;
-  double best_spread = 0.0;
-  double best_shift = 0.0;
+  Judgement best_view;
+  double best_score = 0.0;
+  // Each location is judged by the acceptance test itself, and the one
+  // that passes it best is the reported one: the location with the most
+  // inliers is often a pass seen from a few metres off (it shares more
+  // but zoomed or shifted), and reporting it would reject, or score, the
+  // frame by a view the right location does not have.
   auto verify = [&](int k) {
     const int n_pairs = Correspondences(k, map, query_points, pairs_);
     // Same input, same answer: the seed depends on the frame and the
@@ -558,11 +612,23 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
                   static_cast<std::uint64_t>(map.location(k).source_frame);
     const GeometryResult fit = verifier_.Verify(pairs_, n_pairs, params);
     ++result->geom_locations;
-    if (best < 0 || fit.inliers > best_fit.inliers) {
+    Judgement view;
+    if (fit.model != GeometryModel::kNone) {
+      // Measured now: the verifier's inlier mask does not survive the
+      // next fit.
+      view.zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_, &view.spread);
+      const double shift_px = InlierShift(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
+      view.shift = view_width_ > 0.f ? shift_px / view_width_ : 0.0;
+    }
+    const double score = JudgeFit(fit, n_query, ordinal[k], &view);
+    // Ties (both unverifiable, say) go to more inliers, then to the
+    // location tried first: j', then outwards.
+    if (best < 0 || score > best_score ||
+        (score == best_score && fit.inliers > best_fit.inliers)) {
       best = k;
       best_fit = fit;
-      best_zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_, &best_spread);
-      best_shift = InlierShift(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
+      best_view = view;
+      best_score = score;
     }
   };
   // j first, then outwards, so that a tie keeps the nearer location.
@@ -600,58 +666,12 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->geom_inliers = best_fit.inliers;
   result->geom_model = best_fit.model;
   result->geom_reason = best_fit.reason;
-  // Three margins, each 1 at its threshold: enough inliers to be more
-  // than a chance fit; a share of M_t's PIRFs large enough to be the view
-  // rather than one repeated object in it; and a zoom near 1: a view that
-  // sees what both share larger or smaller by more than geom_max_zoom was
-  // taken from elsewhere along the line of sight (the same street, facades
-  // seen from 10-30 m further on fit F or H well), not at the place. The
-  // score is the weakest margin, so the decision is exactly score >= 1 and
-  // a sweep over the score moves the thresholds together.
-  result->geom_share = n_query > 0 ? static_cast<double>(best_fit.inliers) / n_query : 0.0;
-  result->geom_zoom = best_zoom;
-  result->geom_zoom_spread = best_spread;
-  result->geom_shift = view_width_ > 0.f ? best_shift / view_width_ : 0.0;
-  const double zoom_off = best_zoom > 0.0 ? std::fabs(std::log(best_zoom)) : 0.0;
-  const double zoom_margin = config_.geom_max_zoom > 1.0 && zoom_off > 0.0
-                                 ? std::log(config_.geom_max_zoom) / zoom_off
-                                 : std::numeric_limits<double>::infinity();
-  double margin = static_cast<double>(best_fit.inliers) / config_.geom_min_inliers;
-  if (config_.geom_min_share > 0.0) {
-    margin = std::min(margin, result->geom_share / config_.geom_min_share);
-  }
-  // The shift margin, 1 at geom_max_shift: the same place seen turned
-  // away by 45-50 degrees, or from a few metres on along a facade, shares
-  // a strip of the view that has moved across most of the frame; at a
-  // revisit what both views share stays near where it was.
-  const double shift_margin = config_.geom_max_shift > 0.0 && result->geom_shift > 0.0
-                                  ? config_.geom_max_shift / result->geom_shift
-                                  : std::numeric_limits<double>::infinity();
-  // Zoom and shift: whether the views were taken from the same place,
-  // which every closure must pass, on the track too.
-  const double view_margin = std::min(zoom_margin, shift_margin);
-  margin = std::min(margin, view_margin);
-  // The track: a revisit runs along the earlier pass, so after a verified
-  // loop closure the next frames close on the same location or the next
-  // few (creation ordinals; geom_track_ordinals covers a revisit up to that
-  // many times the earlier pass's speed). Such a continuation has already
-  // been vouched for by its predecessor, so it needs only enough inliers
-  // to be more than a chance fit (geom_track_min_inliers; H fits any 4
-  // pairs): a wrong street cannot start a track, it has to pass the full
-  // test first. Only forward: a pass the other way sees other facades.
-  // The view limits stay: a track must not follow the camera down the
-  // street while it keeps closing on the location it has left behind.
-  if (track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 &&
-      best_fit.model != GeometryModel::kNone) {
-    const std::int64_t o = ordinal[best];
-    if (o >= track_ordinal_ && o - track_ordinal_ <= config_.geom_track_ordinals) {
-      result->geom_on_track = true;
-      margin = std::max(margin, std::min(static_cast<double>(best_fit.inliers) /
-                                             config_.geom_track_min_inliers,
-                                         view_margin));
-    }
-  }
-  result->score = best_fit.model == GeometryModel::kNone ? 0.0 : margin;
+  result->geom_share = best_view.share;
+  result->geom_zoom = best_view.zoom;
+  result->geom_zoom_spread = best_view.spread;
+  result->geom_shift = best_view.shift;
+  result->geom_on_track = best_view.on_track;
+  result->score = best_score;
   return result->score >= 1.0;
 }
 

@@ -45,9 +45,9 @@
 // second descriptor search. A neighbour is only tried when it has at least
 // geom_min_inliers matches (it could not pass otherwise); j' always is. So
 // are the geom_top_matches locations with the most step-1 matches elsewhere
-// in the map (an earlier pass of the same place may agree better). The
-// location with the most inliers is the reported one (ties: nearer to j'),
-// and the closure is accepted when its model has at least geom_min_inliers
+// in the map (an earlier pass of the same place may agree better). Each
+// is judged by the acceptance test below and the one that passes it best
+// is the reported one (ties: more inliers, then nearer to j'); the closure is accepted when its model has at least geom_min_inliers
 // inliers and they are at least geom_min_share of M_t's PIRFs; otherwise
 // the frame is rejected_by_geometry. The count says the fit is more than
 // chance (F fits any 8 pairs, H any 4); the share says the motion explains
@@ -235,6 +235,17 @@ class LoopDetector {
   bool VerifyNeighbourhood(int j, int n, const LocationMap& map,
                            const ImagePoint* query_points, int n_query,
                            int frame, FrameResult* result);
+  // What a fit says about the views (zoom, spread and shift measured by
+  // the caller; share and on_track filled by JudgeFit).
+  struct Judgement {
+    double zoom = 0.0, spread = 0.0, shift = 0.0, share = 0.0;
+    bool on_track = false;
+  };
+  // The acceptance test's margin for one verified location (its creation
+  // ordinal: the track): the frame's score were it the reported one; 0
+  // without a model.
+  double JudgeFit(const GeometryResult& fit, int n_query, std::int64_t ordinal,
+                  Judgement* j) const;
   void RecordVirtualMatch(int q);
   // Step 1's two exhaustive searches, once for both stores: the n
   // candidates (a group per location) and M_0 (one group over its samples,
