@@ -508,8 +508,10 @@ TEST_CASE("PirfNav run with geometry: the neighbour whose view agrees is reporte
   // The turned lap 2 again, with the neighbourhood verified: the place
   // itself shares the most inliers but its view moved 295 px; a location
   // made b frames earlier sees the wall 60 b px on, so its picture lies
-  // within the shift limit of the query's for b = 2..8. Judged by the
-  // acceptance test, one of those is reported, never the place itself.
+  // within the shift limit of the query's for b = 2..8 (those sharing 13
+  // PIRFs or more: b <= 5). Judged by the acceptance test, one of those is
+  // reported, never the place itself (the old rule, most inliers, reported
+  // the place and rejected every frame).
   const Config c = GeometryRouteConfig();
   REQUIRE(c.geom_neighbours >= 2);
   PirfNav nav;

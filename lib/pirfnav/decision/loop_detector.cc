@@ -621,8 +621,8 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       view.shift = view_width_ > 0.f ? shift_px / view_width_ : 0.0;
     }
     const double score = JudgeFit(fit, n_query, ordinal[k], &view);
-    // Ties (both unverifiable, say) go to more inliers, then to the
-    // location tried first: j', then outwards.
+    // Ties go to more inliers, then to the location tried first: j', its
+    // neighbours outwards, then the top matches.
     if (best < 0 || score > best_score ||
         (score == best_score && fit.inliers > best_fit.inliers)) {
       best = k;

@@ -47,8 +47,8 @@
 // are the geom_top_matches locations with the most step-1 matches elsewhere
 // in the map (an earlier pass of the same place may agree better). Each
 // is judged by the acceptance test below and the one that passes it best
-// is the reported one (ties: more inliers, then nearer to j'); the closure
-// is accepted when its model has at least geom_min_inliers
+// is the reported one (ties: more inliers, then the first tried: j', its
+// neighbours outwards, the top matches); the closure is accepted when its model has at least geom_min_inliers
 // inliers and they are at least geom_min_share of M_t's PIRFs; otherwise
 // the frame is rejected_by_geometry. The count says the fit is more than
 // chance (F fits any 8 pairs, H any 4); the share says the motion explains
