@@ -455,9 +455,10 @@ TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revi
   // The features are the revisited place's and their layout fits one
   // homography exactly (inliers, share and zoom all pass); only where the
   // shared part lies in the frame tells the views apart.
-  // Only j' is verified: on this wall the turned view is exactly the
-  // picture of the place 5 frames back (300 px of wall), which the
-  // neighbourhood would find (next test); here the limit alone is judged.
+  // Only j' is verified: on this wall the turned view is nearly the
+  // picture of places a few frames back (60 px of wall per frame), which
+  // the neighbourhood would find (next test); here the limit alone is
+  // judged.
   Config c = GeometryRouteConfig();
   c.geom_neighbours = 0;
   c.geom_top_matches = 0;

@@ -534,11 +534,15 @@ double LoopDetector::InlierShift(const PointPair* pairs, const std::uint8_t* inl
   return static_cast<double>(*mid);
 }
 
-double LoopDetector::JudgeFit(const GeometryResult& fit, int n_query, std::int64_t ordinal,
-                              Judgement* j) const {
+double LoopDetector::JudgeFit(const GeometryResult& fit, int n_pairs, int n_query,
+                              std::int64_t ordinal, Judgement* j) {
+  *j = Judgement{};
   j->share = n_query > 0 ? static_cast<double>(fit.inliers) / n_query : 0.0;
-  j->on_track = false;
   if (fit.model == GeometryModel::kNone) return 0.0;
+  // Measured now: the verifier's inlier mask does not survive the next fit.
+  j->zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_, &j->spread);
+  const double shift_px = InlierShift(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
+  j->shift = view_width_ > 0.f ? shift_px / view_width_ : 0.0;
   // Margins, each 1 at its threshold: enough inliers to be more than a
   // chance fit; a share of M_t's PIRFs large enough to be the view rather
   // than one repeated object in it; and a zoom near 1: a view that sees
@@ -613,14 +617,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     const GeometryResult fit = verifier_.Verify(pairs_, n_pairs, params);
     ++result->geom_locations;
     Judgement view;
-    if (fit.model != GeometryModel::kNone) {
-      // Measured now: the verifier's inlier mask does not survive the
-      // next fit.
-      view.zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_, &view.spread);
-      const double shift_px = InlierShift(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
-      view.shift = view_width_ > 0.f ? shift_px / view_width_ : 0.0;
-    }
-    const double score = JudgeFit(fit, n_query, ordinal[k], &view);
+    const double score = JudgeFit(fit, n_pairs, n_query, ordinal[k], &view);
     // Ties go to more inliers, then to the location tried first: j', its
     // neighbours outwards, then the top matches.
     if (best < 0 || score > best_score ||

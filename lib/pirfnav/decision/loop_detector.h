@@ -48,8 +48,9 @@
 // in the map (an earlier pass of the same place may agree better). Each
 // is judged by the acceptance test below and the one that passes it best
 // is the reported one (ties: more inliers, then the first tried: j', its
-// neighbours outwards, the top matches); the closure is accepted when its model has at least geom_min_inliers
-// inliers and they are at least geom_min_share of M_t's PIRFs; otherwise
+// neighbours outwards, the top matches); the closure is accepted when its
+// model has at least geom_min_inliers inliers and they are at least
+// geom_min_share of M_t's PIRFs; otherwise
 // the frame is rejected_by_geometry. The count says the fit is more than
 // chance (F fits any 8 pairs, H any 4); the share says the motion explains
 // the view, not one object in it: a door or shopfront repeated in another
@@ -236,17 +237,17 @@ class LoopDetector {
   bool VerifyNeighbourhood(int j, int n, const LocationMap& map,
                            const ImagePoint* query_points, int n_query,
                            int frame, FrameResult* result);
-  // What a fit says about the views (zoom, spread and shift measured by
-  // the caller; share and on_track filled by JudgeFit).
+  // What a fit says about the views (the FrameResult fields of that name).
   struct Judgement {
     double zoom = 0.0, spread = 0.0, shift = 0.0, share = 0.0;
     bool on_track = false;
   };
-  // The acceptance test's margin for one verified location (its creation
-  // ordinal: the track): the frame's score were it the reported one; 0
-  // without a model.
-  double JudgeFit(const GeometryResult& fit, int n_query, std::int64_t ordinal,
-                  Judgement* j) const;
+  // The acceptance test's margin for the fit just made on pairs_[0,
+  // n_pairs) of one location (its creation ordinal: the track): the frame's
+  // score were it the reported one; 0 without a model. Measures zoom and
+  // shift from the verifier's inlier mask into *j.
+  double JudgeFit(const GeometryResult& fit, int n_pairs, int n_query, std::int64_t ordinal,
+                  Judgement* j);
   void RecordVirtualMatch(int q);
   // Step 1's two exhaustive searches, once for both stores: the n
   // candidates (a group per location) and M_0 (one group over its samples,
