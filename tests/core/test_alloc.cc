@@ -324,6 +324,10 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
       config.forget_policy = policy;
       config.max_locations = 400;
       config.max_stored_pirfs = 1800;  // ~90 locations of 20 PIRFs
+      // Sized for the thesis's window rule (20 PIRFs a location at w = 3);
+      // n_pirf_shrink would take w = 2, with more PIRFs a location, and the
+      // store would forget lap 1 before lap 2 could close on it.
+      config.n_pirf_shrink = 0;
       config.model_update = variant == 1;
       // The compact store and the index need non-negative descriptors
       // (index/compact.h); these are signed. Their allocation-free

@@ -62,6 +62,7 @@ Config SmallConfig() {
   c.window_max = 5;
   c.n_pirf_min = 1;
   c.n_pirf_max = 100;
+  c.n_pirf_shrink = 0;  // the thesis's rule: shrink below n_pirf_min only
   return c;
 }
 
@@ -288,6 +289,7 @@ Config AdaptiveConfig() {
   c.window_max = 5;
   c.n_pirf_min = 10;
   c.n_pirf_max = 100;
+  c.n_pirf_shrink = 10;  // the thesis's rule: one threshold for both
   c.max_pirfs_per_image = 150;
   return c;
 }
@@ -391,6 +393,73 @@ TEST_CASE("Adaptive window shrinks while n_pirf < n_pirf_min, bad image at w=2")
   }
 }
 
+TEST_CASE("n_pirf_shrink: the window shrinks below it, a bad image stays below n_pirf_min") {
+  Config c = AdaptiveConfig();
+  c.n_pirf_shrink = 26;
+  SUBCASE("too few to verify at w=3: w=2 gives more") {
+    HandWindow h(c, 60);
+    h.SetLen(0, 20, 3);   // 20 chains reach w=3: in [10, 100], under 26
+    h.SetLen(20, 45, 2);  // 45 reach w=2
+    h.SetLen(45, 60, 1);
+    const PirfExtraction x = h.rig.Extract(3);
+    CHECK(x.window == 2);
+    CHECK(x.n_pirf == 45);
+    CHECK_FALSE(x.bad_image);
+    // The thesis's rule keeps w=3 with its 20.
+    HandWindow t(AdaptiveConfig(), 60);
+    t.SetLen(0, 20, 3);
+    t.SetLen(20, 45, 2);
+    t.SetLen(45, 60, 1);
+    CHECK(t.rig.Extract(3).window == 3);
+  }
+  SUBCASE("at w=2 between n_pirf_min and n_pirf_shrink: a model, not a bad image") {
+    HandWindow h(c, 30);
+    h.SetLen(0, 12, 2);
+    h.SetLen(12, 30, 1);
+    const PirfExtraction x = h.rig.Extract(3);
+    CHECK(x.window == 2);
+    CHECK(x.n_pirf == 12);
+    CHECK_FALSE(x.bad_image);
+  }
+  SUBCASE("26 stay at w=3") {
+    HandWindow h(c, 60);
+    h.SetLen(0, 26, 3);
+    h.SetLen(26, 60, 2);  // 26 reach w=3 exactly
+    CHECK(h.rig.Extract(3).window == 3);
+  }
+  SUBCASE("an overshoot below n_pirf_shrink steps back") {
+    HandWindow h(c, 200);
+    h.SetLen(0, 20, 4);    // w=4: 20, under 26
+    h.SetLen(20, 150, 3);  // w=3: 150 > 100
+    h.SetLen(150, 200, 1);
+    const PirfExtraction x = h.rig.Extract(3);
+    CHECK(x.window == 3);
+    CHECK(x.n_pirf == 150);
+  }
+  SUBCASE("held within [n_pirf_min, n_pirf_max]") {
+    Config low = c;
+    low.n_pirf_shrink = 0;  // under n_pirf_min: the thesis's rule
+    HandWindow h(low, 60);
+    h.SetLen(0, 20, 3);
+    h.SetLen(20, 45, 2);
+    h.SetLen(45, 60, 1);
+    CHECK(h.rig.Extract(3).window == 3);
+    Config high = c;
+    high.n_pirf_max = 30;
+    high.n_pirf_shrink = 500;  // over n_pirf_max: shrinks below 30 only
+    HandWindow g(high, 60);
+    g.SetLen(0, 30, 3);
+    g.SetLen(30, 45, 2);
+    g.SetLen(45, 60, 1);
+    CHECK(g.rig.Extract(3).window == 3);
+    HandWindow k(high, 60);
+    k.SetLen(0, 29, 3);
+    k.SetLen(29, 45, 2);
+    k.SetLen(45, 60, 1);
+    CHECK(k.rig.Extract(3).window == 2);
+  }
+}
+
 TEST_CASE("The 150 cap keeps the most stable chains") {
   HandWindow h(AdaptiveConfig(), 200);
   h.SetLen(0, 200, 2);
@@ -419,6 +488,7 @@ TEST_CASE("Cap stability is the mean cosine over the chain's w-1 links") {
   auto kept = [](int cap) {
     Config c = AdaptiveConfig();
     c.n_pirf_min = 1;
+    c.n_pirf_shrink = 0;  // the thesis's rule
     c.max_pirfs_per_image = cap;
     HandWindow h(c, 6);
     h.SetLen(0, 3, 3);
@@ -469,6 +539,7 @@ TEST_CASE("window_persist starts each frame at the previous frame's window") {
     c.max_keypoints = 16;
     c.n_pirf_min = 2;
     c.n_pirf_max = 4;
+    c.n_pirf_shrink = 0;  // the thesis's rule
     c.window_initial = 3;
     c.window_max = 5;
     c.max_locations = 16;
@@ -504,6 +575,7 @@ TEST_CASE("skip_featureless_frames keeps chains across a blank frame") {
       c.max_keypoints = 16;
       c.max_locations = 8;
       c.max_stored_pirfs = 1000;
+      c.n_pirf_shrink = 0;  // the thesis's rule
       c.skip_featureless_frames = skip != 0;
       PirfNav nav;
       REQUIRE(nav.Init(c).ok());

@@ -18,13 +18,14 @@
 
 namespace {
 
-// Measured with the defaults on x86-64: precision 1.000, recall 0.364
-// (16/44). Geometric verification (on by default) vetoes the closures
-// steps 1-4 accepted on 4-9 matched PIRFs, too few to fit a camera motion
-// (thesis decision alone: 38/44, docs/results.md). The floor leaves room
-// for floating-point differences between builds (other CPUs, -march) that
-// may flip a marginal frame or two, not more.
-constexpr double kRecallFloor = 0.31;
+// Measured with the defaults on x86-64: precision 1.000, recall 0.682
+// (30/44). Geometric verification (on by default) vetoes the closures
+// steps 1-4 accepted on 0-5 matched PIRFs, too few to fit a camera motion
+// (thesis decision alone: 38/44, docs/results.md); n_pirf_shrink keeps
+// locations large enough to be verified (0.455 without it). The floor leaves
+// room for floating-point differences between builds (other CPUs, -march)
+// that may flip a marginal frame or two, not more.
+constexpr double kRecallFloor = 0.63;
 
 int Fail(const char* what) {
   std::fprintf(stderr, "FAIL: %s\n", what);

@@ -50,6 +50,8 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "n_pirf_min: fewer PIRFs shrink the window; at w=2 the frame is bad")       \
   X(int, n_pirf_max, 100, 1, 1000, "pirf",                                      \
     "n_pirf_max: more PIRFs grow the window (up to window_max)")                \
+  X(int, n_pirf_shrink, 26, 0, 1000, "pirf",                                    \
+    "fewer PIRFs than this shrink the window (clamped to [n_pirf_min, n_pirf_max]; n_pirf_min = the thesis)") \
   X(int, max_pirfs_per_image, 150, 1, kMaxPirfsPerImageCap, "pirf",             \
     "hard cap on PIRFs per image; the most stable chains are kept")             \
   /* ---- map and virtual location M_0 (thesis 4.3.2.1) ---- */               \

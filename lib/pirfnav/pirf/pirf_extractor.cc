@@ -29,12 +29,18 @@ PirfExtraction PirfExtractor::Extract(const FrameWindow& window,
   for (int w = 31; w >= 0; --w) at_least[w] += at_least[w + 1];
 
   const int w_max = config_.window_max;
+  // The window shrinks below n_pirf_shrink, but only n_pirf_min at w = 2
+  // makes a bad image: a longer window gives steadier PIRFs, yet a location
+  // of a dozen cannot reach the inliers geometric verification asks of a
+  // loop closure, so a short model is taken at w = 2 where that gives more.
+  const int shrink_below =
+      std::max(config_.n_pirf_min, std::min(config_.n_pirf_shrink, config_.n_pirf_max));
   int w = std::clamp(start_window, 2, w_max);
-  if (at_least[w] < config_.n_pirf_min) {
-    while (w > 2 && at_least[w] < config_.n_pirf_min) --w;
+  if (at_least[w] < shrink_below) {
+    while (w > 2 && at_least[w] < shrink_below) --w;
   } else if (at_least[w] > config_.n_pirf_max) {
     while (w < w_max && at_least[w] > config_.n_pirf_max) ++w;
-    if (at_least[w] < config_.n_pirf_min) --w;
+    if (at_least[w] < shrink_below) --w;
   }
   result.window = w;
   result.n_candidates = at_least[w];

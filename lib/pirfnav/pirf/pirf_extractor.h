@@ -10,10 +10,14 @@
 // Adaptive window, as decided here:
 //  - each frame starts at config.window_initial (3), or at the previous
 //    frame's window when config.window_persist is set;
-//  - n_pirf < n_pirf_min: w-1 until in range or w = 2; still short at w = 2
-//    means a bad image (no model; reported as a new place);
+//  - n_pirf < n_pirf_shrink: w-1 until in range or w = 2; fewer than
+//    n_pirf_min at w = 2 means a bad image (no model; reported as a new
+//    place). The thesis shrinks at n_pirf_min (10); n_pirf_shrink (26, held
+//    within [n_pirf_min, n_pirf_max]) shrinks sooner, because a location
+//    needs about twice geom_min_inliers PIRFs before a revisit of it can
+//    pass geometric verification (docs/results.md, "Window shrink");
 //  - n_pirf > n_pirf_max: w+1 while above and w < window_max; if that step
-//    overshoots below n_pirf_min, go back one (too many beats too few);
+//    overshoots below n_pirf_shrink, go back one (too many beats too few);
 //  - the hard cap (max_pirfs_per_image, at most 150) keeps the most stable
 //    chains: highest mean cosine over the chain's w-1 links, ties to the
 //    lower feature index.

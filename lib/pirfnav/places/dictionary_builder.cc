@@ -7,10 +7,12 @@ namespace pirfnav {
 bool DictionaryBuilder::Init(Arena* arena, const Config& config) {
   config_ = config;
   // The extractor's adaptive window (chapter 4) is switched off: n_pirf_min
-  // 0 never shrinks the window nor flags a bad image, n_pirf_max INT_MAX
-  // never grows it, and the cap is the keypoint capacity (no cap).
+  // and n_pirf_shrink 0 never shrink the window nor flag a bad image,
+  // n_pirf_max INT_MAX never grows it, and the cap is the keypoint capacity
+  // (no cap).
   extractor_config_ = config;
   extractor_config_.n_pirf_min = 0;
+  extractor_config_.n_pirf_shrink = 0;
   extractor_config_.n_pirf_max = INT_MAX;
   extractor_config_.window_max = config.place_window;
   extractor_config_.max_pirfs_per_image = config.max_keypoints;
