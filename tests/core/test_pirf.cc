@@ -414,11 +414,12 @@ TEST_CASE("n_pirf_shrink: the window shrinks below it, a bad image stays below n
   }
   SUBCASE("at w=2 between n_pirf_min and n_pirf_shrink: a model, not a bad image") {
     HandWindow h(c, 30);
-    h.SetLen(0, 12, 2);
-    h.SetLen(12, 30, 1);
+    h.SetLen(0, 12, 3);   // w=3: 12, enough for the thesis, under 26
+    h.SetLen(12, 20, 2);  // w=2: 20, still under 26
+    h.SetLen(20, 30, 1);
     const PirfExtraction x = h.rig.Extract(3);
     CHECK(x.window == 2);
-    CHECK(x.n_pirf == 12);
+    CHECK(x.n_pirf == 20);
     CHECK_FALSE(x.bad_image);
   }
   SUBCASE("26 stay at w=3") {
@@ -444,6 +445,14 @@ TEST_CASE("n_pirf_shrink: the window shrinks below it, a bad image stays below n
     h.SetLen(20, 45, 2);
     h.SetLen(45, 60, 1);
     CHECK(h.rig.Extract(3).window == 3);
+    HandWindow l(low, 60);
+    l.SetLen(0, 5, 3);  // under n_pirf_min at w=3: still shrinks
+    l.SetLen(5, 30, 2);
+    l.SetLen(30, 60, 1);
+    const PirfExtraction y = l.rig.Extract(3);
+    CHECK(y.window == 2);
+    CHECK(y.n_pirf == 30);
+    CHECK_FALSE(y.bad_image);
     Config high = c;
     high.n_pirf_max = 30;
     high.n_pirf_shrink = 500;  // over n_pirf_max: shrinks below 30 only

@@ -19,8 +19,8 @@
 namespace {
 
 // Measured with the defaults on x86-64: precision 1.000, recall 0.682
-// (30/44). Geometric verification (on by default) vetoes the closures
-// steps 1-4 accepted on 0-5 matched PIRFs, too few to fit a camera motion
+// (30/44). Geometric verification (on by default) vetoes closures steps
+// 1-4 accepted, most on 0-5 matched PIRFs, too few to fit a camera motion
 // (thesis decision alone: 38/44, docs/results.md); n_pirf_shrink keeps
 // locations large enough to be verified (0.455 without it). The floor leaves
 // room for floating-point differences between builds (other CPUs, -march)

@@ -47,7 +47,7 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
   X(bool, skip_featureless_frames, true, 0, 1, "pirf",                          \
     "a frame with < n_pirf_min keypoints is bad and does not cut the chains")   \
   X(int, n_pirf_min, 10, 1, 150, "pirf",                                        \
-    "n_pirf_min: fewer PIRFs shrink the window; at w=2 the frame is bad")       \
+    "n_pirf_min: fewer PIRFs at w=2 make a bad image (the window shrinks below n_pirf_shrink)") \
   X(int, n_pirf_max, 100, 1, 1000, "pirf",                                      \
     "n_pirf_max: more PIRFs grow the window (up to window_max)")                \
   X(int, n_pirf_shrink, 26, 0, 1000, "pirf",                                    \

@@ -446,14 +446,18 @@ Status Loader::ParseConf(RangeReader* r) {
                   name, have, want);
     }
   }
-  // A parameter added after the map was saved: the map was made with its
-  // default, so only that value matches.
+  // A parameter added after the map was saved: what the map holds does not
+  // depend on it, and it is accepted at the parameter's default only. The
+  // frames after the load follow this build's rules; where a rule came with
+  // the parameter (n_pirf_shrink's window, the geom_* limits) they differ
+  // from those of the build that saved the map.
   for (int f = 0; f < kFieldCount; ++f) {
     if (seen[f] || fields[f].value == fields[f].default_value) continue;
     FormatValue(fields[f].type, fields[f].default_value, have, sizeof have);
     FormatValue(fields[f].type, fields[f].value, want, sizeof want);
     return Fail(error, MapError::kConfigMismatch,
-                "config.%s is not in the map (made at its default %s), %s here",
+                "config.%s is not in the map (it predates the parameter; it loads at the "
+                "default %s only), %s here",
                 fields[f].name, have, want);
   }
   return Status::Ok();
