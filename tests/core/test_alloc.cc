@@ -91,14 +91,15 @@ TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
 // A cyclic route of 320 positions; each frame sees 360 world features, the
 // view shifting by 85 features a frame, so a feature is seen in 5 frames:
 // from frame 4 on, the window grows 3 -> 4 -> 5 (190 and 105 chains exceed
-// n_pirf_max = 100) and a frame's PIRFs are the 20 features [85p, 85p + 20)
-// of its position p. Lap 1 (frames 0..319) is new ground; frames 320..383
-// revisit its first 64 positions. The defaults, but M_0 holds 500 (not 3000): a
-// 20-PIRF model gives 2 samples (virtual_sample_fraction 0.1), so M_0 fills
-// by frame ~250 and new locations replace samples; it is rebuilt at frame
-// 300 (from 299 locations: 1 each + 201 extra, back to 500) and
-// the locations added after the first rebuild (frames 301..319) replace
-// samples again. Sequential matching of 360 x 360 descriptors runs full
+// n_pirf_max = 100), w = 5's 20 chains are under n_pirf_shrink (26), so it
+// steps back to w = 4: a frame's PIRFs are the 105 features [85p, 85p + 105)
+// of its position p (checked below). Lap 1 (frames 0..319) is new ground;
+// frames 320..383 revisit its first 64 positions. The defaults, but M_0
+// holds 500 (not 3000): a 105-PIRF model gives 5 samples, so M_0 fills by
+// frame ~104 and new locations replace samples; it is rebuilt at frame 300
+// (from 299 locations: 1 each + 201 extra, back to 500) and the locations
+// added after the first rebuild (frames 301..319) replace samples again.
+// (Under qemu-aarch64 this case takes about 9 minutes.) Sequential matching of 360 x 360 descriptors runs full
 // 160 x 256 search blocks.
 TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisits") {
   Config config;  // the defaults but for:
@@ -128,6 +129,7 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisi
   long allocating_calls = 0, total_mallocs = 0, total_news = 0;
   long in_use_changes = 0;
   int accepted = 0, rejected = 0, bad = 0, verified = 0;
+  int stepped_back = 0;  // frames whose model is w = 4's 105 PIRFs
   std::uint64_t max_replacements = 0;
   for (int t = 0; t < kFrames; ++t) {
     const int pos = t % kPositions;
@@ -150,14 +152,16 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisi
     if (r.decision == Decision::kNewPlace && r.reason != Reason::kNoCandidates) ++rejected;
     if (r.decision == Decision::kBadImage) ++bad;
     verified += r.verified;
+    stepped_back += r.window == 4 && r.n_pirf == 105;
     max_replacements = std::max(max_replacements, nav.virtual_location().replacements());
   }
   MESSAGE("frames " << kFrames << ": accepted " << accepted << ", rejected " << rejected
                     << ", bad " << bad << ", locations " << nav.map().size()
                     << ", M_0 rebuilds " << nav.virtual_location().rebuilds()
                     << ", M_0 replacements " << max_replacements
-                    << ", verified " << verified);
+                    << ", verified " << verified << ", w=4 models " << stepped_back);
   // The scenario exercised what it claims.
+  CHECK(stepped_back >= kFrames - 8);
   CHECK(accepted > 0);
   CHECK(verified > 0);
   CHECK(rejected > 0);
