@@ -99,8 +99,8 @@ TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
 // frame ~104 and new locations replace samples; it is rebuilt at frame 300
 // (from 299 locations: 1 each + 201 extra, back to 500) and the locations
 // added after the first rebuild (frames 301..319) replace samples again.
-// (Under qemu-aarch64 this case takes about 9 minutes.) Sequential matching of 360 x 360 descriptors runs full
-// 160 x 256 search blocks.
+// Sequential matching of 360 x 360 descriptors runs full 160 x 256 search
+// blocks. (Under qemu-aarch64 this case takes about 9 minutes.)
 TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisits") {
   Config config;  // the defaults but for:
   config.virtual_capacity = 500;

@@ -393,40 +393,38 @@ TEST_CASE("Adaptive window shrinks while n_pirf < n_pirf_min, bad image at w=2")
   }
 }
 
+// A window whose newest frame has `n` features: [0, at_w3) tracked through
+// 3 frames, [at_w3, at_w2) through 2, the rest new (every feature set, so
+// none keeps HandWindow's default length window_max); extracted from w=3.
+PirfExtraction ExtractTracked(const Config& c, int n, int at_w3, int at_w2) {
+  HandWindow h(c, n);
+  h.SetLen(0, at_w3, 3);
+  h.SetLen(at_w3, at_w2, 2);
+  h.SetLen(at_w2, n, 1);
+  return h.rig.Extract(3);
+}
+
 TEST_CASE("n_pirf_shrink: the window shrinks below it, a bad image stays below n_pirf_min") {
   Config c = AdaptiveConfig();
   c.n_pirf_shrink = 26;
   SUBCASE("too few to verify at w=3: w=2 gives more") {
-    HandWindow h(c, 60);
-    h.SetLen(0, 20, 3);   // 20 chains reach w=3: in [10, 100], under 26
-    h.SetLen(20, 45, 2);  // 45 reach w=2
-    h.SetLen(45, 60, 1);
-    const PirfExtraction x = h.rig.Extract(3);
+    // 20 chains reach w=3: in [10, 100], under 26; 45 reach w=2.
+    const PirfExtraction x = ExtractTracked(c, 60, 20, 45);
     CHECK(x.window == 2);
     CHECK(x.n_pirf == 45);
     CHECK_FALSE(x.bad_image);
     // The thesis's rule keeps w=3 with its 20.
-    HandWindow t(AdaptiveConfig(), 60);
-    t.SetLen(0, 20, 3);
-    t.SetLen(20, 45, 2);
-    t.SetLen(45, 60, 1);
-    CHECK(t.rig.Extract(3).window == 3);
+    CHECK(ExtractTracked(AdaptiveConfig(), 60, 20, 45).window == 3);
   }
   SUBCASE("at w=2 between n_pirf_min and n_pirf_shrink: a model, not a bad image") {
-    HandWindow h(c, 30);
-    h.SetLen(0, 12, 3);   // w=3: 12, enough for the thesis, under 26
-    h.SetLen(12, 20, 2);  // w=2: 20, still under 26
-    h.SetLen(20, 30, 1);
-    const PirfExtraction x = h.rig.Extract(3);
+    // w=3: 12, enough for the thesis, under 26; w=2: 20, still under 26.
+    const PirfExtraction x = ExtractTracked(c, 30, 12, 20);
     CHECK(x.window == 2);
     CHECK(x.n_pirf == 20);
     CHECK_FALSE(x.bad_image);
   }
   SUBCASE("26 stay at w=3") {
-    HandWindow h(c, 60);
-    h.SetLen(0, 26, 3);
-    h.SetLen(26, 60, 2);  // 26 reach w=3 exactly
-    CHECK(h.rig.Extract(3).window == 3);
+    CHECK(ExtractTracked(c, 60, 26, 60).window == 3);  // 26 reach w=3 exactly
   }
   SUBCASE("an overshoot below n_pirf_shrink steps back") {
     HandWindow h(c, 200);
@@ -440,32 +438,17 @@ TEST_CASE("n_pirf_shrink: the window shrinks below it, a bad image stays below n
   SUBCASE("held within [n_pirf_min, n_pirf_max]") {
     Config low = c;
     low.n_pirf_shrink = 0;  // under n_pirf_min: the thesis's rule
-    HandWindow h(low, 60);
-    h.SetLen(0, 20, 3);
-    h.SetLen(20, 45, 2);
-    h.SetLen(45, 60, 1);
-    CHECK(h.rig.Extract(3).window == 3);
-    HandWindow l(low, 60);
-    l.SetLen(0, 5, 3);  // under n_pirf_min at w=3: still shrinks
-    l.SetLen(5, 30, 2);
-    l.SetLen(30, 60, 1);
-    const PirfExtraction y = l.rig.Extract(3);
+    CHECK(ExtractTracked(low, 60, 20, 45).window == 3);
+    // w=3 under n_pirf_min: it still shrinks.
+    const PirfExtraction y = ExtractTracked(low, 60, 5, 30);
     CHECK(y.window == 2);
     CHECK(y.n_pirf == 30);
     CHECK_FALSE(y.bad_image);
     Config high = c;
     high.n_pirf_max = 30;
     high.n_pirf_shrink = 500;  // over n_pirf_max: shrinks below 30 only
-    HandWindow g(high, 60);
-    g.SetLen(0, 30, 3);
-    g.SetLen(30, 45, 2);
-    g.SetLen(45, 60, 1);
-    CHECK(g.rig.Extract(3).window == 3);
-    HandWindow k(high, 60);
-    k.SetLen(0, 29, 3);
-    k.SetLen(29, 45, 2);
-    k.SetLen(45, 60, 1);
-    CHECK(k.rig.Extract(3).window == 2);
+    CHECK(ExtractTracked(high, 60, 30, 45).window == 3);
+    CHECK(ExtractTracked(high, 60, 29, 45).window == 2);
   }
 }
 
