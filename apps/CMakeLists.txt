@@ -35,6 +35,7 @@ add_executable(pirfnav-bench
   pirfnav-bench/bench_common.cc
   pirfnav-bench/bench_distractors.cc
   pirfnav-bench/bench_geometry.cc
+  pirfnav-bench/bench_chance.cc
   pirfnav-bench/bench_index.cc
   pirfnav-bench/bench_memory.cc
   pirfnav-bench/bench_options.cc

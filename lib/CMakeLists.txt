@@ -19,10 +19,12 @@ add_library(pirfnav_core
   pirfnav/pirf/pirf_extractor.cc
   pirfnav/map/forgetting.cc
   pirfnav/map/location_map.cc
+  pirfnav/map/verification_sets.cc
   pirfnav/map/virtual_location.cc
   pirfnav/decision/frame_result.cc
   pirfnav/decision/loop_detector.cc
   pirfnav/geometry/two_view.cc
+  pirfnav/geometry/keypoint_matcher.cc
   pirfnav/junction/omni_unwrap.cc
   pirfnav/junction/junction_detector.cc
   pirfnav/index/compact.cc

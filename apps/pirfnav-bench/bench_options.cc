@@ -26,6 +26,12 @@ void PrintBenchHelp(std::FILE* out) {
       "  --repeats N        timing repeats per query (default 3)\n"
       "  --quick            sizes 1000,10000,100000, 60 generated frames\n"
       "  --geometry         only table (g), geometric verification alone\n"
+      "  --chance DIR       only table (h): inliers of unrelated frame pairs of DIR\n"
+      "                     (DIR/frames, its ground truth) under keypoint verification\n"
+      "  --chance-profile P the profile table (h) runs (default realtime)\n"
+      "  --chance-pairs N   unrelated pairs table (h) fits (default 2000)\n"
+      "  --chance-gap N     frames apart a pair of table (h) is at least (default 50;\n"
+      "                     the sample's exclusion window is 10)\n"
       "  --set NAME=VALUE   override a parameter of the index variant\n"
       "                     (e.g. --set index_probes=16)\n"
       "  --callgrind N      only run N frames through the core against a\n"
@@ -104,6 +110,14 @@ int ParseBenchArgs(int argc, char** argv, Options* o) {
       o->variant = v;
       ok = o->variant == "exact" || o->variant == "compact" ||
            o->variant == "index" || o->variant == "index+cseq";
+    } else if (!std::strcmp(a, "--chance")) {
+      o->chance_dir = v;
+    } else if (!std::strcmp(a, "--chance-profile")) {
+      o->chance_profile = v;
+    } else if (!std::strcmp(a, "--chance-gap")) {
+      ok = ParseIntArg(v, 1, kIntMax, &o->chance_gap);
+    } else if (!std::strcmp(a, "--chance-pairs")) {
+      ok = ParseIntArg(v, 1, kIntMax, &o->chance_pairs);
     } else if (!std::strcmp(a, "--callgrind")) {
       ok = ParseIntArg(v, 1, kIntMax, &o->callgrind_frames);
     } else {

@@ -25,6 +25,11 @@ struct Options {
   int repeats = 3;            // step-1 timing: repeats per query, median
   std::uint64_t seed = 7;
   std::string variant = "index";  // for --callgrind
+  // --chance DIR: table (h) alone on DIR (--chance-profile, --chance-pairs).
+  std::string chance_dir;
+  std::string chance_profile = "realtime";
+  int chance_pairs = 2000;
+  int chance_gap = 50;  // --chance-gap: frames a pair is apart at least
 };
 
 void PrintBenchHelp(std::FILE* out);

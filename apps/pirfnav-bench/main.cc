@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "bench_callgrind.h"
+#include "bench_chance.h"
 #include "bench_common.h"
 #include "bench_geometry.h"
 #include "bench_index.h"
@@ -52,6 +53,14 @@ int main(int argc, char** argv) {
     double ms = 0.0;
     GeometryTable(defaults, &ms);
     return 0;
+  }
+  if (!o.chance_dir.empty()) {
+    ChanceOptions c;
+    c.dir = o.chance_dir;
+    c.profile = o.chance_profile;
+    c.pairs = o.chance_pairs;
+    c.min_gap = o.chance_gap;
+    return ChanceTable(c);
   }
   if (o.callgrind_frames > 0) {
     Config c;

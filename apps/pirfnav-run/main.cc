@@ -232,14 +232,17 @@ void WriteCsvHeader(std::FILE* f) {
       "n_candidates,n_locations,n_stored_pirfs,s_best,s_virtual,m_best,"
       "decode_ms,features_ms,sequential_ms,pirf_ms,step1_ms,steps24_ms,"
       "tau2_margin,verified,geom_locations,correspondences,inliers,model,"
-      "geom_reason,geometry_ms,share,raw_query,zoom,zoom_spread,on_track,shift\n",
+      "geom_reason,geometry_ms,share,raw_query,zoom,zoom_spread,on_track,shift,"
+      "fit_keypoints,set_keypoints,model_00,model_01,model_02,model_10,model_11,"
+      "model_12,model_20,model_21,model_22,coverage\n",
       f);
 }
 
 void WriteCsvRow(std::FILE* f, const FrameResult& r) {
   std::fprintf(f,
                "%d,%d,%d,%.4f,%s,%s,%s,%d,%d,%d,%d,%d,%d,%d,%d,%u,%.4f,%.4f,%d,"
-               "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%d,%d,%d,%d,%s,%s,%.3f,%.4f,%d,%.3f,%.3f,%d,%.3f\n",
+               "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%d,%d,%d,%d,%s,%s,%.3f,%.4f,%d,%.3f,%.3f,%d,%.3f,"
+               "%d,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3f\n",
                r.frame,
                r.decision == Decision::kLoopClosure ? r.matched_frame : -1,
                r.candidate_frame, r.has_score ? r.score : 0.0,
@@ -255,13 +258,17 @@ void WriteCsvRow(std::FILE* f, const FrameResult& r) {
                r.geom_inliers, GeometryModelName(r.geom_model),
                r.verified ? GeometryReasonName(r.geom_reason) : "-",
                r.time.geometry_ms, r.geom_share, r.raw_query ? 1 : 0, r.geom_zoom,
-               r.geom_zoom_spread, r.geom_on_track ? 1 : 0, r.geom_shift);
+               r.geom_zoom_spread, r.geom_on_track ? 1 : 0, r.geom_shift,
+               r.geom_keypoints ? 1 : 0, r.set_keypoints, r.geom_matrix[0], r.geom_matrix[1],
+               r.geom_matrix[2], r.geom_matrix[3], r.geom_matrix[4], r.geom_matrix[5],
+               r.geom_matrix[6], r.geom_matrix[7], r.geom_matrix[8], r.geom_coverage);
 }
 
 void WriteSkippedRow(std::FILE* f, int frame, double decode_ms) {
   std::fprintf(f,
                "%d,-1,-1,0.0000,skipped,decode_error,not_stored,-1,-1,0,0,0,0,"
-               "0,0,0,0,0,0,%.3f,0,0,0,0,0,0.0000,0,0,0,0,none,-,0,0,0,0,0,0,0\n",
+               "0,0,0,0,0,0,%.3f,0,0,0,0,0,0.0000,0,0,0,0,none,-,0,0,0,0,0,0,0,"
+               "0,0,0,0,0,0,0,0,0,0,0,0\n",
                frame, decode_ms);
 }
 

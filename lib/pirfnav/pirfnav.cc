@@ -37,14 +37,18 @@ float KeypointSpan(const ImagePoint* points, int n) {
 void MemoryBudget::Print(std::FILE* out) const {
   char index_part[48] = "";
   if (index > 0) std::snprintf(index_part, sizeof index_part, "index %zu B, ", index);
+  char sets_part[64] = "";
+  if (verification_sets > 0) {
+    std::snprintf(sets_part, sizeof sets_part, "verification sets %zu B, ", verification_sets);
+  }
   char forgetting_part[48] = "";
   if (forgetting > 0) {
     std::snprintf(forgetting_part, sizeof forgetting_part, "forgetting %zu B, ", forgetting);
   }
   std::fprintf(out,
-               "memory: window %zu B, locations %zu B, PIRF store %zu B, %s"
+               "memory: window %zu B, locations %zu B, PIRF store %zu B, %s%s"
                "virtual location %zu B, %sscratch %zu B, total %zu B (%.1f MiB)\n",
-               window, locations, pirf_store, index_part, virtual_location,
+               window, locations, pirf_store, index_part, sets_part, virtual_location,
                forgetting_part, scratch, total,
                static_cast<double>(total) / (1024.0 * 1024.0));
 }
@@ -63,8 +67,13 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   MapStoreOptions store;
   store.compact = config_.compact_store || config_.pirf_index;
   store.index = config_.pirf_index;
+  if (config_.geom_verify && config_.geom_keypoints > 0) {
+    store.keypoint_capacity = static_cast<std::uint32_t>(config_.geom_keypoint_store);
+  }
   ok = map_.Init(arena, config_.max_locations, config_.max_stored_pirfs, store) && ok;
   part(&budget->pirf_store);
+  budget->verification_sets = map_.sets_bytes();
+  budget->pirf_store -= map_.sets_bytes();
   ok = virtual_.Init(arena, config_.virtual_capacity,
                      config_.virtual_samples_per_model,
                      static_cast<std::uint64_t>(config_.seed)) && ok;
@@ -196,7 +205,7 @@ Status PirfNav::AddLocation(int source_frame, const Descriptor* pirfs,
                          config_.max_pirfs_per_image);
   }
   FrameResult scratch;
-  if (!StoreModel(source_frame, pirfs, points, n_pirf, &scratch)) {
+  if (!StoreModel(source_frame, pirfs, points, n_pirf, nullptr, nullptr, 0, &scratch)) {
     return map_.Add(source_frame, pirfs, n_pirf);  // says which store is full
   }
   last_frame_ = source_frame;
@@ -204,7 +213,9 @@ Status PirfNav::AddLocation(int source_frame, const Descriptor* pirfs,
 }
 
 bool PirfNav::StoreModel(int source_frame, const Descriptor* pirfs,
-                         const ImagePoint* points, int n, FrameResult* result) {
+                         const ImagePoint* points, int n, const Descriptor* keypoints,
+                         const ImagePoint* keypoint_points, int n_keypoints,
+                         FrameResult* result) {
   if (!map_.Fits(n) && forgetting_.enabled()) {
     const ForgetOutcome f = forgetting_.MakeRoom(n, &map_, &virtual_);
     result->forgotten_locations = f.locations;
@@ -221,6 +232,16 @@ bool PirfNav::StoreModel(int source_frame, const Descriptor* pirfs,
     return false;
   }
   result->store = StoreOutcome::kAdded;
+  if (keypoints != nullptr && keypoint_points != nullptr) {
+    // The strongest of the frame's keypoints; when the pool is full the
+    // sets of the least useful places go first, a forgetting slice at a
+    // time (their PIRFs stay: they fall back to PIRF verification).
+    const int k = std::min(n_keypoints, config_.geom_keypoints);
+    const auto slice = static_cast<std::uint32_t>(
+        std::ceil(config_.forget_fraction * config_.geom_keypoint_store));
+    result->set_keypoints =
+        map_.StoreKeypoints(keypoints, keypoint_points, k, slice, config_.forget_hit_frames);
+  }
   virtual_.AddModelSamples(source_frame, map_.location(map_.size() - 1).first_pirf,
                            pirfs, n);
   return true;
@@ -319,6 +340,10 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   if (have_points_) {
     std::memcpy(points_, points, static_cast<std::size_t>(current.count) * sizeof(ImagePoint));
   }
+  // The frame's own keypoints, for verification sets (matched only if a
+  // location with a set is verified).
+  detector_.SetQueryKeypoints(have_points_ ? current.descriptors : nullptr,
+                              have_points_ ? points_ : nullptr, current.count);
   detector_.SetViewWidth(!have_points_     ? 0.f
                          : image_width > 0.f ? image_width
                                              : KeypointSpan(points_, current.count));
@@ -361,7 +386,10 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     if (result->decision == Decision::kLoopClosure) {
       OnLoopClosure(frame_index, result->matched_location, pirfs.n_pirf, result);
     } else {
-      StoreModel(frame_index, model_, model_points, pirfs.n_pirf, result);
+      const bool sets = config_.geom_verify && config_.geom_keypoints > 0 && have_points_;
+      StoreModel(frame_index, model_, model_points, pirfs.n_pirf,
+                 sets ? current.descriptors : nullptr, sets ? points_ : nullptr,
+                 current.count, result);
     }
   } else {
     start = std::chrono::steady_clock::now();

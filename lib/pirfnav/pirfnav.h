@@ -33,6 +33,7 @@ struct MemoryBudget {
   std::size_t locations = 0;   // location records
   std::size_t pirf_store = 0;  // all models' PIRFs
   std::size_t index = 0;       // PIRF index and its search scratch (pirf_index)
+  std::size_t verification_sets = 0;  // keypoints kept per location (geom_keypoints)
   std::size_t virtual_location = 0;
   std::size_t forgetting = 0;  // marks, id map, order (forget_policy > 0)
   std::size_t scratch = 0;     // M_t, step-1 scores, search blocks
@@ -119,8 +120,12 @@ class PirfNav {
                    std::chrono::steady_clock::time_point start);
   // Adds M_t (n PIRFs) as a location, forgetting first if the policy
   // says so; fills the store outcome.
+  // keypoints / keypoint_points (n_keypoints, strongest first): the
+  // source frame's own, for the location's verification set (nullptr:
+  // none, it is verified on its PIRFs).
   bool StoreModel(int source_frame, const Descriptor* pirfs,
-                  const ImagePoint* points, int n, FrameResult* result);
+                  const ImagePoint* points, int n, const Descriptor* keypoints,
+                  const ImagePoint* keypoint_points, int n_keypoints, FrameResult* result);
   // A bad image queried with its raw keypoints (Config::bad_image_query).
   void QueryBadImage(int frame_index, const WindowFrame& current,
                      FrameResult* result);

@@ -460,7 +460,7 @@ TEST_CASE("PirfNav with the index: same loop closures as exact, no allocation, b
   Result<MemoryBudget> b = PirfNav::Budget(index_config);
   REQUIRE(b.ok());
   const MemoryBudget& m = b.value();
-  CHECK(m.window + m.locations + m.pirf_store + m.index + m.virtual_location +
+  CHECK(m.window + m.locations + m.pirf_store + m.index + m.verification_sets + m.virtual_location +
             m.forgetting + m.scratch ==
         m.total);
   // Forgetting is on by default; its per-PIRF part (mark bit, id map)

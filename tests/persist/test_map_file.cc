@@ -23,8 +23,8 @@ using persist::StoreLe16;
 using persist::StoreLe32;
 using persist::StoreLe64;
 
-// Positions of the sections in a file without INDX (format version 2).
-constexpr std::size_t kPirf = 4, kPscr = 5, kPpos = 6, kVloc = 7, kWind = 9;
+// Positions of the sections in a file without INDX (format version 3).
+constexpr std::size_t kPirf = 4, kPscr = 5, kPpos = 6, kVset = 7, kVloc = 8, kWind = 10;
 
 // A map of the synthetic route's first 80 frames (float store; the resume
 // tests cover the compact one), and a PirfNav with another state to load
@@ -94,7 +94,7 @@ TEST_CASE("map file: header, sections in order, little-endian fields") {
   CHECK(LoadLe64(f.data() + 24) == f.size());
   std::string tags;
   for (const SectionAt& s : Sections(f)) tags += s.tag + " ";
-  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VLOC VSID WIND FGST ");
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VSET VLOC VSID WIND FGST ");
   // STAT: last frame 79, 80 frames processed.
   const SectionAt stat = Sections(f)[1];
   CHECK(static_cast<std::int32_t>(LoadLe32(f.data() + stat.payload)) == 79);
@@ -163,7 +163,7 @@ TEST_CASE("map file: wrong magic, foreign versions, wrong endianness") {
     StoreLe32(bad.data() + 8, MapFile::kFormatVersion + 1);
     FixHeaderCrc(&bad);
     CHECK(fx.Refused(bad, MapError::kVersion) == StatusCode::kFailedPrecondition);
-    CHECK(fx.message.find("format version 3; this build reads version 2") != std::string::npos);
+    CHECK(fx.message.find("format version 4; this build reads versions 2-3") != std::string::npos);
   }
   {
     std::vector<std::uint8_t> bad = fx.map;
@@ -235,8 +235,9 @@ TEST_CASE("map file: saved with another config") {
 TEST_CASE("map file: consistent checksums, inconsistent content") {
   Fixture fx;
   const std::vector<SectionAt> sec = Sections(fx.map);
-  REQUIRE(sec.size() == 11);
+  REQUIRE(sec.size() == 12);
   CHECK(sec[kPpos].tag == "PPOS");
+  CHECK(sec[kVset].tag == "VSET");
   CHECK(sec[kWind].tag == "WIND");
   auto patched = [&](int section, std::size_t offset, std::uint32_t value) {
     std::vector<std::uint8_t> bad = fx.map;
@@ -253,9 +254,11 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
   fx.Refused(patched(4, 4, 7), MapError::kMalformed);           // PIRF: count
   fx.Refused(patched(5, 0, 7), MapError::kMalformed);           // PSCR: count
   fx.Refused(patched(6, 0, 7), MapError::kMalformed);           // PPOS: count
-  fx.Refused(patched(7, 0, 61), MapError::kMalformed);          // VLOC: above capacity
-  fx.Refused(patched(8, 4, 1u << 31), MapError::kMalformed);    // VSID: id past the store
-  fx.Refused(patched(9, 4, 9), MapError::kMalformed);           // WIND: more than window_max
+  fx.Refused(patched(7, 0, 7), MapError::kMalformed);           // VSET: set count
+  fx.Refused(patched(7, 4, 1u << 30), MapError::kMalformed);    // VSET: above capacity
+  fx.Refused(patched(8, 0, 61), MapError::kMalformed);          // VLOC: above capacity
+  fx.Refused(patched(9, 4, 1u << 31), MapError::kMalformed);    // VSID: id past the store
+  fx.Refused(patched(10, 4, 9), MapError::kMalformed);          // WIND: more than window_max
   {
     // WIND: the newest frame's first link points past the frame before it.
     const std::vector<std::uint8_t>& f = fx.map;
@@ -448,7 +451,7 @@ TEST_CASE("map file: a version-1 file (before PPOS) is refused by its version, n
   Fixture fx;
   const std::string want =
       "format version 1 (written before keypoint positions were stored, which geometric "
-      "verification needs); this build reads version 2: rebuild the map from its frames";
+      "verification needs); this build reads version 3: rebuild the map from its frames";
   // This build's file with the version field set to 1 (the header CRC made
   // right, so the version, not the CRC, refuses it) ...
   std::vector<std::uint8_t> v1 = fx.map;
@@ -477,10 +480,50 @@ TEST_CASE("map file: a version-1 file (before PPOS) is refused by its version, n
   StoreLe32(v0.data() + 8, 0);
   FixHeaderCrc(&v0);
   fx.Refused(v0, MapError::kVersion);
-  CHECK(fx.message.find("format version 0; this build reads version 2") != std::string::npos);
-  // The version-2 file itself still loads.
+  CHECK(fx.message.find("format version 0; this build reads versions 2-3") != std::string::npos);
+  // The version-3 file itself still loads.
   REQUIRE(fx.Load(fx.map).ok());
   CHECK(StateBytes(fx.target, fx.dir) == fx.map);
+}
+
+TEST_CASE("map file: verification sets (VSET) load bit-identical; a version-2 map loads without them") {
+  Fixture fx;
+  // The fixture's config keeps sets (geom_keypoints, default), and its
+  // locations were made from frames with positions: the sets are there.
+  const SectionAt vset = Sections(fx.map)[kVset];
+  REQUIRE(vset.tag == "VSET");
+  const std::uint32_t n = LoadLe32(fx.map.data() + vset.payload);
+  const std::uint32_t total = LoadLe32(fx.map.data() + vset.payload + 4);
+  REQUIRE(n > 0);
+  REQUIRE(total > 0);
+  {
+    // A set count that does not add up is refused, the state unchanged.
+    std::vector<std::uint8_t> bad = fx.map;
+    StoreLe16(bad.data() + vset.payload + 8, static_cast<std::uint16_t>(
+                                                 LoadLe16(bad.data() + vset.payload + 8) + 1));
+    FixSectionCrcs(&bad, vset);
+    fx.Refused(bad, MapError::kMalformed);
+    CHECK(fx.message.find("VSET") != std::string::npos);
+  }
+  // Version 3 requires VSET ...
+  std::vector<std::uint8_t> v2 = WithoutSection(fx.map, vset);
+  fx.Refused(v2, MapError::kMalformed);
+  CHECK(fx.message.find("section VSET missing") != std::string::npos);
+  // (Refused checks that the target kept its state.) The file itself loads.
+  REQUIRE(fx.Load(fx.map).ok());
+  const VerificationSets& sets = fx.target.map().sets();
+  CHECK(sets.size() == static_cast<int>(n));
+  CHECK(sets.stored() == total);
+  CHECK(StateBytes(fx.target, fx.dir) == fx.map);
+  // ... and a version-2 file (written before the sets) loads with every set
+  // empty: its locations are verified on their PIRFs, as when it was written.
+  StoreLe32(v2.data() + 8, 2);
+  FixHeaderCrc(&v2);
+  const Status s = fx.Load(v2);
+  REQUIRE_MESSAGE(s.ok(), s.message());
+  CHECK(fx.target.map().size() == static_cast<int>(n));
+  CHECK(fx.target.map().sets().size() == static_cast<int>(n));
+  CHECK(fx.target.map().sets().stored() == 0u);
 }
 
 TEST_CASE("map file: a PPOS count other than the PIRF count, or no PPOS, is refused") {
@@ -572,7 +615,7 @@ TEST_CASE("map file: INDX holds the index tree, a map without it rebuilds the in
   const std::vector<SectionAt> sections = Sections(fx.map);
   std::string tags;
   for (const SectionAt& s : sections) tags += s.tag + " ";
-  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VLOC VSID WIND FGST INDX ");
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VSET VLOC VSID WIND FGST INDX ");
   const SectionAt indx = sections.back();
   const IndxLayout x = WalkIndx(fx.map, indx);
   CHECK(x.end == indx.payload + indx.bytes);  // the layout FORMAT.md gives

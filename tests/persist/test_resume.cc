@@ -202,7 +202,10 @@ TEST_CASE("resume: synthetic route, a revisit's track carried across the save") 
       seq[f].points[i] = ImagePoint{unknown, unknown};
     }
   }
-  const Config c;
+  // The PIRF track (verification on step 1's matches: no verification
+  // sets); the sets' own resume is the generated sequence's below.
+  Config c;
+  c.geom_keypoints = 0;
   REQUIRE(c.geom_min_inliers > 10);
   std::vector<FrameResult> results;
   {

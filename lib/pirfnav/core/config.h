@@ -18,6 +18,10 @@ namespace pirfnav {
 // Hard caps named by the design: the core is sized for them.
 inline constexpr int kMaxPirfsPerImageCap = 150;   // thesis 4.3.2.3
 inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
+// Verification sets (geom_keypoints) and the query keypoints matched
+// against them (geom_query_keypoints): the verifier's scratch is sized for
+// these caps.
+inline constexpr int kMaxGeomKeypoints = 1000;
 
 #define PIRFNAV_CONFIG_FIELDS(X)                                                \
   /* ---- features (SIFT, OpenCV) ---- */                                       \
@@ -130,6 +134,20 @@ inline constexpr int kVirtualCapacityCap = 3000;   // thesis 4.3.2.1
     "track: after a loop closure, a location at most this many creation ordinals on needs only geom_track_min_inliers; 0 = off") \
   X(int, geom_track_min_inliers, 6, 4, 150, "geometry",                        \
     "inliers a closure on the track needs (no share required; the zoom and shift limits stay)") \
+  X(int, geom_keypoints, 150, 0, kMaxGeomKeypoints, "geometry",              \
+    "keypoints of a location's frame kept to verify it (the strongest); 0 = verify PIRF matches only") \
+  X(int, geom_keypoint_store, 150000, 0, 50000000, "geometry",                \
+    "capacity of the verification sets of all locations together, in keypoints (132 B each)") \
+  X(int, geom_query_keypoints, 300, 1, kMaxGeomKeypoints, "geometry",         \
+    "a query frame's strongest keypoints matched against a location's verification set") \
+  X(double, geom_keypoint_ratio, 0.8, 0.1, 1.0, "geometry",                   \
+    "keypoint matching: nearest distance < this x second nearest (Lowe's ratio), and mutual") \
+  X(int, geom_keypoint_min_inliers, 20, 5, kMaxGeomKeypoints, "geometry",     \
+    "inliers a fit on keypoint matches needs (above the chance maximum)")     \
+  X(double, geom_keypoint_min_share, 0.0, 0.0, 1.0, "geometry",               \
+    "keypoint fits: inliers / the smaller of the two keypoint sets matched")   \
+  X(int, geom_keypoint_track_min_inliers, 20, 4, kMaxGeomKeypoints, "geometry", \
+    "inliers a keypoint fit on the track needs (no share; the zoom and shift limits stay)") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \

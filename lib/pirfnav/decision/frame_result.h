@@ -92,10 +92,18 @@ struct FrameResult {
   double geom_zoom = 0.0;        // LoopDetector::InlierZoom of the best fit (0: too few)
   double geom_zoom_spread = 0.0;  // its 10-90 % range of ln distance ratios (0: too few)
   double geom_shift = 0.0;  // LoopDetector::InlierShift / view width (0: unknown)
+  double geom_coverage = 0.0;  // LoopDetector::InlierCoverage of the best fit
   // The verified location continues the previous frame's loop closure
   // (geom_track_ordinals): judged by geom_track_min_inliers as well.
   bool geom_on_track = false;
+  // The fit was made on keypoint matches with candidate_location's
+  // verification set (geom_keypoints), not on step 1's PIRF matches.
+  bool geom_keypoints = false;
   GeometryModel geom_model = GeometryModel::kNone;
+  // The verified model of candidate_location (F or H, row-major; zeros
+  // when none): it maps the query frame to the location's source frame in
+  // input pixels: x_stored^T F x_query = 0, or x_stored ~ H x_query.
+  double geom_matrix[9] = {};
   GeometryReason geom_reason = GeometryReason::kTooFewCorrespondences;
   // A bad image queried with its raw keypoints (Config::bad_image_query):
   // decision kLoopClosure if verified, else kBadImage with the reason the
@@ -120,6 +128,9 @@ struct FrameResult {
   int forgotten_locations = 0;
   std::uint32_t removed_pirfs = 0;
   int merged_pirfs = 0;
+  // Keypoints kept in the new location's verification set (store kAdded
+  // with geom_keypoints; 0 otherwise).
+  int set_keypoints = 0;
   StageTimes time;
 };
 

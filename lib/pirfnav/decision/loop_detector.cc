@@ -18,9 +18,21 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   match_ids_ = arena->Take<std::uint32_t>(kMaxMatchIds);
   static_assert(kMaxPirfsPerImageCap <= 256, "match_query_ holds a PIRF index in a byte");
   match_query_ = arena->Take<std::uint8_t>(kMaxMatchIds);
-  pairs_ = arena->Take<PointPair>(kMaxPirfsPerImageCap);
-  zoom_logs_ = arena->Take<float>(kMaxPirfsPerImageCap * kZoomPartners);
-  const bool geometry_ok = verifier_.Init(arena, kMaxPirfsPerImageCap);
+  use_sets_ = config.geom_verify && config.geom_keypoints > 0 &&
+              config.geom_keypoint_store > 0;
+  max_pairs_ = kMaxPirfsPerImageCap;
+  if (use_sets_) {
+    max_pairs_ = std::max(max_pairs_, std::min(config.geom_keypoints,
+                                               config.geom_query_keypoints));
+  }
+  const auto pair_cap = static_cast<std::size_t>(max_pairs_);
+  pairs_ = arena->Take<PointPair>(pair_cap);
+  zoom_logs_ = arena->Take<float>(pair_cap * kZoomPartners);
+  bool geometry_ok = verifier_.Init(arena, max_pairs_);
+  if (use_sets_) {
+    geometry_ok = keypoints_.Init(arena, config.geom_query_keypoints, config.geom_keypoints) &&
+                  geometry_ok;
+  }
   s_ = arena->Take<double>(n);
   beta_ = arena->Take<double>(n);
   c_ = arena->Take<double>(n);
@@ -485,9 +497,9 @@ double LoopDetector::InlierZoom(const PointPair* pairs, const std::uint8_t* inli
   // Distance ratios rather than a fitted model: F says nothing about
   // scale, and a forward step along a street (the view a revisit must not
   // be confused with) enlarges everything both views share.
-  int idx[kMaxPirfsPerImageCap];
+  int idx[kMaxVerifyPairs];
   int m = 0;
-  for (int i = 0; i < n && m < kMaxPirfsPerImageCap; ++i) {
+  for (int i = 0; i < n && m < kMaxVerifyPairs; ++i) {
     if (inliers[i] != 0) idx[m++] = i;
   }
   int count = 0;
@@ -523,7 +535,7 @@ double LoopDetector::InlierZoom(const PointPair* pairs, const std::uint8_t* inli
 double LoopDetector::InlierShift(const PointPair* pairs, const std::uint8_t* inliers,
                                  int n, float* scratch) {
   int m = 0;
-  for (int i = 0; i < n && m < kMaxPirfsPerImageCap; ++i) {
+  for (int i = 0; i < n && m < kMaxVerifyPairs; ++i) {
     if (inliers[i] != 0) {
       scratch[m++] = std::hypot(pairs[i].x1 - pairs[i].x2, pairs[i].y1 - pairs[i].y2);
     }
@@ -534,14 +546,54 @@ double LoopDetector::InlierShift(const PointPair* pairs, const std::uint8_t* inl
   return static_cast<double>(*mid);
 }
 
-double LoopDetector::JudgeFit(const GeometryResult& fit, int n_pairs, int n_query,
+double LoopDetector::InlierCoverage(const PointPair* pairs, const std::uint8_t* inliers,
+                                    int n, const ImagePoint* query, int n_query) {
+  if (query == nullptr || n_query <= 0) return 0.0;
+  float x0 = std::numeric_limits<float>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (int i = 0; i < n_query; ++i) {
+    if (!std::isfinite(query[i].x) || !std::isfinite(query[i].y)) continue;
+    x0 = std::min(x0, query[i].x);
+    x1 = std::max(x1, query[i].x);
+    y0 = std::min(y0, query[i].y);
+    y1 = std::max(y1, query[i].y);
+  }
+  if (!(x1 > x0) || !(y1 > y0)) return 0.0;
+  constexpr int kCells = kCoverageColumns * kCoverageRows;
+  const float sx = kCoverageColumns / (x1 - x0), sy = kCoverageRows / (y1 - y0);
+  auto cell = [&](float x, float y) {
+    const int cx = std::clamp(static_cast<int>((x - x0) * sx), 0, kCoverageColumns - 1);
+    const int cy = std::clamp(static_cast<int>((y - y0) * sy), 0, kCoverageRows - 1);
+    return cy * kCoverageColumns + cx;
+  };
+  bool textured[kCells] = {};
+  bool covered[kCells] = {};
+  for (int i = 0; i < n_query; ++i) {
+    if (std::isfinite(query[i].x) && std::isfinite(query[i].y)) {
+      textured[cell(query[i].x, query[i].y)] = true;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if (inliers[i] == 0 || !std::isfinite(pairs[i].x1) || !std::isfinite(pairs[i].y1)) continue;
+    covered[cell(pairs[i].x1, pairs[i].y1)] = true;
+  }
+  int have = 0, hit = 0;
+  for (int c = 0; c < kCells; ++c) {
+    have += textured[c];
+    hit += textured[c] && covered[c];
+  }
+  return have > 0 ? static_cast<double>(hit) / have : 0.0;
+}
+
+double LoopDetector::JudgeFit(const GeometryResult& fit, const FitInput& input,
                               std::int64_t ordinal, Judgement* j) {
   *j = Judgement{};
-  j->share = n_query > 0 ? static_cast<double>(fit.inliers) / n_query : 0.0;
+  j->share = input.share_base > 0 ? static_cast<double>(fit.inliers) / input.share_base : 0.0;
   if (fit.model == GeometryModel::kNone) return 0.0;
   // Measured now: the verifier's inlier mask does not survive the next fit.
-  j->zoom = InlierZoom(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_, &j->spread);
-  const double shift_px = InlierShift(pairs_, verifier_.inlier_mask(), n_pairs, zoom_logs_);
+  j->zoom = InlierZoom(pairs_, verifier_.inlier_mask(), input.pairs, zoom_logs_, &j->spread);
+  const double shift_px = InlierShift(pairs_, verifier_.inlier_mask(), input.pairs, zoom_logs_);
+  j->coverage = InlierCoverage(pairs_, verifier_.inlier_mask(), input.pairs, input.query,
+                               input.n_query);
   j->shift = view_width_ > 0.f ? shift_px / view_width_ : 0.0;
   // Margins, each 1 at its threshold: enough inliers to be more than a
   // chance fit; a share of M_t's PIRFs large enough to be the view rather
@@ -555,8 +607,14 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, int n_pairs, int n_quer
   const double zoom_margin = config_.geom_max_zoom > 1.0 && zoom_off > 0.0
                                  ? std::log(config_.geom_max_zoom) / zoom_off
                                  : std::numeric_limits<double>::infinity();
-  double margin = static_cast<double>(fit.inliers) / config_.geom_min_inliers;
-  if (config_.geom_min_share > 0.0) margin = std::min(margin, j->share / config_.geom_min_share);
+  const int min_inliers =
+      input.keypoints ? config_.geom_keypoint_min_inliers : config_.geom_min_inliers;
+  const double min_share =
+      input.keypoints ? config_.geom_keypoint_min_share : config_.geom_min_share;
+  const int track_min_inliers =
+      input.keypoints ? config_.geom_keypoint_track_min_inliers : config_.geom_track_min_inliers;
+  double margin = static_cast<double>(fit.inliers) / min_inliers;
+  if (min_share > 0.0) margin = std::min(margin, j->share / min_share);
   // The shift margin, 1 at geom_max_shift: the same place seen turned
   // away by 45-50 degrees, or from a few metres on along a facade, shares
   // a strip of the view that has moved across most of the frame; at a
@@ -581,8 +639,7 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, int n_pairs, int n_quer
   if (track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 && ordinal >= track_ordinal_ &&
       ordinal - track_ordinal_ <= config_.geom_track_ordinals) {
     j->on_track = true;
-    margin = std::max(margin, std::min(static_cast<double>(fit.inliers) /
-                                           config_.geom_track_min_inliers,
+    margin = std::max(margin, std::min(static_cast<double>(fit.inliers) / track_min_inliers,
                                        view_margin));
   }
   return margin;
@@ -602,13 +659,36 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   GeometryResult best_fit;
   Judgement best_view;
   double best_score = 0.0;
+  bool best_keypoints = false;
+  // Which neighbours and top matches are worth a fit: with PIRF matches
+  // only, one that could pass (geom_min_inliers of them); with sets, the
+  // frame's own keypoints decide and the step-1 matches only bound the
+  // cost: as many as any candidate needs (tau1).
+  const int gate = use_sets_ ? std::max(1, static_cast<int>(std::ceil(config_.tau1)))
+                             : config_.geom_min_inliers;
   // Each location is judged by the acceptance test itself, and the one
   // that passes it best is the reported one: the location with the most
   // inliers is often a pass seen from a few metres off (it shares more
   // but zoomed or shifted), and reporting it would reject, or score, the
   // frame by a view the right location does not have.
+  const VerificationSets& sets = map.sets();
   auto verify = [&](int k) {
-    const int n_pairs = Correspondences(k, map, query_points, pairs_);
+    FitInput input;
+    if (use_sets_ && sets.count(k) > 0 && keypoints_.query_count() > 0) {
+      input.keypoints = true;
+      input.pairs = keypoints_.Match(sets.descriptors() + sets.begin(k),
+                                     sets.points() + sets.begin(k), sets.count(k),
+                                     config_.geom_keypoint_ratio, pairs_);
+      input.share_base = std::min(keypoints_.query_count(), sets.count(k));
+      input.query = keypoints_.query_points();
+      input.n_query = keypoints_.query_count();
+    } else {
+      input.pairs = Correspondences(k, map, query_points, pairs_);
+      input.share_base = n_query;
+      input.query = query_points;
+      input.n_query = n_query;
+    }
+    const int n_pairs = input.pairs;
     // Same input, same answer: the seed depends on the frame and the
     // location only, never on what ran before (resume stays exact).
     params.seed = static_cast<std::uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
@@ -617,7 +697,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     const GeometryResult fit = verifier_.Verify(pairs_, n_pairs, params);
     ++result->geom_locations;
     Judgement view;
-    const double score = JudgeFit(fit, n_pairs, n_query, ordinal[k], &view);
+    const double score = JudgeFit(fit, input, ordinal[k], &view);
     // Ties go to more inliers, then to the location tried first: j', its
     // neighbours outwards, then the top matches.
     if (best < 0 || score > best_score ||
@@ -626,6 +706,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       best_fit = fit;
       best_view = view;
       best_score = score;
+      best_keypoints = input.keypoints;
     }
   };
   // j first, then outwards, so that a tie keeps the nearer location.
@@ -634,7 +715,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       const int k = side == 0 ? j + d : j - d;
       if (k < 0 || k >= n) continue;
       if (Gap(ordinal, k, j) > reach) continue;
-      if (k != j && match_count_[k] < config_.geom_min_inliers) continue;
+      if (k != j && match_count_[k] < gate) continue;
       verify(k);
     }
   }
@@ -645,7 +726,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   int top[kMaxTopMatches];
   int n_top = 0;
   for (int k = 0; k < n; ++k) {
-    if (match_count_[k] < config_.geom_min_inliers) continue;
+    if (match_count_[k] < gate) continue;
     if (Gap(ordinal, k, j) <= reach) continue;
     int at = n_top < config_.geom_top_matches ? n_top++ : n_top;
     while (at > 0 && match_count_[top[at - 1]] < match_count_[k]) {
@@ -668,6 +749,9 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->geom_zoom_spread = best_view.spread;
   result->geom_shift = best_view.shift;
   result->geom_on_track = best_view.on_track;
+  result->geom_keypoints = best_keypoints;
+  result->geom_coverage = best_view.coverage;
+  for (int e = 0; e < 9; ++e) result->geom_matrix[e] = best_fit.matrix[e];
   result->score = best_score;
   return result->score >= 1.0;
 }

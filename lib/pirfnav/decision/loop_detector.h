@@ -72,6 +72,7 @@
 #include "pirfnav/core/config.h"
 #include "pirfnav/core/image_point.h"
 #include "pirfnav/decision/frame_result.h"
+#include "pirfnav/geometry/keypoint_matcher.h"
 #include "pirfnav/geometry/two_view.h"
 #include "pirfnav/index/compact_search.h"
 #include "pirfnav/map/location_map.h"
@@ -149,6 +150,13 @@ class LoopDetector {
   // position). Writes at most kMaxPirfsPerImageCap pairs; returns how many.
   int Correspondences(int g, const LocationMap& map,
                       const ImagePoint* query_points, PointPair* pairs) const;
+  // The query frame's own keypoints (strongest first; descriptors and
+  // positions stay valid until Steps24 returns): with verification sets
+  // (geom_keypoints > 0) a location that has one is verified on matches of
+  // these against its set instead of step 1's PIRF matches.
+  void SetQueryKeypoints(const Descriptor* descriptors, const ImagePoint* points, int n) {
+    keypoints_.SetQuery(descriptors, points, n);
+  }
   // Width in pixels of the image the next Steps24() query comes from
   // (PirfNav sets it per frame: the caller's image width, else the span of
   // the frame's keypoints): the shift limit (geom_max_shift) is a fraction
@@ -204,12 +212,18 @@ class LoopDetector {
                         const double* kernel, double pad, double* c_prime,
                         const std::uint32_t* ordinal = nullptr);
 
+  // Correspondences the verifier takes at most: a location's PIRF matches
+  // (<= kMaxPirfsPerImageCap) or its keypoint matches (<= the smaller cap
+  // of geom_keypoints and geom_query_keypoints).
+  static constexpr int kMaxVerifyPairs =
+      kMaxGeomKeypoints > kMaxPirfsPerImageCap ? kMaxGeomKeypoints : kMaxPirfsPerImageCap;
+
   // How much larger the query sees what both views share, whatever the
   // model: exp of the median log ratio of query to stored distances
   // between inliers (each paired with its next kZoomPartners inliers,
   // pairs closer than kZoomMinPx in either image left out); 0 when fewer
-  // than kZoomMinPairs remain. logs holds kMaxPirfsPerImageCap x
-  // kZoomPartners floats. *spread (when given): the 10-90 % range of those
+  // than kZoomMinPairs remain (n <= kMaxVerifyPairs). logs holds
+  // n x kZoomPartners floats. *spread (when given): the 10-90 % range of those
   // log ratios, how unevenly the views are scaled across what they share
   // (a measurement, reported per frame; no decision uses it yet).
   static double InlierZoom(const PointPair* pairs, const std::uint8_t* inliers,
@@ -219,9 +233,20 @@ class LoopDetector {
   static constexpr float kZoomMinPx = 8.f;
   // How far what both views share moved between them: the median of
   // |query - stored| over the inliers, in input pixels (0 without
-  // inliers). scratch holds kMaxPirfsPerImageCap floats.
+  // inliers). scratch holds n floats (n <= kMaxVerifyPairs).
   static double InlierShift(const PointPair* pairs, const std::uint8_t* inliers,
                             int n, float* scratch);
+  // How much of the view the inliers cover: of the cells of a
+  // kCoverageColumns x kCoverageRows grid over the bounding box of the
+  // query's points (query[0, n_query), the keypoints or PIRFs the
+  // correspondences were drawn from), the share that holds an inlier's
+  // query point among those that hold any query point (0 without either).
+  // One repeated object (a shopfront, a door) fills a corner of the view;
+  // a revisit's inliers lie wherever the view has texture.
+  static double InlierCoverage(const PointPair* pairs, const std::uint8_t* inliers, int n,
+                               const ImagePoint* query, int n_query);
+  static constexpr int kCoverageColumns = 8;
+  static constexpr int kCoverageRows = 6;
 
   static constexpr int kMaxOmega = 100;  // Config range of omega
   static constexpr int kMaxTopMatches = 16;  // Config range of geom_top_matches
@@ -239,14 +264,24 @@ class LoopDetector {
                            int frame, FrameResult* result);
   // What a fit says about the views (the FrameResult fields of that name).
   struct Judgement {
-    double zoom = 0.0, spread = 0.0, shift = 0.0, share = 0.0;
+    double zoom = 0.0, spread = 0.0, shift = 0.0, share = 0.0, coverage = 0.0;
     bool on_track = false;
+  };
+  // What one location's fit was made from: its PIRF matches, or keypoint
+  // matches with its verification set (the floors differ: a fit on a few
+  // hundred keypoints reaches more inliers by chance than one on M_t).
+  struct FitInput {
+    int pairs = 0;
+    bool keypoints = false;
+    int share_base = 0;  // what `share` divides the inliers by
+    const ImagePoint* query = nullptr;  // the query points drawn from (coverage)
+    int n_query = 0;
   };
   // The acceptance test's margin for the fit just made on pairs_[0,
   // n_pairs) of one location (its creation ordinal: the track): the frame's
   // score were it the reported one; 0 without a model. Measures zoom and
   // shift from the verifier's inlier mask into *j.
-  double JudgeFit(const GeometryResult& fit, int n_pairs, int n_query, std::int64_t ordinal,
+  double JudgeFit(const GeometryResult& fit, const FitInput& input, std::int64_t ordinal,
                   Judgement* j);
   void RecordVirtualMatch(int q);
   // Step 1's two exhaustive searches, once for both stores: the n
@@ -304,8 +339,11 @@ class LoopDetector {
   std::int64_t track_ordinal_ = -1;
   float view_width_ = 0.f;  // SetViewWidth
   TwoViewVerifier verifier_;
-  PointPair* pairs_ = nullptr;           // kMaxPirfsPerImageCap
-  float* zoom_logs_ = nullptr;           // kMaxPirfsPerImageCap x kZoomPartners
+  KeypointMatcher keypoints_;            // verification sets only
+  bool use_sets_ = false;                // geom_verify with geom_keypoints > 0
+  PointPair* pairs_ = nullptr;           // max_pairs_
+  float* zoom_logs_ = nullptr;           // max_pairs_ x kZoomPartners
+  int max_pairs_ = 0;
   int n_match_ids_ = 0;
   int lost_match_ids_ = 0;
   int* match_count_ = nullptr;        // per location

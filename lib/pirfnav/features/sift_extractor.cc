@@ -2,6 +2,7 @@
 
 #include "pirfnav/core/box_resample.h"
 
+#include <algorithm>
 #include <cmath>
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -20,6 +21,9 @@ struct SiftExtractor::Impl {
   cv::Ptr<cv::SIFT> sift;
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
+  // Keypoint order by response, strongest first (OpenCV returns them in
+  // no such order once it has trimmed to nfeatures).
+  std::vector<int> order;
   // Frames wider than feature_max_width: the resized frame and BoxResample's row scratch,
   // reallocated only when the frame size changes (OpenCV allocates per
   // frame anyway; see the header).
@@ -48,6 +52,7 @@ Status SiftExtractor::Init(const Config& config) {
                                    config.sift_sigma);
     // Room for OpenCV's over-detection before it trims to nfeatures.
     impl_->keypoints.reserve(static_cast<std::size_t>(config.max_keypoints) * 4);
+    impl_->order.reserve(static_cast<std::size_t>(config.max_keypoints) * 4);
     impl_->descriptors.create(config.max_keypoints, kDescriptorLength, CV_32F);
   } catch (const cv::Exception& e) {
     return Status::Error(StatusCode::kInternal, "SIFT init: %s", e.what());
@@ -109,8 +114,28 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
                          "SIFT: %zu keypoints for %d descriptors",
                          impl_->keypoints.size(), n);
   }
+  // Strongest first, so that whoever keeps a prefix keeps the strongest:
+  // the verification set of a location (geom_keypoints), the query's
+  // keypoints matched against it. Ties keep OpenCV's order (std::sort on
+  // (response, index): no buffer, same output on every run).
+  std::vector<int>& order = impl_->order;
+  try {
+    order.resize(static_cast<std::size_t>(d.rows));
+  } catch (const std::bad_alloc&) {
+    return Status::Error(StatusCode::kResourceExhausted, "SIFT: out of memory");
+  }
+  for (int i = 0; i < d.rows; ++i) order[static_cast<std::size_t>(i)] = i;
+  if (impl_->keypoints.size() >= static_cast<std::size_t>(d.rows)) {
+    const std::vector<cv::KeyPoint>& kp = impl_->keypoints;
+    std::sort(order.begin(), order.end(), [&kp](int a, int b) {
+      const float ra = kp[static_cast<std::size_t>(a)].response;
+      const float rb = kp[static_cast<std::size_t>(b)].response;
+      return ra != rb ? ra > rb : a < b;
+    });
+  }
   int written = 0;
-  for (int i = 0; i < n; ++i) {
+  for (int r = 0; r < n; ++r) {
+    const int i = order[static_cast<std::size_t>(r)];
     std::memcpy(out[written].v, d.ptr<float>(i), sizeof(Descriptor));
     if (root_sift_) {
       // Hellinger kernel (Arandjelovic & Zisserman 2012): sqrt of the

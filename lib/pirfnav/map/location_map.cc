@@ -38,9 +38,12 @@ bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
     pirfs_ = arena->Take<Descriptor>(static_cast<std::size_t>(max_stored_pirfs));
     store = pirfs_ != nullptr;
   }
+  const std::size_t before_sets = arena->used();
+  const bool sets = sets_.Init(arena, max_locations, options.keypoint_capacity);
+  sets_bytes_ = arena->used() - before_sets;
   size_ = 0;
   next_ordinal_ = 0;
-  return locations_ && group_begin_ && ordinal_ && scores_ && points_ && store;
+  return locations_ && group_begin_ && ordinal_ && scores_ && points_ && store && sets;
 }
 
 Descriptor LocationMap::pirf(std::uint32_t i) const {
@@ -73,6 +76,7 @@ void LocationMap::Clear() {
   size_ = 0;
   next_ordinal_ = 0;
   group_begin_[0] = 0;
+  sets_.Clear();
   if (has_index_) index_.Clear();
 }
 
@@ -148,10 +152,21 @@ void LocationMap::AppendRecord(int source_frame, int n_pirf) {
   ordinal_[size_] = next_ordinal_++;
   group_begin_[size_ + 1] = begin + static_cast<std::uint32_t>(n_pirf);
   ++size_;
+  sets_.AppendEmpty();
 }
 
 void LocationMap::RestoreLocation(int source_frame, int n_pirf) {
   AppendRecord(source_frame, n_pirf);
+}
+
+int LocationMap::StoreKeypoints(const Descriptor* descriptors, const ImagePoint* points,
+                                int n, std::uint32_t slice, int hit_frames) {
+  if (size_ == 0 || n <= 0 || sets_.capacity() == 0) return 0;
+  const auto want = static_cast<std::uint32_t>(n);
+  if (sets_.capacity() - sets_.stored() < want) {
+    sets_.MakeRoom(want, slice, locations_, hit_frames);
+  }
+  return sets_.Fill(descriptors, points, n);
 }
 
 void LocationMap::RebuildIndex() {
@@ -194,9 +209,11 @@ std::uint32_t LocationMap::Compact(const std::uint64_t* drop_pirf,
     locations_[kept] = loc;
     ordinal_[kept] = ordinal_[i];
     group_begin_[kept] = first;
+    sets_.MoveSet(i, kept);
     ++kept;
   }
   size_ = kept;
+  sets_.Truncate(kept);
   group_begin_[kept] = w;
   if (has_index_) index_.Remap(new_id, before);
   return before - w;

@@ -35,6 +35,7 @@
 #include "pirfnav/core/status.h"
 #include "pirfnav/index/compact.h"
 #include "pirfnav/index/pirf_index.h"
+#include "pirfnav/map/verification_sets.h"
 
 namespace pirfnav {
 
@@ -52,6 +53,9 @@ inline constexpr std::uint32_t kRemovedPirf = 0xffffffffu;
 struct MapStoreOptions {
   bool compact = false;  // uint8 store (Config::compact_store)
   bool index = false;    // PirfIndex over it (Config::pirf_index; implies compact)
+  // Keypoints of all verification sets together (Config::geom_keypoint_store;
+  // 0: none, verification uses the PIRFs alone).
+  std::uint32_t keypoint_capacity = 0;
 };
 
 class LocationMap {
@@ -85,6 +89,17 @@ class LocationMap {
   // A loop closure to location i at `frame` (hits, last_seen).
   void MarkSeen(int i, int frame);
 
+  // The verification sets, index for index with the locations: Add gives
+  // the new location an empty one, Compact keeps a survivor's with it.
+  const VerificationSets& sets() const { return sets_; }
+  // Fills the newest location's set with n keypoints of its source frame,
+  // strongest first; when the pool is full, the sets of the least useful
+  // older locations are emptied first (VerificationSets::MakeRoom, at
+  // least `slice` keypoints at a time). Returns the keypoints kept.
+  int StoreKeypoints(const Descriptor* descriptors, const ImagePoint* points, int n,
+                     std::uint32_t slice, int hit_frames);
+  VerificationSets& mutable_sets() { return sets_; }
+
   // Usefulness score of each stored PIRF (stored_pirfs() entries).
   const std::int16_t* scores() const { return scores_; }
   std::int16_t* mutable_scores() { return scores_; }
@@ -113,6 +128,8 @@ class LocationMap {
   // For the map file only: it restores a saved tree instead of rebuilding.
   PirfIndex* mutable_index() { return has_index_ ? &index_ : nullptr; }
   std::size_t index_bytes() const { return index_bytes_; }
+  // Bytes the verification sets took at Init.
+  std::size_t sets_bytes() const { return sets_bytes_; }
   // The location owning stored PIRF i (i < stored_pirfs()).
   int LocationOfPirf(std::uint32_t i) const;
   // The location created by `source_frame`, or -1.
@@ -157,8 +174,10 @@ class LocationMap {
   Descriptor* pirfs_ = nullptr;
   CompactDescriptor* compact_ = nullptr;
   PirfIndex index_;
+  VerificationSets sets_;
   bool has_index_ = false;
   std::size_t index_bytes_ = 0;
+  std::size_t sets_bytes_ = 0;
   int max_locations_ = 0;
   std::uint32_t max_pirfs_ = 0;
   int size_ = 0;

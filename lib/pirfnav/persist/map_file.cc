@@ -35,8 +35,8 @@ constexpr std::uint32_t Tag(const char (&s)[5]) {
 // (a new tag; kSectionOptional if older readers may ignore it), a change
 // of an existing payload a new version of its section.
 enum Section {
-  kConf, kStat, kLocs, kLsta, kPirf, kPscr, kPpos, kVloc, kVsid, kWind, kFgst, kIndx,
-  kSectionCount
+  kConf, kStat, kLocs, kLsta, kPirf, kPscr, kPpos, kVset, kVloc, kVsid, kWind, kFgst,
+  kIndx, kSectionCount
 };
 // Forgetting (map/forgetting.h) added LSTA, PSCR, VSID (needed to resume
 // exactly: required) and FGST (counters for reports only: optional).
@@ -45,6 +45,10 @@ enum Section {
 // exact unless forgetting or model update reshaped the tree).
 // Format version 2 added PPOS (each stored PIRF's keypoint position, for
 // geometric verification): required, and version-1 files are refused.
+// Format version 3 added VSET (each location's verification set, for
+// verification on the frame's own keypoints): required in version 3;
+// version-2 files load with every set empty (their locations are verified
+// on their PIRFs, as when they were written).
 struct SectionSpec {
   std::uint32_t tag;
   std::uint16_t version;  // the version this build writes and the highest it reads
@@ -55,7 +59,7 @@ constexpr SectionSpec kSections[kSectionCount] = {
     {Tag("CONF"), 1, 0, "CONF"}, {Tag("STAT"), 1, 0, "STAT"},
     {Tag("LOCS"), 1, 0, "LOCS"}, {Tag("LSTA"), 1, 0, "LSTA"},
     {Tag("PIRF"), 1, 0, "PIRF"}, {Tag("PSCR"), 1, 0, "PSCR"},
-    {Tag("PPOS"), 1, 0, "PPOS"},
+    {Tag("PPOS"), 1, 0, "PPOS"}, {Tag("VSET"), 1, 0, "VSET"},
     {Tag("VLOC"), 1, 0, "VLOC"}, {Tag("VSID"), 1, 0, "VSID"},
     {Tag("WIND"), 1, 0, "WIND"}, {Tag("FGST"), 1, kSectionOptional, "FGST"},
     {Tag("INDX"), 1, kSectionOptional, "INDX"},
@@ -172,6 +176,7 @@ struct Loader {
     bool present = false;
   } found[kSectionCount];
   std::uint64_t file_bytes = 0;
+  std::uint32_t file_version = 0;
 
   // Facts of earlier sections, for the checks of later ones.
   int last_frame = -1;
@@ -192,6 +197,7 @@ struct Loader {
   Status ParsePirf(RangeReader* r);
   Status ParsePscr(RangeReader* r);
   Status ParsePpos(RangeReader* r);
+  Status ParseVset(RangeReader* r);
   Status ParseVloc(RangeReader* r);
   Status ParseVsid(RangeReader* r);
   Status ParseWind(RangeReader* r);
@@ -258,10 +264,11 @@ Status Loader::Scan() {
                 "map from its frames",
                 MapFile::kFormatVersion);
   }
-  if (version != MapFile::kFormatVersion) {
-    return Fail(error, MapError::kVersion, "format version %u; this build reads version %u",
+  if (version != MapFile::kFormatVersion && version != 2) {
+    return Fail(error, MapError::kVersion, "format version %u; this build reads versions 2-%u",
                 version, MapFile::kFormatVersion);
   }
+  file_version = version;
   const std::uint32_t n_sections = LoadLe32(h + 16);
   file_bytes = LoadLe64(h + 24);
   if (size < file_bytes) {
@@ -342,7 +349,9 @@ Status Loader::Scan() {
                 static_cast<unsigned long long>(file_bytes - pos));
   }
   for (int s = 0; s < kSectionCount; ++s) {
-    if (!found[s].present && (kSections[s].flags & kSectionOptional) == 0) {
+    // Version 2 predates the verification sets: its maps have none.
+    const bool absent_ok = s == kVset && file_version == 2;
+    if (!found[s].present && (kSections[s].flags & kSectionOptional) == 0 && !absent_ok) {
       return Fail(error, MapError::kMalformed, "section %s missing", kSections[s].name);
     }
   }
@@ -373,6 +382,7 @@ Status Loader::ParseSection(int s, RangeReader* r) {
     case kPirf: return ParsePirf(r);
     case kPscr: return ParsePscr(r);
     case kPpos: return ParsePpos(r);
+    case kVset: return ParseVset(r);
     case kVloc: return ParseVloc(r);
     case kVsid: return ParseVsid(r);
     case kWind: return ParseWind(r);
@@ -614,6 +624,62 @@ Status Loader::ParsePscr(RangeReader* r) {
     if (!r->Read(bytes, static_cast<std::size_t>(k) * 2)) return Status::Ok();
     for (std::uint32_t i = 0; dst != nullptr && i < k; ++i) {
       dst[done + i] = static_cast<std::int16_t>(LoadLe16(bytes + 2 * i));
+    }
+    done += k;
+  }
+  return Status::Ok();
+}
+
+Status Loader::ParseVset(RangeReader* r) {
+  std::uint32_t n = 0, total = 0;
+  if (!r->U32(&n) || !r->U32(&total)) return Status::Ok();
+  if (n != static_cast<std::uint32_t>(n_locations)) {
+    return Bad(kVset, "%u sets for %d locations", n, n_locations);
+  }
+  const std::uint32_t capacity = map->sets().capacity();
+  if (total > capacity) {
+    return Bad(kVset, "%u keypoints, this config's sets hold %u (geom_keypoint_store)", total,
+               capacity);
+  }
+  VerificationSets* sets = commit ? &map->mutable_sets() : nullptr;
+  if (sets) sets->Clear();
+  std::uint64_t sum = 0;
+  std::uint8_t* bytes = scratch;
+  const std::size_t chunk = scratch_capacity / 2;
+  for (std::uint32_t done = 0; done < n;) {
+    const std::uint32_t k = static_cast<std::uint32_t>(n - done < chunk ? n - done : chunk);
+    if (!r->Read(bytes, static_cast<std::size_t>(k) * 2)) return Status::Ok();
+    for (std::uint32_t i = 0; i < k; ++i) {
+      const std::uint16_t count = LoadLe16(bytes + 2 * i);
+      if (count > kMaxGeomKeypoints) {
+        return Bad(kVset, "set %u of %u keypoints (at most %d)", done + i, count,
+                   kMaxGeomKeypoints);
+      }
+      sum += count;
+      if (sum > total) return Bad(kVset, "set sizes add up to more than %u", total);
+      if (sets) sets->RestoreSet(count);
+    }
+    done += k;
+  }
+  if (sum != total) {
+    return Bad(kVset, "set sizes add up to %llu, not %u", static_cast<unsigned long long>(sum),
+               total);
+  }
+  // Codes are any bytes; positions any u16 pair (as PPOS).
+  if (total > 0 &&
+      !Bytes(r, commit ? static_cast<void*>(sets->mutable_descriptors()) : nullptr,
+             static_cast<std::size_t>(total) * sizeof(CompactDescriptor))) {
+    return Status::Ok();
+  }
+  StoredPoint* dst = commit ? sets->mutable_points() : nullptr;
+  const std::size_t point_chunk = scratch_capacity / 4;
+  for (std::uint32_t done = 0; done < total;) {
+    const std::uint32_t k =
+        static_cast<std::uint32_t>(total - done < point_chunk ? total - done : point_chunk);
+    if (!r->Read(bytes, static_cast<std::size_t>(k) * 4)) return Status::Ok();
+    for (std::uint32_t i = 0; dst != nullptr && i < k; ++i) {
+      dst[done + i].x = LoadLe16(bytes + 4 * i);
+      dst[done + i].y = LoadLe16(bytes + 4 * i + 2);
     }
     done += k;
   }
@@ -876,6 +942,20 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   for (std::uint32_t i = 0; i < count; ++i) {
     w.U16(points[i].x);
     w.U16(points[i].y);
+  }
+  w.EndSection();
+
+  const VerificationSets& sets = map.sets();
+  w.BeginSection(kSections[kVset].tag, kSections[kVset].version, 0);
+  w.U32(static_cast<std::uint32_t>(map.size()));
+  w.U32(sets.stored());
+  for (int i = 0; i < map.size(); ++i) w.U16(static_cast<std::uint16_t>(sets.count(i)));
+  if (sets.stored() > 0) {
+    w.Put(sets.descriptors(), static_cast<std::size_t>(sets.stored()) * sizeof(CompactDescriptor));
+  }
+  for (std::uint32_t i = 0; i < sets.stored(); ++i) {
+    w.U16(sets.points()[i].x);
+    w.U16(sets.points()[i].y);
   }
   w.EndSection();
 

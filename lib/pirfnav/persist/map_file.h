@@ -62,7 +62,7 @@ class MapFile {
   // 2: PPOS (each stored PIRF's keypoint position) added. Version-1 files
   // are refused (kVersion), not migrated: they hold no positions, so no
   // closure to their locations could be verified (FORMAT.md).
-  static constexpr std::uint32_t kFormatVersion = 2;
+  static constexpr std::uint32_t kFormatVersion = 3;
   static constexpr std::size_t kBufferBytes = 64 * 1024;
 
   Status Save(const PirfNav& nav, const char* path);

@@ -1,0 +1,125 @@
+#include "pirfnav/map/verification_sets.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "pirfnav/map/location_map.h"
+
+namespace pirfnav {
+
+bool VerificationSets::Init(Arena* arena, int max_locations, std::uint32_t capacity) {
+  max_locations_ = max_locations;
+  capacity_ = capacity;
+  const auto n_loc = static_cast<std::size_t>(max_locations);
+  begin_ = arena->Take<std::uint32_t>(n_loc + 1);
+  descriptors_ = nullptr;
+  points_ = nullptr;
+  order_ = nullptr;
+  bool ok = begin_ != nullptr;
+  if (capacity > 0) {
+    descriptors_ = arena->Take<CompactDescriptor>(capacity);
+    points_ = arena->Take<StoredPoint>(capacity);
+    order_ = arena->Take<int>(n_loc);
+    ok = ok && descriptors_ && points_ && order_;
+  }
+  size_ = 0;
+  if (begin_ != nullptr) begin_[0] = 0;
+  return ok;
+}
+
+void VerificationSets::Clear() {
+  size_ = 0;
+  begin_[0] = 0;
+}
+
+void VerificationSets::AppendEmpty() {
+  begin_[size_ + 1] = begin_[size_];
+  ++size_;
+}
+
+int VerificationSets::Fill(const Descriptor* descriptors, const ImagePoint* points, int n) {
+  if (size_ == 0 || capacity_ == 0 || descriptors == nullptr || points == nullptr) return 0;
+  std::uint32_t at = begin_[size_ - 1];
+  for (int k = 0; k < n && at < capacity_; ++k) {
+    const StoredPoint p = StoredPoint::From(points[k]);
+    if (!p.known()) continue;
+    Quantise(descriptors[k], descriptors_ + at);
+    points_[at] = p;
+    ++at;
+  }
+  const int kept = static_cast<int>(at - begin_[size_ - 1]);
+  begin_[size_] = at;
+  return kept;
+}
+
+int VerificationSets::MakeRoom(std::uint32_t need, std::uint32_t slice,
+                               const Location* locations, int hit_frames) {
+  if (capacity_ == 0 || size_ < 2) return 0;
+  const std::uint32_t free_now = capacity_ - stored();
+  if (free_now >= need) return 0;
+  const std::uint32_t goal = std::max(need - free_now, slice);
+  // Older sets only: the last location is the one being filled.
+  int m = 0;
+  for (int i = 0; i + 1 < size_; ++i) {
+    if (count(i) > 0) order_[m++] = i;
+  }
+  auto utility = [&](int i) {
+    return static_cast<std::int64_t>(locations[i].last_seen) +
+           static_cast<std::int64_t>(hit_frames) * locations[i].hits;
+  };
+  std::sort(order_, order_ + m, [&](int a, int b) {
+    const std::int64_t ua = utility(a), ub = utility(b);
+    return ua != ub ? ua < ub : a < b;
+  });
+  // The head of order_ is emptied; sorted back into location order, it
+  // drives one compaction pass over the pool.
+  std::uint32_t freed = 0;
+  int emptied = 0;
+  while (emptied < m && freed < goal) freed += static_cast<std::uint32_t>(count(order_[emptied++]));
+  std::sort(order_, order_ + emptied);
+  std::uint32_t write = 0;
+  int next = 0;
+  const std::uint32_t last_end = begin_[size_];
+  for (int i = 0; i < size_; ++i) {
+    const std::uint32_t b = begin_[i];
+    const std::uint32_t e = i + 1 < size_ ? begin_[i + 1] : last_end;
+    begin_[i] = write;
+    if (next < emptied && order_[next] == i) {
+      ++next;
+      continue;
+    }
+    MoveKeypoints(write, b, e - b);
+    write += e - b;
+  }
+  begin_[size_] = write;
+  return emptied;
+}
+
+void VerificationSets::MoveKeypoints(std::uint32_t to, std::uint32_t from, std::uint32_t n) {
+  if (to == from || n == 0) return;
+  std::memmove(static_cast<void*>(descriptors_ + to), descriptors_ + from,
+               n * sizeof(CompactDescriptor));
+  std::memmove(points_ + to, points_ + from, n * sizeof(StoredPoint));
+}
+
+void VerificationSets::MoveSet(int from, int to) {
+  if (to == 0) write_ = 0;
+  const std::uint32_t b = begin_[from];
+  const std::uint32_t n = begin_[from + 1] - b;
+  begin_[to] = write_;
+  MoveKeypoints(write_, b, n);
+  write_ += n;
+}
+
+void VerificationSets::Truncate(int n) {
+  if (n == 0) write_ = 0;
+  size_ = n;
+  begin_[n] = write_;
+}
+
+void VerificationSets::RestoreSet(int n) {
+  begin_[size_ + 1] = begin_[size_] + static_cast<std::uint32_t>(n);
+  ++size_;
+}
+
+}  // namespace pirfnav

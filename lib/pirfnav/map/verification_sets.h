@@ -1,0 +1,88 @@
+// Verification sets: keypoints of the frame each location was made from,
+// kept for geometric verification (Config::geom_keypoints).
+//
+// A location's PIRFs are the few features that survived the whole window
+// (often 10-40 on real scenes), so a revisit shares too few of them for a
+// two-view fit; the frame itself had hundreds of keypoints. Each location
+// keeps the strongest K of them (position and an 8-bit RootSIFT code, the
+// compact store's Quantise: 132 bytes a keypoint), and the verifier matches
+// the query frame's own keypoints against that set.
+//
+// One pool for all locations, in map order, like the PIRF store: location i
+// owns keypoints [begin(i), begin(i + 1)), so a map of many small sets and
+// one of few large ones both fit the capacity taken at Init. The map
+// (LocationMap) owns the sets and keeps them index for index with its
+// locations: Add appends an empty set, Compact moves the survivors' sets
+// down with them. Only the newest location's set can be filled (Fill);
+// when the pool has no room for it, the sets of the least useful older
+// locations are dropped first (MakeRoom; those places fall back to PIRF
+// verification, their PIRFs stay).
+#pragma once
+
+#include <cstdint>
+
+#include "pirfnav/core/arena.h"
+#include "pirfnav/core/descriptor.h"
+#include "pirfnav/core/image_point.h"
+#include "pirfnav/index/compact.h"
+
+namespace pirfnav {
+
+struct Location;
+
+class VerificationSets {
+ public:
+  // capacity 0: no sets (every set stays empty, nothing is taken but the
+  // per-location offsets).
+  bool Init(Arena* arena, int max_locations, std::uint32_t capacity);
+  void Clear();
+
+  int size() const { return size_; }
+  std::uint32_t capacity() const { return capacity_; }
+  std::uint32_t stored() const { return begin_[size_]; }
+  std::uint32_t begin(int i) const { return begin_[i]; }
+  int count(int i) const { return static_cast<int>(begin_[i + 1] - begin_[i]); }
+  const CompactDescriptor* descriptors() const { return descriptors_; }
+  const StoredPoint* points() const { return points_; }
+
+  // A new last location, with an empty set.
+  void AppendEmpty();
+  // Fills the last location's (empty) set with n keypoints, as many as the
+  // pool holds; returns how many were kept. Points that are not known are
+  // left out (a set is for fitting).
+  int Fill(const Descriptor* descriptors, const ImagePoint* points, int n);
+  // Frees room for `need` keypoints, and at least `slice` (the cost of the
+  // compaction is then paid once per slice of new sets), by emptying the
+  // sets of the least useful locations but the last: lowest last_seen +
+  // hit_frames x hits, ties to the older (the forgetting rule, map/
+  // forgetting.h). Returns the sets emptied.
+  int MakeRoom(std::uint32_t need, std::uint32_t slice, const Location* locations,
+               int hit_frames);
+  // Compaction, in location order: the set of old location `from` becomes
+  // that of location `to` (to <= from, called with increasing both), then
+  // Truncate(kept) ends it.
+  void MoveSet(int from, int to);
+  void Truncate(int n);
+
+  // Persistence: append a location whose n keypoints the loader writes at
+  // mutable_*()[stored()..stored() + n) itself (n <= room).
+  void RestoreSet(int n);
+  CompactDescriptor* mutable_descriptors() { return descriptors_; }
+  StoredPoint* mutable_points() { return points_; }
+
+ private:
+  // Moves the n keypoints at `from` to `to` (to <= from).
+  void MoveKeypoints(std::uint32_t to, std::uint32_t from, std::uint32_t n);
+
+  std::uint32_t* begin_ = nullptr;  // max_locations + 1
+  CompactDescriptor* descriptors_ = nullptr;  // capacity
+  StoredPoint* points_ = nullptr;             // capacity
+  int* order_ = nullptr;                      // max_locations (MakeRoom)
+  std::uint32_t capacity_ = 0;
+  int max_locations_ = 0;
+  int size_ = 0;
+  // MoveSet's write position.
+  std::uint32_t write_ = 0;
+};
+
+}  // namespace pirfnav
