@@ -2,6 +2,8 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <set>
 #include <vector>
 
@@ -72,6 +74,97 @@ TEST_CASE("LocationMap: Add keeps models contiguous with group_begin") {
   r.map.Clear();
   CHECK(r.map.size() == 0);
   CHECK(r.map.stored_pirfs() == 0);
+}
+
+// A map with verification sets of `capacity` keypoints.
+struct SetRig {
+  Arena arena;
+  LocationMap map;
+  SetRig(int max_locations, int max_pirfs, std::uint32_t capacity) {
+    MapStoreOptions options;
+    options.keypoint_capacity = capacity;
+    REQUIRE(test::CarveExact(&arena, [&](Arena* a) {
+      return map.Init(a, max_locations, max_pirfs, options);
+    }));
+    map.Clear();
+  }
+  // Location of source frame f with a set of n keypoints tagged (f, k),
+  // keypoint k at (f, k) px; returns the keypoints kept.
+  int Add(int f, int n, std::uint32_t slice = 1, int hit_frames = 0) {
+    const auto pirfs = Model(f, 2);
+    REQUIRE(map.Add(f, pirfs.data(), 2).ok());
+    std::vector<Descriptor> d;
+    std::vector<ImagePoint> p;
+    for (int k = 0; k < n; ++k) {
+      d.push_back(Tagged(f, k));
+      p.push_back(ImagePoint{static_cast<float>(f), static_cast<float>(k)});
+    }
+    return map.StoreKeypoints(d.data(), p.data(), n, slice, hit_frames);
+  }
+  // The source frame and keypoint index each keypoint of location i's set
+  // was made from (from its position).
+  std::vector<std::pair<int, int>> Set(int i) const {
+    std::vector<std::pair<int, int>> out;
+    const VerificationSets& s = map.sets();
+    for (int k = 0; k < s.count(i); ++k) {
+      const ImagePoint p = s.points()[s.begin(i) + k].ToImage();
+      out.emplace_back(static_cast<int>(p.x), static_cast<int>(p.y));
+    }
+    return out;
+  }
+};
+
+TEST_CASE("Verification sets: one per location, compacted with the map, full pool frees the least useful") {
+  SetRig r(8, 100, 20);
+  CHECK(r.Add(10, 6) == 6);
+  CHECK(r.Add(20, 0) == 0);  // a location without a set (PIRF verification)
+  CHECK(r.Add(30, 5) == 5);
+  CHECK(r.map.sets().size() == 3);
+  CHECK(r.map.sets().stored() == 11u);
+  CHECK(r.map.sets().count(1) == 0);
+  CHECK(r.Set(2) == std::vector<std::pair<int, int>>{{30, 0}, {30, 1}, {30, 2}, {30, 3}, {30, 4}});
+  // Codes: the keypoint's descriptor quantised (the compact store's Quantise).
+  CompactDescriptor want;
+  Quantise(Tagged(30, 3), &want);
+  CHECK(std::memcmp(r.map.sets().descriptors()[r.map.sets().begin(2) + 3].v, want.v, 128) == 0);
+  // Forgetting location 0: its set goes with it, the others move down.
+  std::vector<std::uint8_t> drop(8, 0);
+  drop[0] = 1;
+  std::vector<std::uint32_t> ids(100);
+  r.map.Compact(nullptr, drop.data(), ids.data());
+  REQUIRE(r.map.size() == 2);
+  CHECK(r.map.sets().size() == 2);
+  CHECK(r.map.sets().stored() == 5u);
+  CHECK(r.map.sets().count(0) == 0);
+  CHECK(r.Set(1)[4] == std::pair<int, int>{30, 4});
+  // Unknown positions are left out of a set.
+  {
+    const auto pirfs = Model(35, 2);
+    REQUIRE(r.map.Add(35, pirfs.data(), 2).ok());
+    const Descriptor d[2] = {Tagged(35, 0), Tagged(35, 1)};
+    const ImagePoint p[2] = {{std::nanf(""), 1.f}, {35.f, 1.f}};
+    CHECK(r.map.StoreKeypoints(d, p, 2, 1, 0) == 1);
+    CHECK(r.Set(2) == std::vector<std::pair<int, int>>{{35, 1}});
+  }
+  // Fill to 20 of 20, then a new set needs room: the least useful older
+  // set (lowest last_seen + hit_frames x hits) is emptied, its PIRFs stay.
+  CHECK(r.Add(40, 14) == 14);
+  CHECK(r.map.sets().stored() == 20u);
+  r.map.MarkSeen(1, 45);  // frame 30's location, seen again at 45: more useful than 35's
+  CHECK(r.Add(50, 4) == 4);
+  CHECK(r.map.size() == 5);
+  CHECK(r.map.sets().count(1) == 5);  // 30: kept (last seen 45)
+  CHECK(r.map.sets().count(2) == 0);  // 35: emptied (last seen 35)
+  CHECK(r.map.sets().count(3) == 0);  // 40: emptied too (35's one keypoint was not room enough)
+  CHECK(r.Set(4).size() == 4u);
+  CHECK(r.map.sets().stored() == 9u);
+  CHECK(r.map.location(2).n_pirf == 2);  // the place itself is kept
+  // A set larger than the pool keeps what fits.
+  SetRig small(4, 100, 3);
+  CHECK(small.Add(1, 5) == 3);
+  r.map.Clear();
+  CHECK(r.map.sets().size() == 0);
+  CHECK(r.map.sets().stored() == 0u);
 }
 
 TEST_CASE("LocationMap: CandidateCount excludes the last E frames") {

@@ -466,6 +466,60 @@ TEST_CASE("PirfNav run with geometry: revisits verified and accepted with their 
   }
 }
 
+TEST_CASE("PirfNav run with verification sets: revisits fitted on the frame's own keypoints") {
+  // The default geometry: every location keeps its frame's keypoints, and a
+  // revisit is verified on matches of its own keypoints with that set.
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  REQUIRE(c.geom_keypoints >= 60);  // a whole route frame fits a set
+  PirfNav nav;
+  REQUIRE(nav.Init(c).ok());
+  const RunLog log = RunRoute(&nav, 120, 0, Positions::kRoute);
+  const auto& r = log.results;
+  // Every location made on lap 1 (frames with positions) has its set.
+  int with_set = 0;
+  for (int t = 0; t < 60; ++t) {
+    if (r[t].store != StoreOutcome::kAdded) continue;
+    CHECK(r[t].set_keypoints == 60);
+    ++with_set;
+  }
+  CHECK(with_set >= 40);
+  CHECK(nav.map().sets().size() == nav.map().size());
+  int accepted = 0;
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    if (r[t].decision != Decision::kLoopClosure) continue;
+    ++accepted;
+    CHECK(r[t].geom_keypoints);
+    CHECK(r[t].geom_inliers >= c.geom_keypoint_min_inliers);
+    // The share is of the smaller keypoint set matched (60 each side).
+    CHECK(r[t].geom_share == doctest::Approx(r[t].geom_inliers / 60.0));
+    // One wall seen square on: the views differ by a shift of 60 px per
+    // frame between the query and the location's frame, which the
+    // reported homography maps query -> stored.
+    REQUIRE(r[t].geom_model == GeometryModel::kHomography);
+    const double* h = r[t].geom_matrix;
+    const int d = t % 60 - r[t].matched_frame % 60;
+    CHECK(h[0] == doctest::Approx(1.0).epsilon(0.01));
+    CHECK(h[4] == doctest::Approx(1.0).epsilon(0.01));
+    CHECK(h[8] == 1.0);
+    CHECK(std::fabs(h[2] - 60.0 * d) < 2.0);
+    CHECK(std::fabs(h[5]) < 2.0);
+  }
+  CHECK(accepted >= 55);
+  // geom_keypoints 0: the same run verifies step 1's PIRF matches again.
+  Config pirfs = c;
+  pirfs.geom_keypoints = 0;
+  PirfNav nav0;
+  REQUIRE(nav0.Init(pirfs).ok());
+  CHECK(nav0.budget().verification_sets == 0u);
+  const RunLog log0 = RunRoute(&nav0, 120, 0, Positions::kRoute);
+  for (int t = 60; t < 120; ++t) {
+    CHECK_FALSE(log0.results[t].geom_keypoints);
+    CHECK(log0.results[t].set_keypoints == 0);
+  }
+}
+
 TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revisit") {
   // The features are the revisited place's and their layout fits one
   // homography exactly (inliers, share and zoom all pass); only where the

@@ -11,29 +11,27 @@ bool VerificationSets::Init(Arena* arena, int max_locations, std::uint32_t capac
   max_locations_ = max_locations;
   capacity_ = capacity;
   const auto n_loc = static_cast<std::size_t>(max_locations);
-  begin_ = arena->Take<std::uint32_t>(n_loc + 1);
+  begin_ = nullptr;
   descriptors_ = nullptr;
   points_ = nullptr;
   order_ = nullptr;
-  bool ok = begin_ != nullptr;
-  if (capacity > 0) {
-    descriptors_ = arena->Take<CompactDescriptor>(capacity);
-    points_ = arena->Take<StoredPoint>(capacity);
-    order_ = arena->Take<int>(n_loc);
-    ok = ok && descriptors_ && points_ && order_;
-  }
   size_ = 0;
+  if (capacity == 0) return true;
+  begin_ = arena->Take<std::uint32_t>(n_loc + 1);
+  descriptors_ = arena->Take<CompactDescriptor>(capacity);
+  points_ = arena->Take<StoredPoint>(capacity);
+  order_ = arena->Take<int>(n_loc);
   if (begin_ != nullptr) begin_[0] = 0;
-  return ok;
+  return begin_ && descriptors_ && points_ && order_;
 }
 
 void VerificationSets::Clear() {
   size_ = 0;
-  begin_[0] = 0;
+  if (begin_ != nullptr) begin_[0] = 0;
 }
 
 void VerificationSets::AppendEmpty() {
-  begin_[size_ + 1] = begin_[size_];
+  if (begin_ != nullptr) begin_[size_ + 1] = begin_[size_];
   ++size_;
 }
 
@@ -103,6 +101,7 @@ void VerificationSets::MoveKeypoints(std::uint32_t to, std::uint32_t from, std::
 }
 
 void VerificationSets::MoveSet(int from, int to) {
+  if (begin_ == nullptr) return;
   if (to == 0) write_ = 0;
   const std::uint32_t b = begin_[from];
   const std::uint32_t n = begin_[from + 1] - b;
@@ -112,13 +111,15 @@ void VerificationSets::MoveSet(int from, int to) {
 }
 
 void VerificationSets::Truncate(int n) {
-  if (n == 0) write_ = 0;
   size_ = n;
+  if (begin_ == nullptr) return;
+  if (n == 0) write_ = 0;
   begin_[n] = write_;
 }
 
 void VerificationSets::RestoreSet(int n) {
-  begin_[size_ + 1] = begin_[size_] + static_cast<std::uint32_t>(n);
+  // The loader has checked n against capacity() (0 without sets).
+  if (begin_ != nullptr) begin_[size_ + 1] = begin_[size_] + static_cast<std::uint32_t>(n);
   ++size_;
 }
 

@@ -32,16 +32,17 @@ struct Location;
 
 class VerificationSets {
  public:
-  // capacity 0: no sets (every set stays empty, nothing is taken but the
-  // per-location offsets).
+  // capacity 0: no sets (every set stays empty and nothing is taken).
   bool Init(Arena* arena, int max_locations, std::uint32_t capacity);
   void Clear();
 
   int size() const { return size_; }
   std::uint32_t capacity() const { return capacity_; }
-  std::uint32_t stored() const { return begin_[size_]; }
-  std::uint32_t begin(int i) const { return begin_[i]; }
-  int count(int i) const { return static_cast<int>(begin_[i + 1] - begin_[i]); }
+  std::uint32_t stored() const { return begin_ != nullptr ? begin_[size_] : 0; }
+  std::uint32_t begin(int i) const { return begin_ != nullptr ? begin_[i] : 0; }
+  int count(int i) const {
+    return begin_ != nullptr ? static_cast<int>(begin_[i + 1] - begin_[i]) : 0;
+  }
   const CompactDescriptor* descriptors() const { return descriptors_; }
   const StoredPoint* points() const { return points_; }
 
@@ -74,7 +75,7 @@ class VerificationSets {
   // Moves the n keypoints at `from` to `to` (to <= from).
   void MoveKeypoints(std::uint32_t to, std::uint32_t from, std::uint32_t n);
 
-  std::uint32_t* begin_ = nullptr;  // max_locations + 1
+  std::uint32_t* begin_ = nullptr;  // max_locations + 1 (nullptr: no sets)
   CompactDescriptor* descriptors_ = nullptr;  // capacity
   StoredPoint* points_ = nullptr;             // capacity
   int* order_ = nullptr;                      // max_locations (MakeRoom)
