@@ -157,4 +157,35 @@ int ChanceTable(const ChanceOptions& o) {
   return 0;
 }
 
+int SequenceTable(const std::string& dir, const std::string& profile) {
+  Config config;
+  if (!ApplyProfile(&config, profile.c_str()).ok()) {
+    std::fprintf(stderr, "pirfnav-bench: profile %s is unknown\n", profile.c_str());
+    return 1;
+  }
+  std::printf("\n(i) per-stage medians on %s, profile %s, one thread\n", dir.c_str(),
+              profile.c_str());
+  double total[2] = {};
+  for (int sets = 1; sets >= 0; --sets) {
+    Config c = config;
+    if (sets == 0) c.geom_keypoints = 0;
+    FileSource files;
+    SequenceRun run;
+    Status s = files.Open((dir + "/frames").c_str(), {});
+    if (s.ok()) s = RunSequence(&files, c, false, 0, -1, &run);
+    if (!s.ok()) {
+      std::fprintf(stderr, "pirfnav-bench: %s: %s\n", dir.c_str(), s.message());
+      return 1;
+    }
+    const StageMedians m = Medians(run.results);
+    PrintMedians(sets ? "verification sets (default)" : "geom_keypoints 0 (PIRF matches)", m);
+    total[sets] = m.total;
+  }
+  std::printf("sequence: dir=%s profile=%s total_ms=%.2f total_ms_pirf_only=%.2f "
+              "increase=%.1f%%\n",
+              dir.c_str(), profile.c_str(), total[1], total[0],
+              total[0] > 0 ? 100.0 * (total[1] - total[0]) / total[0] : 0.0);
+  return 0;
+}
+
 }  // namespace pirfnav::bench

@@ -27,4 +27,11 @@ struct ChanceOptions {
 // Returns the exit code (0, or 1 when the folder cannot be read).
 int ChanceTable(const ChanceOptions& o);
 
+// Table (i), run by --sequence DIR: the per-stage medians of table (a) on
+// DIR/frames with a profile (--chance-profile; e.g. the realtime profile on
+// a rendered 640x480 city), one thread, and the verification's share: the
+// median ms of geometric verification over the frames it ran on, and the
+// end-to-end median with and without verification sets (geom_keypoints 0).
+int SequenceTable(const std::string& dir, const std::string& profile);
+
 }  // namespace pirfnav::bench

@@ -28,7 +28,9 @@ void PrintBenchHelp(std::FILE* out) {
       "  --geometry         only table (g), geometric verification alone\n"
       "  --chance DIR       only table (h): inliers of unrelated frame pairs of DIR\n"
       "                     (DIR/frames, its ground truth) under keypoint verification\n"
-      "  --chance-profile P the profile table (h) runs (default realtime)\n"
+      "  --chance-profile P the profile tables (h) and (i) run (default realtime)\n"
+      "  --sequence DIR     only table (i): per-stage medians on DIR/frames with that\n"
+      "                     profile, with and without verification sets\n"
       "  --chance-pairs N   unrelated pairs table (h) fits (default 2000)\n"
       "  --chance-gap N     frames apart a pair of table (h) is at least (default 50;\n"
       "                     the sample's exclusion window is 10)\n"
@@ -114,6 +116,8 @@ int ParseBenchArgs(int argc, char** argv, Options* o) {
       o->chance_dir = v;
     } else if (!std::strcmp(a, "--chance-profile")) {
       o->chance_profile = v;
+    } else if (!std::strcmp(a, "--sequence")) {
+      o->sequence_dir = v;
     } else if (!std::strcmp(a, "--chance-gap")) {
       ok = ParseIntArg(v, 1, kIntMax, &o->chance_gap);
     } else if (!std::strcmp(a, "--chance-pairs")) {

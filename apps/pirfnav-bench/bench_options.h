@@ -30,6 +30,7 @@ struct Options {
   std::string chance_profile = "realtime";
   int chance_pairs = 2000;
   int chance_gap = 50;  // --chance-gap: frames a pair is apart at least
+  std::string sequence_dir;  // --sequence DIR: table (i) alone
 };
 
 void PrintBenchHelp(std::FILE* out);

@@ -17,12 +17,16 @@
 //  (g) geometric verification alone: 150 correspondences at 0-100 %
 //      outliers, median ms per Verify (the decision runs it per verified
 //      location; table (a) has its median per verified frame).
+//  (h) with --chance DIR only: inliers of unrelated frame pairs of DIR
+//      under keypoint verification (the acceptance's chance floor);
+//  (i) with --sequence DIR only: per-stage medians on DIR with a profile,
+//      with and without verification sets (their cost end to end).
 //
 // One file per table: bench_speed (a, a'), bench_index (b), bench_memory
 // (c), bench_callgrind (d), bench_settings (f), bench_geometry (g); shared
 // runs, variants and the headline (e) in bench_common, distractor maps in
-// bench_distractors, the command line in bench_options. This file reads
-// the options and runs the tables in order.
+// bench_distractors, the command line in bench_options; (h) and (i) in
+// bench_chance. This file reads the options and runs the tables in order.
 //
 // Single thread: OpenCV via SetFeatureThreads(1); Eigen is built without
 // OpenMP, so it is single-threaded already. Times are medians.
@@ -54,6 +58,7 @@ int main(int argc, char** argv) {
     GeometryTable(defaults, &ms);
     return 0;
   }
+  if (!o.sequence_dir.empty()) return SequenceTable(o.sequence_dir, o.chance_profile);
   if (!o.chance_dir.empty()) {
     ChanceOptions c;
     c.dir = o.chance_dir;

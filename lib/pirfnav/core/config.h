@@ -138,16 +138,18 @@ inline constexpr int kMaxGeomKeypoints = 1000;
     "keypoints of a location's frame kept to verify it (the strongest); 0 = verify PIRF matches only") \
   X(int, geom_keypoint_store, 150000, 0, 50000000, "geometry",                \
     "capacity of the verification sets of all locations together, in keypoints (132 B each)") \
-  X(int, geom_query_keypoints, 300, 1, kMaxGeomKeypoints, "geometry",         \
+  X(int, geom_query_keypoints, 500, 1, kMaxGeomKeypoints, "geometry",         \
     "a query frame's strongest keypoints matched against a location's verification set") \
   X(double, geom_keypoint_ratio, 0.8, 0.1, 1.0, "geometry",                   \
     "keypoint matching: nearest distance < this x second nearest (Lowe's ratio), and mutual") \
   X(int, geom_keypoint_min_inliers, 20, 5, kMaxGeomKeypoints, "geometry",     \
     "inliers a fit on keypoint matches needs (above the chance maximum)")     \
-  X(double, geom_keypoint_min_share, 0.0, 0.0, 1.0, "geometry",               \
-    "keypoint fits: inliers / the smaller of the two keypoint sets matched")   \
-  X(int, geom_keypoint_track_min_inliers, 20, 4, kMaxGeomKeypoints, "geometry", \
+  X(double, geom_keypoint_min_coverage, 0.30, 0.0, 1.0, "geometry",           \
+    "keypoint fits, full test: share of the view's textured grid cells holding an inlier (0 = off)") \
+  X(int, geom_keypoint_track_min_inliers, 16, 4, kMaxGeomKeypoints, "geometry", \
     "inliers a keypoint fit on the track needs (no share; the zoom and shift limits stay)") \
+  X(double, geom_keypoint_track_max_zoom, 1.15, 0.0, 10.0, "geometry",       \
+    "keypoint fits on the track: the zoom limit of their (lower) inlier bar; <= 1 = geom_max_zoom") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \

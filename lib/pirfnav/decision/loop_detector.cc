@@ -609,12 +609,20 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, const FitInput& input,
                                  : std::numeric_limits<double>::infinity();
   const int min_inliers =
       input.keypoints ? config_.geom_keypoint_min_inliers : config_.geom_min_inliers;
-  const double min_share =
-      input.keypoints ? config_.geom_keypoint_min_share : config_.geom_min_share;
+  // A keypoint fit's share of the view is its coverage (below), not a
+  // count: the share of M_t is a PIRF fit's.
+  const double min_share = input.keypoints ? 0.0 : config_.geom_min_share;
   const int track_min_inliers =
       input.keypoints ? config_.geom_keypoint_track_min_inliers : config_.geom_track_min_inliers;
   double margin = static_cast<double>(fit.inliers) / min_inliers;
   if (min_share > 0.0) margin = std::min(margin, j->share / min_share);
+  // Coverage (keypoint fits): a repeated shopfront or door, real geometry
+  // that fits F or H as well as a revisit, fills one corner of the view;
+  // a revisit's inliers lie wherever the view has texture (measured on the
+  // cities: wrong closures median 0.24, right ones 0.41-0.62).
+  if (input.keypoints && config_.geom_keypoint_min_coverage > 0.0) {
+    margin = std::min(margin, j->coverage / config_.geom_keypoint_min_coverage);
+  }
   // The shift margin, 1 at geom_max_shift: the same place seen turned
   // away by 45-50 degrees, or from a few metres on along a facade, shares
   // a strip of the view that has moved across most of the frame; at a
@@ -639,8 +647,16 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, const FitInput& input,
   if (track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 && ordinal >= track_ordinal_ &&
       ordinal - track_ordinal_ <= config_.geom_track_ordinals) {
     j->on_track = true;
+    double track_view = view_margin;
+    if (input.keypoints && config_.geom_keypoint_track_max_zoom > 1.0 && zoom_off > 0.0) {
+      // A keypoint continuation needs fewer inliers than a new closure but
+      // a closer view: a track that drifts down the street while it keeps
+      // closing on the place it left sees that place scaled.
+      track_view = std::min(track_view,
+                            std::log(config_.geom_keypoint_track_max_zoom) / zoom_off);
+    }
     margin = std::max(margin, std::min(static_cast<double>(fit.inliers) / track_min_inliers,
-                                       view_margin));
+                                       track_view));
   }
   return margin;
 }
