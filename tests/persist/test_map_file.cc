@@ -486,7 +486,7 @@ TEST_CASE("map file: a version-1 file (before PPOS) is refused by its version, n
   CHECK(StateBytes(fx.target, fx.dir) == fx.map);
 }
 
-TEST_CASE("map file: verification sets (VSET) load bit-identical; a version-2 map loads without them") {
+TEST_CASE("map file: verification sets (VSET) load bit-identical, and a version-2 map loads without them") {
   Fixture fx;
   // The fixture's config keeps sets (geom_keypoints, default), and its
   // locations were made from frames with positions: the sets are there.

@@ -710,7 +710,15 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     params.seed = static_cast<std::uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
                   (static_cast<std::uint64_t>(frame) << 20) ^
                   static_cast<std::uint64_t>(map.location(k).source_frame);
-    const GeometryResult fit = verifier_.Verify(pairs_, n_pairs, params);
+    // A keypoint fit with fewer pairs than the lowest inlier bar it could be
+    // judged by (the track's) cannot pass, whatever RANSAC finds: it is
+    // not fitted (score 0), which spares the full iteration budget that
+    // chance pairs would take (unrelated views give a median of 7).
+    const int least = std::min(config_.geom_keypoint_min_inliers,
+                               config_.geom_keypoint_track_min_inliers);
+    GeometryResult fit;
+    fit.correspondences = n_pairs;
+    if (!input.keypoints || n_pairs >= least) fit = verifier_.Verify(pairs_, n_pairs, params);
     ++result->geom_locations;
     Judgement view;
     const double score = JudgeFit(fit, input, ordinal[k], &view);

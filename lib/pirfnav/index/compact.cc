@@ -38,6 +38,26 @@ inline std::int32_t Dot128(const std::int16_t* __restrict a,
   return s;
 }
 
+// One query against four widened references at once (the query loaded
+// once); GCC vectorises the four sums side by side.
+PIRFNAV_UNSANITIZED
+inline void Dot128x4(const std::int16_t* __restrict a, const std::int16_t* __restrict b0,
+                     const std::int16_t* __restrict b1, const std::int16_t* __restrict b2,
+                     const std::int16_t* __restrict b3, std::int32_t* out) {
+  std::int32_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  for (int k = 0; k < kDescriptorLength; ++k) {
+    const std::int32_t q = a[k];
+    s0 += q * b0[k];
+    s1 += q * b1[k];
+    s2 += q * b2[k];
+    s3 += q * b3[k];
+  }
+  out[0] = s0;
+  out[1] = s1;
+  out[2] = s2;
+  out[3] = s3;
+}
+
 PIRFNAV_UNSANITIZED
 inline void Widen(const std::uint8_t* __restrict in, std::int16_t* __restrict out) {
   for (int k = 0; k < kDescriptorLength; ++k) out[k] = in[k];
@@ -130,11 +150,28 @@ void DotsQueriesRefs(const QueryDescriptor* queries, int nq,
   PIRFNAV_CHECK_RANGE(queries, nq);
   PIRFNAV_CHECK_RANGE(refs, nr);
   PIRFNAV_CHECK_RANGE(out, static_cast<std::size_t>(nr) * nq);
-  alignas(64) std::int16_t wide[kDescriptorLength];
-  for (int j = 0; j < nr; ++j) {
-    Widen(refs[j].v, wide);
+  // Four references at a time: each query is loaded once for four dot
+  // products (the query side, nq x 256 bytes, is what streams from cache
+  // when nq is large: a frame's keypoints against a verification set).
+  // Integer sums: the same values as one reference at a time.
+  alignas(64) std::int16_t wide[4][kDescriptorLength];
+  int j = 0;
+  for (; j + 4 <= nr; j += 4) {
+    for (int r = 0; r < 4; ++r) Widen(refs[j + r].v, wide[r]);
+    std::int32_t* row0 = out + static_cast<std::size_t>(j) * nq;
+    for (int i = 0; i < nq; ++i) {
+      std::int32_t d[4];
+      Dot128x4(queries[i].v, wide[0], wide[1], wide[2], wide[3], d);
+      row0[i] = d[0];
+      row0[nq + i] = d[1];
+      row0[2 * nq + i] = d[2];
+      row0[3 * nq + i] = d[3];
+    }
+  }
+  for (; j < nr; ++j) {
+    Widen(refs[j].v, wide[0]);
     std::int32_t* row = out + static_cast<std::size_t>(j) * nq;
-    for (int i = 0; i < nq; ++i) row[i] = Dot128(queries[i].v, wide);
+    for (int i = 0; i < nq; ++i) row[i] = Dot128(queries[i].v, wide[0]);
   }
 }
 
