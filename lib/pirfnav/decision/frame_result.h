@@ -71,12 +71,14 @@ struct FrameResult {
   int candidate_location = -1;
   int candidate_frame = -1;
   bool has_score = false;     // steps 2-3 ran
-  // What a precision-recall sweep thresholds: with geom_verify,
-  // min(geom_inliers / geom_min_inliers, geom_share / geom_min_share,
-  // ln geom_max_zoom / |ln geom_zoom|, geom_max_shift / geom_shift) of
-  // candidate_location, on the track at least its track margin (accepted
-  // iff >= 1; frames that reached verification, `verified`); without,
-  // beta_j - T of step 3.
+  // What a precision-recall sweep thresholds: with geom_verify, the
+  // weakest margin of candidate_location's acceptance test (PIRF fits:
+  // geom_inliers / geom_min_inliers, geom_share / geom_min_share; keypoint
+  // fits: geom_inliers / geom_keypoint_min_inliers, geom_coverage /
+  // geom_keypoint_min_coverage; both: ln geom_max_zoom / |ln geom_zoom|,
+  // geom_max_shift / geom_shift), on the track at least its track margin
+  // (accepted iff >= 1; frames that reached verification, `verified`);
+  // without, beta_j - T of step 3.
   double score = 0.0;
   // Whether `score` alone decides this frame, so a threshold sweep over it
   // is the decision's own curve: past step 1 (M_0, tau1) without geometry,
@@ -88,7 +90,8 @@ struct FrameResult {
   int geom_locations = 0;     // locations verified (j' and its neighbours)
   int geom_correspondences = 0;  // of candidate_location
   int geom_inliers = 0;          // of candidate_location's model
-  double geom_share = 0.0;       // geom_inliers / PIRFs of M_t
+  double geom_share = 0.0;       // geom_inliers / PIRFs of M_t (keypoint fits:
+                                 // / the smaller of the two keypoint sets)
   double geom_zoom = 0.0;        // LoopDetector::InlierZoom of the best fit (0: too few)
   double geom_zoom_spread = 0.0;  // its 10-90 % range of ln distance ratios (0: too few)
   double geom_shift = 0.0;  // LoopDetector::InlierShift / view width (0: unknown)

@@ -39,18 +39,23 @@
 //
 // Geometric verification (Config::geom_verify; the thesis's future work):
 // once steps 1-4 accept, the re-localised j' and the locations within
-// geom_neighbours creation ordinals of it are verified (pirfnav/geometry):
-// their correspondences are step 1's own matches (PIRF q of M_t -> the
-// nearest stored PIRF of that location, with both keypoint positions), no
-// second descriptor search. A neighbour is only tried when it has at least
-// geom_min_inliers matches (it could not pass otherwise); j' always is. So
+// geom_neighbours creation ordinals of it are verified (pirfnav/geometry).
+// A location with a verification set (map/verification_sets.h,
+// geom_keypoints) is fitted on the query frame's own keypoints matched
+// against its set (KeypointMatcher); one without is fitted on step 1's own
+// matches (PIRF q of M_t -> the nearest stored PIRF of that location, with
+// both keypoint positions). A neighbour is only tried when step 1 matched
+// it at least geom_min_inliers times (PIRF fits: it could not pass
+// otherwise) or tau1 times (with sets: the cost bound); j' always is. So
 // are the geom_top_matches locations with the most step-1 matches elsewhere
 // in the map (an earlier pass of the same place may agree better). Each
 // is judged by the acceptance test below and the one that passes it best
 // is the reported one (ties: more inliers, then the first tried: j', its
-// neighbours outwards, the top matches); the closure is accepted when its
+// neighbours outwards, the top matches). A PIRF fit is accepted when its
 // model has at least geom_min_inliers inliers and they are at least
-// geom_min_share of M_t's PIRFs; otherwise
+// geom_min_share of M_t's PIRFs; a keypoint fit when it has at least
+// geom_keypoint_min_inliers inliers (above the chance maximum) covering at
+// least geom_keypoint_min_coverage of the view (InlierCoverage); otherwise
 // the frame is rejected_by_geometry. The count says the fit is more than
 // chance (F fits any 8 pairs, H any 4); the share says the motion explains
 // the view, not one object in it: a door or shopfront repeated in another
@@ -61,10 +66,12 @@
 // further along the line of sight; a fourth, the shift (InlierShift, a
 // fraction of the image width), views turned away or moved along a facade,
 // whose shared part has moved across the frame. A frame's `score` is then
-// min(inliers / geom_min_inliers, share / geom_min_share,
-// ln geom_max_zoom / |ln zoom|, geom_max_shift / shift), the weakest of the
-// four margins: accepted exactly when score >= 1, and a sweep over it ranks
-// right closures above wrong ones where beta_j - T cannot.
+// the weakest margin: min(inliers / geom_min_inliers, share /
+// geom_min_share, ln geom_max_zoom / |ln zoom|, geom_max_shift / shift) for
+// a PIRF fit, with inliers / geom_keypoint_min_inliers and coverage /
+// geom_keypoint_min_coverage in place of the first two for a keypoint fit
+// (on the track, JudgeFit): accepted exactly when score >= 1, and a sweep
+// over it ranks right closures above wrong ones where beta_j - T cannot.
 #pragma once
 
 #include <cstdint>
