@@ -19,7 +19,8 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 ok() { echo "ok: $*"; }
-decisions() { tail -n +2 "$1" | cut -d, -f1-19; }  # all but the times
+# decisions FILE: every column but the timing ones, by header name.
+source "$(dirname "$0")/../csv_decisions.sh"
 frames_of() { tail -n +2 "$1" | cut -d, -f1 | tr '\n' ' '; }
 expect_exit() {  # CODE WHAT ARGS...
   local want=$1 what=$2 got=0
@@ -70,6 +71,7 @@ expect_exit 2 "--generated-start with FRAMES" "$tmp/a" --generated-start 3
 "$run" "$tmp/a" "$tmp/b" --quiet --load-map "$tmp/ma.map" --out "$tmp/b_on_a.csv" >"$tmp/s.out" 2>&1 ||
   { cat "$tmp/s.out"; fail "B on A's map"; }
 grep -q "the run goes on with sequence 1 (frames 5..7)" "$tmp/s.out" || { cat "$tmp/s.out"; fail "session line"; }
+check_columns "$tmp/ab.csv"
 diff <(decisions "$tmp/ab.csv" | tail -3) <(decisions "$tmp/b_on_a.csv") >/dev/null ||
   fail "B on A's map differs from one run over A and B"
 ok "files: map of A loaded for B: frames 5..7, decisions of one run"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Resume through the CLI, each part in its own process:
 #   pirfnav-run --range 0:K --save-map M   then   --load-map M --range K+1:
-# must write the per-frame decisions (CSV columns 1-19: all but the times)
+# must write the per-frame decisions (every CSV column but the times,
+# tests/csv_decisions.sh)
 # of one uninterrupted run. On the generated sequence, and on the real
 # sample when DATA_DIR holds it (skipped with a message otherwise). Also
 # the exit codes of refused maps.
@@ -13,7 +14,8 @@ data=${2:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-decisions() { tail -n +2 "$1" | cut -d, -f1-19; }
+# decisions FILE: every column but the timing ones, by header name.
+source "$(dirname "$0")/../csv_decisions.sh"
 
 # Frames 0..END in one process vs 0..K then (map file) K+1..END in another.
 # END short of the sequence's last frame keeps the three SIFT runs cheap
@@ -25,6 +27,7 @@ check_resume() {  # name K END [FRAMES]
   "$run" "$@" --quiet --range "0:$k" --save-map "$tmp/$name.map" --out "$tmp/$name-a.csv" > /dev/null
   "$run" "$@" --quiet --load-map "$tmp/$name.map" --range "$((k + 1)):$end" \
     --out "$tmp/$name-b.csv" > /dev/null
+  check_columns "$tmp/$name-full.csv"
   if ! diff <(decisions "$tmp/$name-full.csv") \
             <(decisions "$tmp/$name-a.csv"; decisions "$tmp/$name-b.csv") > "$tmp/diff"; then
     echo "FAIL: $name: resumed at $k differs from the uninterrupted run:" >&2
