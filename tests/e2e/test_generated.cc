@@ -11,11 +11,12 @@ namespace {
 
 // Ground truth: lap-1 frames whose view overlaps the query's by at least
 // half (GeneratedSource::half_view_tolerance_px), scored at tolerance 0.
-// Measured at the defaults (x86-64): precision 1.000, recall 0.896
-// (112/125). The floors catch a broken stage, not a marginal frame; the
-// precision floor is 1: a false closure on this sequence is a regression.
+// Measured at the defaults (x86-64): precision 1.000, recall 0.968
+// (121/125; 0.944 before verification sets). The recall floor is the best
+// main has reached, the precision floor the 1: floors only rise,
+// never follow a regression down (docs/ci.md, "Accuracy floors").
 constexpr int kTolerance = 0;
-constexpr double kRecallFloor = 0.85;
+constexpr double kRecallFloor = 121.0 / 125.0;
 constexpr double kPrecisionFloor = 1.0;
 
 int Fail(const char* what) {

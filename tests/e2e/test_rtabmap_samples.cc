@@ -18,14 +18,17 @@
 
 namespace {
 
-// Measured with the defaults on x86-64: precision 1.000, recall 0.682
-// (30/44). Geometric verification (on by default) vetoes closures steps
-// 1-4 accepted, most on 0-5 matched PIRFs, too few to fit a camera motion
-// (thesis decision alone: 38/44, docs/results.md); n_pirf_shrink keeps
-// locations large enough to be verified (0.455 without it). The floor leaves
-// room for floating-point differences between builds (other CPUs, -march)
-// that may flip a marginal frame or two, not more.
-constexpr double kRecallFloor = 0.63;
+// Measured with the defaults on x86-64: precision 1.000, recall 0.795
+// (35/44); --profile realtime 0.818 (36/44). Geometric verification fits
+// each verified location on the frame's own keypoints against its
+// verification set (0.682 when it saw step 1's PIRF matches only); the
+// misses are a blank wall, frames steps 1-4 stop, and revisits seen from
+// another distance along the corridor, which the zoom limits turn away
+// (docs/results.md, "The sample").
+// The floor is the best recall main has reached (the figure, 0.90,
+// is not met yet): floors only rise, never follow a regression down
+// (docs/ci.md, "Accuracy floors").
+constexpr double kRecallFloor = 35.0 / 44.0;
 
 int Fail(const char* what) {
   std::fprintf(stderr, "FAIL: %s\n", what);
@@ -61,7 +64,7 @@ int main() {
   const int frames_seen = static_cast<int>(outcomes.size());
   const pirfnav::Metrics m = pirfnav::Evaluate(outcomes, gt, 0);
   std::printf("rtabmap-samples: %d frames, %d queries, TP %d, FP %d, "
-              "precision %.3f, recall %.3f (floor %.2f)\n",
+              "precision %.3f, recall %.3f (floor %.3f)\n",
               frames_seen, m.queries, m.true_positives, m.false_positives,
               m.precision(), m.recall(), kRecallFloor);
   if (frames_seen != 84) return Fail("expected 84 frames");
