@@ -52,22 +52,25 @@ int KeypointMatcher::Match(const CompactDescriptor* set, const StoredPoint* set_
     DotsQueriesRefs(queries_, nq, set + b, nb, dots_);
     for (int j = 0; j < nb; ++j) {
       const std::int32_t* row = dots_ + static_cast<std::size_t>(j) * nq;
-      std::int32_t col = INT32_MIN;
-      int col_i = -1;
+      // Each query's nearest and second nearest so far: branch-free, so
+      // that GCC vectorises it (the same values as "if d > best: second =
+      // best, best = d; else if d > second: second = d").
+      const std::int32_t id = b + j;
       for (int i = 0; i < nq; ++i) {
         const std::int32_t d = row[i];
-        if (d > col) {
-          col = d;
-          col_i = i;
-        }
-        if (d > row_best_[i]) {
-          row_second_[i] = row_best_[i];
-          row_best_[i] = d;
-          row_index_[i] = b + j;
-        } else if (d > row_second_[i]) {
-          row_second_[i] = d;
-        }
+        const std::int32_t best = row_best_[i];
+        const std::int32_t second = row_second_[i];
+        const bool better = d > best;
+        row_second_[i] = better ? best : (d > second ? d : second);
+        row_best_[i] = better ? d : best;
+        row_index_[i] = better ? id : row_index_[i];
       }
+      // The set keypoint's nearest query: the largest dot, then the first
+      // query that has it (ties go to the first, as a scan with ">").
+      std::int32_t col = INT32_MIN;
+      for (int i = 0; i < nq; ++i) col = row[i] > col ? row[i] : col;
+      int col_i = 0;
+      while (row[col_i] != col) ++col_i;
       col_best_[b + j] = col;
       col_index_[b + j] = col_i;
     }
