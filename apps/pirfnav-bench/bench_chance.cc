@@ -12,6 +12,7 @@
 #include "pirfnav/geometry/keypoint_matcher.h"
 #include "pirfnav/geometry/two_view.h"
 #include "pirfnav/index/compact.h"
+#include "pirfnav/map/verification_sets.h"
 #include "pirfnav/port/file_source.h"
 
 namespace pirfnav::bench {
@@ -124,14 +125,8 @@ int ChanceTable(const ChanceOptions& o) {
     if (query - stored < o.min_gap || Related(gt, query, stored, o.related_within)) continue;
     const FrameFeatures& q = frames[static_cast<std::size_t>(query)];
     const FrameFeatures& st = frames[static_cast<std::size_t>(stored)];
-    int k = 0;
-    for (std::size_t i = 0; i < st.d.size() && k < config.geom_keypoints; ++i) {
-      const StoredPoint sp = StoredPoint::From(st.p[i]);
-      if (!sp.known()) continue;
-      Quantise(st.d[i], &set[static_cast<std::size_t>(k)]);
-      set_points[static_cast<std::size_t>(k)] = sp;
-      ++k;
-    }
+    const int k = EncodeSet(st.d.data(), st.p.data(), static_cast<int>(st.d.size()),
+                            config.geom_keypoints, set.data(), set_points.data());
     matcher.SetQuery(q.d.data(), q.p.data(), static_cast<int>(q.d.size()));
     const int m = matcher.Match(set.data(), set_points.data(), k, config.geom_keypoint_ratio,
                                 pairs.data());

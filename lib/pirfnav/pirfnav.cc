@@ -67,7 +67,7 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   MapStoreOptions store;
   store.compact = config_.compact_store || config_.pirf_index;
   store.index = config_.pirf_index;
-  if (config_.geom_verify && config_.geom_keypoints > 0) {
+  if (UsesVerificationSets(config_)) {
     store.keypoint_capacity = static_cast<std::uint32_t>(config_.geom_keypoint_store);
   }
   ok = map_.Init(arena, config_.max_locations, config_.max_stored_pirfs, store) && ok;
@@ -386,7 +386,7 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     if (result->decision == Decision::kLoopClosure) {
       OnLoopClosure(frame_index, result->matched_location, pirfs.n_pirf, result);
     } else {
-      const bool sets = config_.geom_verify && config_.geom_keypoints > 0 && have_points_;
+      const bool sets = UsesVerificationSets(config_) && have_points_;
       StoreModel(frame_index, model_, model_points, pirfs.n_pirf,
                  sets ? current.descriptors : nullptr, sets ? points_ : nullptr,
                  current.count, result);

@@ -206,6 +206,13 @@ struct Config {
 #undef PIRFNAV_DECLARE_FIELD
 };
 
+// Whether locations keep verification sets and verified locations are
+// fitted on keypoint matches (geometry/keypoint_matcher.h): geometric
+// verification on, with a set size and a pool to keep them in.
+inline bool UsesVerificationSets(const Config& c) {
+  return c.geom_verify && c.geom_keypoints > 0 && c.geom_keypoint_store > 0;
+}
+
 // Range of every field, then the relations between fields. The message
 // names the field: "config.window_max = 1 is out of range [2, 32]".
 Status Validate(const Config& config);

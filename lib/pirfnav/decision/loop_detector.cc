@@ -18,8 +18,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   match_ids_ = arena->Take<std::uint32_t>(kMaxMatchIds);
   static_assert(kMaxPirfsPerImageCap <= 256, "match_query_ holds a PIRF index in a byte");
   match_query_ = arena->Take<std::uint8_t>(kMaxMatchIds);
-  use_sets_ = config.geom_verify && config.geom_keypoints > 0 &&
-              config.geom_keypoint_store > 0;
+  use_sets_ = UsesVerificationSets(config);
   max_pairs_ = kMaxPirfsPerImageCap;
   if (use_sets_) {
     max_pairs_ = std::max(max_pairs_, std::min(config.geom_keypoints,
@@ -688,6 +687,12 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   // but zoomed or shifted), and reporting it would reject, or score, the
   // frame by a view the right location does not have.
   const VerificationSets& sets = map.sets();
+  // A keypoint fit with fewer pairs than the lowest inlier bar it could be
+  // judged by (the track's) cannot pass, whatever RANSAC finds: it is not
+  // fitted (score 0), which spares the full iteration budget that chance
+  // pairs would take (unrelated views give a median of 7).
+  const int least = std::min(config_.geom_keypoint_min_inliers,
+                             config_.geom_keypoint_track_min_inliers);
   auto verify = [&](int k) {
     FitInput input;
     if (use_sets_ && sets.count(k) > 0 && keypoints_.query_count() > 0) {
@@ -710,12 +715,6 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     params.seed = static_cast<std::uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
                   (static_cast<std::uint64_t>(frame) << 20) ^
                   static_cast<std::uint64_t>(map.location(k).source_frame);
-    // A keypoint fit with fewer pairs than the lowest inlier bar it could be
-    // judged by (the track's) cannot pass, whatever RANSAC finds: it is
-    // not fitted (score 0), which spares the full iteration budget that
-    // chance pairs would take (unrelated views give a median of 7).
-    const int least = std::min(config_.geom_keypoint_min_inliers,
-                               config_.geom_keypoint_track_min_inliers);
     GeometryResult fit;
     fit.correspondences = n_pairs;
     if (!input.keypoints || n_pairs >= least) fit = verifier_.Verify(pairs_, n_pairs, params);

@@ -162,10 +162,7 @@ void LocationMap::RestoreLocation(int source_frame, int n_pirf) {
 int LocationMap::StoreKeypoints(const Descriptor* descriptors, const ImagePoint* points,
                                 int n, std::uint32_t slice, int hit_frames) {
   if (size_ == 0 || n <= 0 || sets_.capacity() == 0) return 0;
-  const auto want = static_cast<std::uint32_t>(n);
-  if (sets_.capacity() - sets_.stored() < want) {
-    sets_.MakeRoom(want, slice, locations_, hit_frames);
-  }
+  sets_.MakeRoom(static_cast<std::uint32_t>(n), slice, locations_, hit_frames);  // if full
   return sets_.Fill(descriptors, points, n);
 }
 

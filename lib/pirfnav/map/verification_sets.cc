@@ -35,18 +35,24 @@ void VerificationSets::AppendEmpty() {
   ++size_;
 }
 
+int EncodeSet(const Descriptor* descriptors, const ImagePoint* points, int n, int cap,
+              CompactDescriptor* codes, StoredPoint* stored) {
+  int m = 0;
+  for (int k = 0; k < n && m < cap; ++k) {
+    const StoredPoint p = StoredPoint::From(points[k]);
+    if (!p.known()) continue;  // a set is for fitting
+    Quantise(descriptors[k], codes + m);
+    stored[m++] = p;
+  }
+  return m;
+}
+
 int VerificationSets::Fill(const Descriptor* descriptors, const ImagePoint* points, int n) {
   if (size_ == 0 || capacity_ == 0 || descriptors == nullptr || points == nullptr) return 0;
-  std::uint32_t at = begin_[size_ - 1];
-  for (int k = 0; k < n && at < capacity_; ++k) {
-    const StoredPoint p = StoredPoint::From(points[k]);
-    if (!p.known()) continue;
-    Quantise(descriptors[k], descriptors_ + at);
-    points_[at] = p;
-    ++at;
-  }
-  const int kept = static_cast<int>(at - begin_[size_ - 1]);
-  begin_[size_] = at;
+  const std::uint32_t at = begin_[size_ - 1];
+  const int kept = EncodeSet(descriptors, points, n, static_cast<int>(capacity_ - at),
+                             descriptors_ + at, points_ + at);
+  begin_[size_] = at + static_cast<std::uint32_t>(kept);
   return kept;
 }
 

@@ -30,6 +30,13 @@ namespace pirfnav {
 
 struct Location;
 
+// The set of a frame: its first n keypoints (strongest first) with a
+// known position, as 8-bit codes (Quantise) and stored positions, at most
+// cap of them; returns how many. The rule the map's sets follow (Fill), and
+// what pirfnav-bench's chance table verifies against.
+int EncodeSet(const Descriptor* descriptors, const ImagePoint* points, int n, int cap,
+              CompactDescriptor* codes, StoredPoint* stored);
+
 class VerificationSets {
  public:
   // capacity 0: no sets (every set stays empty and nothing is taken).

@@ -198,6 +198,8 @@ struct Loader {
   Status ParsePscr(RangeReader* r);
   Status ParsePpos(RangeReader* r);
   Status ParseVset(RangeReader* r);
+  // n positions (PPOS, VSET) into dst when committing (else dst is nullptr).
+  void Points(RangeReader* r, StoredPoint* dst, std::uint32_t n);
   Status ParseVloc(RangeReader* r);
   Status ParseVsid(RangeReader* r);
   Status ParseWind(RangeReader* r);
@@ -671,18 +673,7 @@ Status Loader::ParseVset(RangeReader* r) {
              static_cast<std::size_t>(total) * sizeof(CompactDescriptor))) {
     return Status::Ok();
   }
-  StoredPoint* dst = commit ? sets->mutable_points() : nullptr;
-  const std::size_t point_chunk = scratch_capacity / 4;
-  for (std::uint32_t done = 0; done < total;) {
-    const std::uint32_t k =
-        static_cast<std::uint32_t>(total - done < point_chunk ? total - done : point_chunk);
-    if (!r->Read(bytes, static_cast<std::size_t>(k) * 4)) return Status::Ok();
-    for (std::uint32_t i = 0; dst != nullptr && i < k; ++i) {
-      dst[done + i].x = LoadLe16(bytes + 4 * i);
-      dst[done + i].y = LoadLe16(bytes + 4 * i + 2);
-    }
-    done += k;
-  }
+  Points(r, commit ? sets->mutable_points() : nullptr, total);
   return Status::Ok();
 }
 
@@ -690,21 +681,25 @@ Status Loader::ParsePpos(RangeReader* r) {
   std::uint32_t n = 0;
   if (!r->U32(&n)) return Status::Ok();
   if (n != total_pirfs) return Bad(kPpos, "%u positions for %u PIRFs", n, total_pirfs);
+  Points(r, commit ? map->mutable_points() : nullptr, n);
+  return Status::Ok();
+}
+
+void Loader::Points(RangeReader* r, StoredPoint* dst, std::uint32_t n) {
   // Any u16 pair is a position (1/8 px fixed point; 0xffff unknown, see
-  // core/image_point.h); little-endian x then y.
+  // core/image_point.h); little-endian x then y. A short read leaves r
+  // failed, which Parse() reports.
   std::uint8_t* bytes = scratch;
-  StoredPoint* dst = commit ? map->mutable_points() : nullptr;
   const std::size_t chunk = scratch_capacity / 4;
   for (std::uint32_t done = 0; done < n;) {
     const std::uint32_t k = static_cast<std::uint32_t>(n - done < chunk ? n - done : chunk);
-    if (!r->Read(bytes, static_cast<std::size_t>(k) * 4)) return Status::Ok();
+    if (!r->Read(bytes, static_cast<std::size_t>(k) * 4)) return;
     for (std::uint32_t i = 0; dst != nullptr && i < k; ++i) {
       dst[done + i].x = LoadLe16(bytes + 4 * i);
       dst[done + i].y = LoadLe16(bytes + 4 * i + 2);
     }
     done += k;
   }
-  return Status::Ok();
 }
 
 Status Loader::ParseVsid(RangeReader* r) {
@@ -856,6 +851,14 @@ void WriteHeader(std::uint32_t sections, std::uint64_t file_bytes, std::uint8_t*
   StoreLe32(h + 36, Crc32(0, h, kHeaderBytes - 4));
 }
 
+// n positions as PPOS and VSET store them: u16 x, u16 y each.
+void PutPoints(FileWriter* w, const StoredPoint* points, std::uint32_t n) {
+  for (std::uint32_t i = 0; i < n; ++i) {
+    w->U16(points[i].x);
+    w->U16(points[i].y);
+  }
+}
+
 }  // namespace
 
 const char* MapErrorName(MapError error) {
@@ -938,11 +941,7 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
 
   w.BeginSection(kSections[kPpos].tag, kSections[kPpos].version, 0);
   w.U32(count);
-  const StoredPoint* points = map.points();
-  for (std::uint32_t i = 0; i < count; ++i) {
-    w.U16(points[i].x);
-    w.U16(points[i].y);
-  }
+  PutPoints(&w, map.points(), count);
   w.EndSection();
 
   const VerificationSets& sets = map.sets();
@@ -953,10 +952,7 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   if (sets.stored() > 0) {
     w.Put(sets.descriptors(), static_cast<std::size_t>(sets.stored()) * sizeof(CompactDescriptor));
   }
-  for (std::uint32_t i = 0; i < sets.stored(); ++i) {
-    w.U16(sets.points()[i].x);
-    w.U16(sets.points()[i].y);
-  }
+  PutPoints(&w, sets.points(), sets.stored());
   w.EndSection();
 
   const VirtualLocation& v = nav.virtual_;
