@@ -60,9 +60,10 @@ target_compile_definitions(pirfnav_core PRIVATE EIGEN_STACK_ALLOCATION_LIMIT=524
 target_compile_options(pirfnav_core PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 # Compact-descriptor kernels (pirfnav/index/compact.cc): plain loops GCC
 # vectorises for the baseline ISA (SSE2 on x86-64, NEON on AArch64). With
-# this option an AVX2 clone is added and picked at load time on CPUs that
-# have it (GCC target_clones); no -march flags either way.
-option(PIRFNAV_DISPATCH "x86-64: AVX2 clones of the compact kernels, chosen at run time" ON)
+# this option AVX2 and AVX-512 (x86-64-v4) clones are added and picked at
+# load time on CPUs that have them (GCC target_clones); no -march flags
+# either way, and the same integer results from every clone.
+option(PIRFNAV_DISPATCH "x86-64: AVX2 and AVX-512 clones of the compact kernels, chosen at run time" ON)
 if(PIRFNAV_DISPATCH)
   set_property(SOURCE pirfnav/index/compact.cc APPEND PROPERTY COMPILE_DEFINITIONS PIRFNAV_DISPATCH)
 endif()

@@ -50,30 +50,8 @@ int KeypointMatcher::Match(const CompactDescriptor* set, const StoredPoint* set_
   for (int b = 0; b < n; b += kBlock) {
     const int nb = n - b < kBlock ? n - b : kBlock;
     DotsQueriesRefs(queries_, nq, set + b, nb, dots_);
-    for (int j = 0; j < nb; ++j) {
-      const std::int32_t* row = dots_ + static_cast<std::size_t>(j) * nq;
-      // Each query's nearest and second nearest so far: branch-free, so
-      // that GCC vectorises it (the same values as "if d > best: second =
-      // best, best = d; else if d > second: second = d").
-      const std::int32_t id = b + j;
-      for (int i = 0; i < nq; ++i) {
-        const std::int32_t d = row[i];
-        const std::int32_t best = row_best_[i];
-        const std::int32_t second = row_second_[i];
-        const bool better = d > best;
-        row_second_[i] = better ? best : (d > second ? d : second);
-        row_best_[i] = better ? d : best;
-        row_index_[i] = better ? id : row_index_[i];
-      }
-      // The set keypoint's nearest query: the largest dot, then the first
-      // query that has it (ties go to the first, as a scan with ">").
-      std::int32_t col = INT32_MIN;
-      for (int i = 0; i < nq; ++i) col = row[i] > col ? row[i] : col;
-      int col_i = 0;
-      while (row[col_i] != col) ++col_i;
-      col_best_[b + j] = col;
-      col_index_[b + j] = col_i;
-    }
+    UpdateNearestTwo(dots_, nq, nb, b, row_best_, row_second_, row_index_, col_best_,
+                     col_index_);
   }
   // Squared distances of unit vectors: |a - b|^2 = 2 (1 - a.b), so the
   // ratio test d1 < r d2 reads (S - dot1) < r^2 (S - dot2), S the dot of

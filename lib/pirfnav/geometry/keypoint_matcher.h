@@ -29,7 +29,7 @@ namespace pirfnav {
 
 class KeypointMatcher {
  public:
-  static constexpr int kBlock = 32;
+  static constexpr int kBlock = 16;
 
   bool Init(Arena* arena, int max_query, int max_set);
 

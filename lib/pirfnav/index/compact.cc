@@ -1,12 +1,14 @@
 #include "pirfnav/index/compact.h"
 
+#include <climits>
+
 #include "pirfnav/core/checked_range.h"
 
 
 // Load-time dispatch on x86-64 (see compact.h); elsewhere one plain build.
 #if defined(PIRFNAV_DISPATCH) && defined(__x86_64__) && defined(__GNUC__) && \
     !defined(__clang__)
-#define PIRFNAV_KERNEL __attribute__((target_clones("avx2", "default")))
+#define PIRFNAV_KERNEL __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define PIRFNAV_KERNEL
 #endif
@@ -223,6 +225,42 @@ void DotsSubsetGather(const QueryDescriptor* queries, const std::int32_t* qidx,
   for (int j = 0; j < n; ++j) {
     PIRFNAV_CHECK_RANGE(base + ids[j], 1);
     DotsSubsetOne(queries, qidx, nq, base[ids[j]].v, out + static_cast<std::size_t>(j) * nq);
+  }
+}
+
+PIRFNAV_KERNEL PIRFNAV_UNSANITIZED
+void UpdateNearestTwo(const std::int32_t* dots, int nq, int nb, std::int32_t first,
+                      std::int32_t* best, std::int32_t* second, std::int32_t* index,
+                      std::int32_t* col_best, std::int32_t* col_index) {
+  PIRFNAV_CHECK_RANGE(dots, static_cast<std::size_t>(nb) * nq);
+  PIRFNAV_CHECK_RANGE(best, nq);
+  PIRFNAV_CHECK_RANGE(second, nq);
+  PIRFNAV_CHECK_RANGE(index, nq);
+  PIRFNAV_CHECK_RANGE(col_best + first, nb);
+  PIRFNAV_CHECK_RANGE(col_index + first, nb);
+  for (int j = 0; j < nb; ++j) {
+    const std::int32_t* row = dots + static_cast<std::size_t>(j) * nq;
+    const std::int32_t id = first + j;
+    // Branch-free, so that it vectorises over the queries: the same values
+    // as "if d > best: second = best, best = d; else if d > second: second
+    // = d".
+    for (int i = 0; i < nq; ++i) {
+      const std::int32_t d = row[i];
+      const std::int32_t b = best[i];
+      const std::int32_t s = second[i];
+      const bool better = d > b;
+      second[i] = better ? b : (d > s ? d : s);
+      best[i] = better ? d : b;
+      index[i] = better ? id : index[i];
+    }
+    // The reference's nearest query: the largest dot, then the first query
+    // that has it (ties go to the first, as a scan with ">").
+    std::int32_t col = INT32_MIN;
+    for (int i = 0; i < nq; ++i) col = row[i] > col ? row[i] : col;
+    int at = 0;
+    while (at < nq && row[at] != col) ++at;
+    col_best[id] = col;
+    col_index[id] = at;
   }
 }
 

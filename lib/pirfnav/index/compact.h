@@ -18,8 +18,9 @@
 // the x86-64 baseline), vpmaddwd (AVX2) and smlal/sadalp (AArch64 NEON);
 // the uint8 side is widened once per stored descriptor and reused for every
 // query. On x86-64, PIRFNAV_DISPATCH (CMake option, default ON) adds an AVX2
-// clone of each kernel chosen at load time (GCC target_clones), never
-// -march=native.
+// and an AVX-512 (x86-64-v4: vpmaddwd on 512 bits) clone of each kernel,
+// chosen at load time (GCC target_clones), never -march=native. Integer
+// sums: every clone gives the same values.
 #pragma once
 
 #include <cstddef>
@@ -82,5 +83,16 @@ void DotsSubsetRefs(const QueryDescriptor* queries, const std::int32_t* qidx,
 void DotsSubsetGather(const QueryDescriptor* queries, const std::int32_t* qidx,
                       int nq, const CompactDescriptor* base,
                       const std::uint32_t* ids, int n, std::int32_t* out);
+
+// Nearest-two bookkeeping of a block of dots laid out as DotsQueriesRefs
+// writes them (dots[j * nq + i], references first .. first + nb - 1): per
+// query i, its largest and second largest dot so far and the reference of
+// the largest (ties keep the earlier reference); per reference j, its
+// largest dot and the first query that has it. A kernel like the others so
+// that it gets the same vector clones: it is a third of a verification
+// set's matching time at the baseline ISA.
+void UpdateNearestTwo(const std::int32_t* dots, int nq, int nb, std::int32_t first,
+                      std::int32_t* best, std::int32_t* second, std::int32_t* index,
+                      std::int32_t* col_best, std::int32_t* col_index);
 
 }  // namespace pirfnav
