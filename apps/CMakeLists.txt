@@ -23,7 +23,7 @@ target_link_libraries(pirfnav_export PUBLIC pirfnav_eval pirfnav_core)
 target_compile_options(pirfnav_export PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 add_executable(pirfnav-run pirfnav-run/main.cc pirfnav-run/sequences.cc)
-target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_app_args pirfnav_eval pirfnav_export pirfnav_port_file pirfnav_port_generated)
+target_link_libraries(pirfnav-run PRIVATE pirfnav pirfnav_app_args pirfnav_eval pirfnav_export pirfnav_port_file pirfnav_port_generated pirfnav_port_stage)
 target_compile_options(pirfnav-run PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 # Benchmark: per-stage times, step-1 scaling with the map, memory (see
@@ -40,8 +40,9 @@ add_executable(pirfnav-bench
   pirfnav-bench/bench_memory.cc
   pirfnav-bench/bench_options.cc
   pirfnav-bench/bench_settings.cc
-  pirfnav-bench/bench_speed.cc)
-target_link_libraries(pirfnav-bench PRIVATE pirfnav pirfnav_app_args pirfnav_eval pirfnav_port_file pirfnav_port_generated)
+  pirfnav-bench/bench_speed.cc
+  pirfnav-bench/bench_throughput.cc)
+target_link_libraries(pirfnav-bench PRIVATE pirfnav pirfnav_app_args pirfnav_eval pirfnav_port_file pirfnav_port_generated pirfnav_port_stage)
 target_compile_options(pirfnav-bench PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 # Firmware-style onboard app: live sources, JSON event lines, fixed memory

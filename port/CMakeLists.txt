@@ -23,6 +23,7 @@ pirfnav_public_includes(pirfnav_port_handoff INTERFACE ${CMAKE_CURRENT_SOURCE_DI
 find_package(Threads REQUIRED)
 target_link_libraries(pirfnav_port_handoff INTERFACE Threads::Threads)
 pirfnav_export_library(pirfnav_port_handoff port_handoff)
+add_subdirectory(stage)
 if(PIRFNAV_WITH_LIBCAMERA)
   add_subdirectory(libcamera)
 endif()

@@ -47,7 +47,7 @@ target_link_libraries(pirfnav_test_main PUBLIC doctest::doctest)
 # those); empty = all. port_v4l2 and port_libcamera also need their port.
 set(PIRFNAV_TEST_AREAS "" CACHE STRING
     "Test folders to build (;-separated, e.g. core;geometry); empty: all")
-set(pirfnav_all_test_areas port_file port_generated core geometry e2e index places persist junction
+set(pirfnav_all_test_areas port_file port_generated port_stage core geometry e2e index places persist junction
     forgetting port_v4l2 port_libcamera onboard export
     install)  # install: installs into a temporary prefix, builds examples/embed against it
 set(pirfnav_test_areas ${PIRFNAV_TEST_AREAS})

@@ -31,6 +31,10 @@ void PrintBenchHelp(std::FILE* out) {
       "  --chance-profile P the profile tables (h) and (i) run (default realtime)\n"
       "  --sequence DIR     only table (i): per-stage medians on DIR/frames with that\n"
       "                     profile, with and without verification sets\n"
+      "  --throughput       only table (j): throughput and latency of the two-stage\n"
+      "                     pipeline at 1, 2 and all cores (generated 640x480 and\n"
+      "                     240x192, the sample where found; --chance-profile)\n"
+      "  --throughput-dir DIR  table (j) on DIR/frames too (repeatable)\n"
       "  --chance-pairs N   unrelated pairs table (h) fits (default 2000)\n"
       "  --chance-gap N     frames apart a pair of table (h) is at least (default 50;\n"
       "                     the sample's exclusion window is 10)\n"
@@ -77,13 +81,14 @@ int ParseBenchArgs(int argc, char** argv, Options* o) {
     o->generated_frames = 60;
   };
   const AppFlag flags[] = {{"--geometry", &o->geometry_only},
-                           {"--quick", &quick_pending}};
+                           {"--quick", &quick_pending},
+                           {"--throughput", &o->throughput}};
   AppArgsSpec spec;
   spec.app = "pirfnav-bench";
   spec.default_profile = "thesis";
   spec.print_help = PrintBenchHelp;
   spec.flags = flags;
-  spec.flag_count = 2;
+  spec.flag_count = static_cast<int>(sizeof flags / sizeof flags[0]);
   spec.config_args = false;
   const ArgsOutcome outcome = WalkAppArgs(spec, argc, argv, nullptr,
                                           [&](const char* a, const char* v) {
@@ -118,6 +123,9 @@ int ParseBenchArgs(int argc, char** argv, Options* o) {
       o->chance_profile = v;
     } else if (!std::strcmp(a, "--sequence")) {
       o->sequence_dir = v;
+    } else if (!std::strcmp(a, "--throughput-dir")) {
+      o->throughput = true;
+      o->throughput_dirs.emplace_back(v);
     } else if (!std::strcmp(a, "--chance-gap")) {
       ok = ParseIntArg(v, 1, kIntMax, &o->chance_gap);
     } else if (!std::strcmp(a, "--chance-pairs")) {

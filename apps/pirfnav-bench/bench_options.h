@@ -31,6 +31,8 @@ struct Options {
   int chance_pairs = 2000;
   int chance_gap = 50;  // --chance-gap: frames a pair is apart at least
   std::string sequence_dir;  // --sequence DIR: table (i) alone
+  bool throughput = false;   // --throughput: table (j) alone
+  std::vector<std::string> throughput_dirs;  // --throughput-dir DIR (repeatable)
 };
 
 void PrintBenchHelp(std::FILE* out);

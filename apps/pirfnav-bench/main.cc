@@ -19,6 +19,8 @@
 //      location; table (a) has its median per verified frame).
 //  (h) with --chance DIR only: inliers of unrelated frame pairs of DIR
 //      under keypoint verification (the acceptance's chance floor);
+//  (j) with --throughput only: throughput and latency of the two stages at
+//      1, 2 and all cores (bench_throughput.h);
 //  (i) with --sequence DIR only: per-stage medians on DIR with a profile,
 //      with and without verification sets (their cost end to end).
 //
@@ -42,6 +44,7 @@
 #include "bench_options.h"
 #include "bench_settings.h"
 #include "bench_speed.h"
+#include "bench_throughput.h"
 #include "pirfnav/features/sift_extractor.h"
 
 int main(int argc, char** argv) {
@@ -59,6 +62,13 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (!o.sequence_dir.empty()) return SequenceTable(o.sequence_dir, o.chance_profile);
+  if (o.throughput) {
+    ThroughputOptions t;
+    t.profile = o.chance_profile;
+    t.sample_dir = o.data_dir + "/rtabmap-samples/frames";
+    t.dirs = o.throughput_dirs;
+    return ThroughputTable(t);
+  }
   if (!o.chance_dir.empty()) {
     ChanceOptions c;
     c.dir = o.chance_dir;

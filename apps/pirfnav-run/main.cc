@@ -24,6 +24,7 @@
 #include "pirfnav/core/config.h"
 #include "pirfnav/persist/map_file.h"
 #include "pirfnav/pipeline.h"
+#include "pirfnav/port/feature_stage.h"
 #include "pirfnav/port/file_source.h"
 #include "pirfnav/port/generated_source.h"
 
@@ -72,7 +73,11 @@ void PrintHelp() {
       "  --config FILE         'name = value' lines for any parameter below\n"
       "  --scale S             resize frames by S in (0,1] (default 1)\n"
       "  --right FRAMES        right images, paired side by side with FRAMES\n"
-      "  --threads N           OpenCV threads (default 1)\n"
+      "  --threads N           cores to use (default: every online core). N >= 2:\n"
+      "                        N workers read and describe the next frames, a\n"
+      "                        frame each, beside the core's work on this one;\n"
+      "                        1: one thread, frame after frame. The same\n"
+      "                        decisions for any N\n"
       "  --generated-laps N    laps of the generated sequence (default 2)\n"
       "  --generated-start LIST  generated sequences over one world, one after\n"
       "                        another: each entry a start place in [0,120) or\n"
@@ -124,7 +129,7 @@ struct Options {
   int range_begin = -1;  // -1: from the start (or after the loaded map)
   int range_end = -1;    // -1: to the end
   int tolerance = 0;
-  int threads = 1;
+  int threads = 0;  // 0: every online core
   int generated_laps = 2;
   double scale = 1.0;
   bool quiet = false;
@@ -413,7 +418,9 @@ int main(int argc, char** argv) {
     PrintConfig(stdout, config);
     return kExitOk;
   }
-  SetFeatureThreads(o.threads);
+  if (o.threads <= 0) o.threads = OnlineCores();
+  // Cores are shared by whole frames (port/stage), not inside one SIFT.
+  SetFeatureThreads(1);
   RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
 
   // The input: one or more sequences (FRAMES, or generated ones) read as
@@ -589,23 +596,33 @@ int main(int argc, char** argv) {
     if (code >= 0) return code;
   }
 
-  Pipeline pipeline;
-  Status init = pipeline.Init(config);
+  PirfNav core;
+  FeatureStage stage;
+  Status init = core.Init(config);
+  if (init.ok()) init = stage.Init(config, o.threads);
   if (!init.ok()) {
     std::fprintf(stderr, "pirfnav-run: %s\n", init.message());
     return init.code() == StatusCode::kInvalidArgument ? kExitUsage : kExitRuntime;
   }
-  if (!o.quiet) pipeline.core().budget().Print(stderr);
+  if (!o.quiet) {
+    core.budget().Print(stderr);
+    if (o.threads > 1) {
+      std::fprintf(stderr, "threads: %d (%d feature workers, a frame each, beside the core)\n",
+                   o.threads, stage.workers());
+    } else {
+      std::fprintf(stderr, "threads: 1 (one thread, frame after frame)\n");
+    }
+  }
 
   static MapFile map_file;  // 64 KiB of I/O buffer: not on the stack
   if (o.load_map != nullptr) {
     const auto t0 = std::chrono::steady_clock::now();
-    Status s = map_file.Load(o.load_map, &pipeline.core());
+    Status s = map_file.Load(o.load_map, &core);
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-run: --load-map %s: %s\n", o.load_map, s.message());
       return kExitMap;
     }
-    const int last = pipeline.core().last_frame();
+    const int last = core.last_frame();
     if (!o.quiet) {
       std::fprintf(stderr, "map: loaded %s (%llu bytes, %d locations, %u PIRFs, frames up to %d) "
                    "in %.1f ms\n", o.load_map,
@@ -658,28 +675,36 @@ int main(int argc, char** argv) {
   results.reserve(source->size() > 0 ? static_cast<std::size_t>(source->size()) : 1024);
   std::vector<int> skipped;
   std::vector<std::string> frame_names;  // by frame index, for --export-map
+  Status started = stage.Start(source, std::max(o.range_begin, 0), o.range_end);
+  if (!started.ok()) {
+    std::fprintf(stderr, "pirfnav-run: %s\n", started.message());
+    return kExitRuntime;
+  }
   for (;;) {
-    Frame frame;
-    Status s = source->Next(&frame);
+    const FeatureSlot* frame = nullptr;
+    Status s = stage.Next(&frame);
     if (s.code() == StatusCode::kOutOfRange) break;
-    if (frame.index < o.range_begin) continue;
-    if (o.range_end >= 0 && frame.index > o.range_end) break;
-    if (!s.ok()) {
-      skipped.push_back(frame.index);
-      std::fprintf(stderr, "pirfnav-run: skipping frame %d: %s\n", frame.index, s.message());
-      if (out) WriteSkippedRow(out, frame.index, frame.decode_ms);
+    if (frame->index < o.range_begin) continue;
+    if (!frame->read.ok()) {
+      skipped.push_back(frame->index);
+      std::fprintf(stderr, "pirfnav-run: skipping frame %d: %s\n", frame->index,
+                   frame->read.message());
+      if (out) WriteSkippedRow(out, frame->index, frame->decode_ms);
       continue;
     }
     FrameResult r;
-    Status p = pipeline.Process(frame.index, frame.image, &r);
-    r.time.decode_ms = frame.decode_ms;
+    Status p = ProcessFeatures(&core, frame->index, frame->descriptors, frame->points,
+                               frame->count, frame->width, frame->features,
+                               frame->features_ms, &r);
+    r.time.decode_ms = frame->decode_ms;
     if (!p.ok()) {
-      std::fprintf(stderr, "pirfnav-run: frame %d (%s): %s\n", frame.index, frame.name, p.message());
+      std::fprintf(stderr, "pirfnav-run: frame %d (%s): %s\n", frame->index, frame->name,
+                   p.message());
     }
     results.push_back(r);
-    if (o.export_map != nullptr && frame.index >= 0) {
-      frame_names.resize(std::max<std::size_t>(frame_names.size(), frame.index + 1));
-      frame_names[frame.index] = frame.name;
+    if (o.export_map != nullptr && frame->index >= 0) {
+      frame_names.resize(std::max<std::size_t>(frame_names.size(), frame->index + 1));
+      frame_names[frame->index] = frame->name;
     }
     if (out) WriteCsvRow(out, r);
     if (!o.quiet) {
@@ -704,7 +729,7 @@ int main(int argc, char** argv) {
   }
   if (o.save_map != nullptr) {
     const auto t0 = std::chrono::steady_clock::now();
-    Status s = map_file.Save(pipeline.core(), o.save_map);
+    Status s = map_file.Save(core, o.save_map);
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-run: --save-map %s: %s\n", o.save_map, s.message());
       return kExitRuntime;
@@ -715,7 +740,7 @@ int main(int argc, char** argv) {
   }
   if (o.export_map != nullptr) {
     Result<TopologicalMap> map =
-        BuildTopologicalMap(NodesOfMap(pipeline.core().map()), results, frame_names);
+        BuildTopologicalMap(NodesOfMap(core.map()), results, frame_names);
     Status s = map.ok() ? WriteMapFiles(o.export_map, map.value()) : map.status();
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-run: %s\n", s.message());

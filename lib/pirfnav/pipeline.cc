@@ -32,6 +32,21 @@ std::size_t Pipeline::fixed_bytes() const {
          (sizeof(Descriptor) + sizeof(ImagePoint)) * static_cast<std::size_t>(capacity_);
 }
 
+Status ProcessFeatures(PirfNav* core, int frame_index, const Descriptor* descriptors,
+                       const ImagePoint* points, int n, float width, const Status& features,
+                       double features_ms, FrameResult* result) {
+  // On failure the core still sees the frame, with no features: chains
+  // break and the frame is reported, not silently dropped.
+  Status core_status = core->ProcessFrame(frame_index, descriptors, points,
+                                          features.ok() ? n : 0, width, result);
+  result->time.features_ms = features_ms;
+  if (!features.ok()) {
+    result->reason = Reason::kFeatureError;
+    return features;
+  }
+  return core_status;
+}
+
 Status Pipeline::Process(int frame_index, const GrayImageView& image,
                          FrameResult* result) {
   const auto start = std::chrono::steady_clock::now();
@@ -39,17 +54,8 @@ Status Pipeline::Process(int frame_index, const GrayImageView& image,
   const double features_ms = std::chrono::duration<double, std::milli>(
                                  std::chrono::steady_clock::now() - start)
                                  .count();
-  // On failure the core still sees the frame, with no features: chains
-  // break and the frame is reported, not silently dropped.
-  Status core_status =
-      core_.ProcessFrame(frame_index, descriptors_, points_, n.ok() ? n.value() : 0,
-                         static_cast<float>(image.width), result);
-  result->time.features_ms = features_ms;
-  if (!n.ok()) {
-    result->reason = Reason::kFeatureError;
-    return n.status();
-  }
-  return core_status;
+  return ProcessFeatures(&core_, frame_index, descriptors_, points_, n.ok() ? n.value() : 0,
+                         static_cast<float>(image.width), n.status(), features_ms, result);
 }
 
 }  // namespace pirfnav

@@ -10,6 +10,16 @@
 
 namespace pirfnav {
 
+// The core on one frame's features, the second stage of a frame (the
+// first: SIFT, here or on a thread of its own, port/stage). A
+// feature-step failure (`features` not ok) still yields a result: the core
+// sees the frame without features (decision kBadImage, reason
+// kFeatureError), which (with skip_featureless_frames) stays out of the
+// window like any blank view; the Status returned says what went wrong.
+Status ProcessFeatures(PirfNav* core, int frame_index, const Descriptor* descriptors,
+                       const ImagePoint* points, int n, float width, const Status& features,
+                       double features_ms, FrameResult* result);
+
 class Pipeline {
  public:
   Pipeline() = default;

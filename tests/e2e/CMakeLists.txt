@@ -34,3 +34,11 @@ add_test(NAME e2e.kidnap_cli
 # port_generated and persist doctests; the app's sequence bookkeeping
 # (apps/pirfnav-run/sequences.cc) is checked natively only.
 set_tests_properties(e2e.kidnap_cli PROPERTIES TIMEOUT 300 LABELS no-sanitizer)
+
+# Decisions do not depend on the thread count: pirfnav-run at 1 and 2
+# threads (the two-stage pipeline) on the generated sequence and the sample,
+# and a resume at 2 threads (issue "Camera rate on every core").
+add_test(NAME e2e.threads_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/threads_cli.sh $<TARGET_FILE:pirfnav-run>
+                 ${PIRFNAV_DATA_DIR})
+set_tests_properties(e2e.threads_cli PROPERTIES TIMEOUT 300 LABELS no-sanitizer)

@@ -1,0 +1,245 @@
+#include "pirfnav/port/feature_stage.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <new>
+
+namespace pirfnav {
+
+namespace {
+
+double MsBetween(std::chrono::steady_clock::time_point a,
+                 std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+}  // namespace
+
+int OnlineCores() {
+  const long n = sysconf(_SC_NPROCESSORS_ONLN);
+  return n >= 1 ? static_cast<int>(n) : 1;
+}
+
+FeatureStage::~FeatureStage() {
+  Stop();
+  FreeAll();
+}
+
+void FeatureStage::FreeAll() {
+  for (FeatureSlot& s : slots_) {
+    ::operator delete[](s.descriptors, std::align_val_t{64});
+    delete[] s.points;
+    s.descriptors = nullptr;
+    s.points = nullptr;
+  }
+  delete[] inline_.image;
+  inline_.image = nullptr;
+  inline_.image_bytes = 0;
+  for (Worker& w : workers_) {
+    delete[] w.image;
+    w.image = nullptr;
+    w.image_bytes = 0;
+  }
+  n_slots_ = 0;
+  n_workers_ = 0;
+}
+
+Status FeatureStage::Init(const Config& config, int threads) {
+  Stop();
+  FreeAll();
+  threads_ = threads < 1 ? 1 : threads;
+  n_workers_ = threads_ > 1 ? (threads_ < kMaxWorkers ? threads_ : kMaxWorkers) : 0;
+  max_keypoints_ = config.max_keypoints;
+  if (n_workers_ == 0) {
+    PIRFNAV_TRY(inline_.sift.Init(config));
+  }
+  for (int i = 0; i < n_workers_; ++i) {
+    workers_[i].stage = this;
+    PIRFNAV_TRY(workers_[i].sift.Init(config));
+  }
+  // One slot without workers: the frame described is the one the core
+  // gets next. With them: one each, the core's, and one ready ahead.
+  n_slots_ = n_workers_ > 0 ? n_workers_ + 1 : 1;
+  const auto n = static_cast<std::size_t>(max_keypoints_);
+  for (int i = 0; i < n_slots_; ++i) {
+    FeatureSlot& s = slots_[i];
+    s.descriptors = static_cast<Descriptor*>(
+        ::operator new[](sizeof(Descriptor) * n, std::align_val_t{64}, std::nothrow));
+    s.points = new (std::nothrow) ImagePoint[n];
+    if (s.descriptors == nullptr || s.points == nullptr) {
+      FreeAll();
+      return Status::Error(StatusCode::kResourceExhausted,
+                           "feature stage: cannot allocate its frame slots");
+    }
+  }
+  return Status::Ok();
+}
+
+std::size_t FeatureStage::slot_bytes() const {
+  return static_cast<std::size_t>(n_slots_) *
+         (sizeof(FeatureSlot) + (sizeof(Descriptor) + sizeof(ImagePoint)) *
+                                    static_cast<std::size_t>(max_keypoints_));
+}
+
+Status FeatureStage::Start(FrameSource* source, int first, int last) {
+  if (source == nullptr || n_slots_ == 0) {
+    return Status::Error(StatusCode::kFailedPrecondition,
+                         "feature stage: Start needs Init and a source");
+  }
+  Stop();
+  source_ = source;
+  first_ = first;
+  last_ = last;
+  next_read_ = 0;
+  next_take_ = 0;
+  holding_ = false;
+  ended_ = false;
+  stop_ = false;
+  for (bool& r : ready_flag_) r = false;
+  for (int i = 0; i < n_workers_; ++i) {
+    const int err = pthread_create(&workers_[i].thread, nullptr, &FeatureStage::WorkerMain,
+                                   &workers_[i]);
+    if (err != 0) {
+      Stop();
+      return Status::Error(StatusCode::kResourceExhausted,
+                           "feature stage: cannot start worker %d: %s", i, std::strerror(err));
+    }
+    workers_[i].started = true;
+  }
+  return Status::Ok();
+}
+
+void* FeatureStage::WorkerMain(void* worker) {
+  Worker* w = static_cast<Worker*>(worker);
+  w->stage->Work(w);
+  return nullptr;
+}
+
+bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image) {
+  s->arrived = std::chrono::steady_clock::now();
+  Frame frame;
+  const Status read = source_->Next(&frame);
+  if (read.code() == StatusCode::kOutOfRange) return false;
+  if (last_ >= 0 && frame.index > last_) return false;
+  s->index = frame.index;
+  std::snprintf(s->name, sizeof s->name, "%s", frame.name != nullptr ? frame.name : "");
+  s->read = read;
+  s->features = Status::Ok();
+  s->decode_ms = frame.decode_ms;
+  s->features_ms = 0.0;
+  s->count = 0;
+  s->width = static_cast<float>(frame.image.width);
+  s->described = read.ok() && frame.index >= first_ && !frame.image.empty();
+  if (!s->described) return true;
+  // The source's buffer is only valid until its next read (by another
+  // worker, at once): SIFT runs on a copy.
+  const auto width = static_cast<std::size_t>(frame.image.width);
+  const std::size_t bytes = width * static_cast<std::size_t>(frame.image.height);
+  if (bytes > w->image_bytes) {
+    delete[] w->image;
+    w->image = new (std::nothrow) std::uint8_t[bytes];
+    w->image_bytes = w->image != nullptr ? bytes : 0;
+    if (w->image == nullptr) {
+      s->described = false;
+      s->features = Status::Error(StatusCode::kResourceExhausted,
+                                  "feature stage: no memory for a %dx%d frame",
+                                  frame.image.width, frame.image.height);
+      return true;
+    }
+  }
+  for (int y = 0; y < frame.image.height; ++y) {
+    std::memcpy(w->image + static_cast<std::size_t>(y) * width, frame.image.row(y), width);
+  }
+  *image = GrayImageView{w->image, frame.image.width, frame.image.height,
+                         static_cast<std::ptrdiff_t>(width)};
+  return true;
+}
+
+void FeatureStage::Describe(Worker* w, FeatureSlot* s, const GrayImageView& image) {
+  if (!s->described) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  Result<int> n = w->sift.Extract(image, s->descriptors, s->points);
+  s->features_ms = MsBetween(t0, std::chrono::steady_clock::now());
+  if (n.ok()) {
+    s->count = n.value();
+  } else {
+    s->features = n.status();
+  }
+}
+
+void FeatureStage::Work(Worker* w) {
+  for (;;) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    // Frames in use: the one the caller holds, and every one read and not
+    // yet handed out; one more may be read while that leaves a slot.
+    space_.wait(lock, [&] {
+      return stop_ || ended_ ||
+             next_read_ - (next_take_ - (holding_ ? 1 : 0)) < n_slots_;
+    });
+    if (stop_ || ended_) return;
+    const std::int64_t seq = next_read_;
+    FeatureSlot* s = &slots_[seq % n_slots_];
+    GrayImageView image;
+    if (!Read(w, s, &image)) {
+      ended_ = true;
+      ready_.notify_all();
+      space_.notify_all();  // the other workers end too
+      return;
+    }
+    ++next_read_;
+    lock.unlock();
+    // The slot and the copy are this worker's alone until published.
+    Describe(w, s, image);
+    lock.lock();
+    ready_flag_[seq % n_slots_] = true;
+    ready_.notify_all();
+  }
+}
+
+Status FeatureStage::Next(const FeatureSlot** slot) {
+  *slot = nullptr;
+  if (source_ == nullptr) {
+    return Status::Error(StatusCode::kFailedPrecondition, "feature stage: not started");
+  }
+  if (n_workers_ == 0) {
+    GrayImageView image;
+    FeatureSlot* s = &slots_[0];
+    if (ended_ || !Read(&inline_, s, &image)) {
+      ended_ = true;
+      return Status::Error(StatusCode::kOutOfRange, "end of frames");
+    }
+    Describe(&inline_, s, image);
+    *slot = s;
+    return Status::Ok();
+  }
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (holding_) {
+    holding_ = false;  // the slot handed out last time goes back
+    space_.notify_all();
+  }
+  const int at = static_cast<int>(next_take_ % n_slots_);
+  ready_.wait(lock, [&] { return ready_flag_[at] || (ended_ && next_take_ == next_read_); });
+  if (!ready_flag_[at]) return Status::Error(StatusCode::kOutOfRange, "end of frames");
+  ready_flag_[at] = false;
+  ++next_take_;
+  holding_ = true;
+  *slot = &slots_[at];
+  return Status::Ok();
+}
+
+void FeatureStage::Stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+    space_.notify_all();
+  }
+  for (int i = 0; i < n_workers_; ++i) {
+    if (!workers_[i].started) continue;
+    pthread_join(workers_[i].thread, nullptr);
+    workers_[i].started = false;
+  }
+}
+
+}  // namespace pirfnav

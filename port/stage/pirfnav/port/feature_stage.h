@@ -1,0 +1,154 @@
+// FeatureStage: the first of the two stages a frame goes through (frames ->
+// features | PIRFs -> map -> decision). Reading, decoding and SIFT run on
+// worker threads of their own, a whole frame each, while the caller's
+// thread runs the core on the frame before: a board's cores share the
+// frames' work.
+//
+//   workers (1 .. kMaxWorkers)               caller thread
+//   [source.Next, copy] SIFT ─▶ [slot ring] ─▶ Next(): frame t, its features
+//                             ◀─ free slots ─ (back at the next Next)
+//
+// Why whole frames per worker, not OpenCV's parallel loops inside one SIFT:
+// a good part of SIFT (the Gaussian pyramid) runs on one thread there, and
+// the second core idled through it (measured: 19.7 ms per 640x480 frame on
+// 2 cores against 16.5 for a perfect split); frames are independent, so two
+// SIFTs side by side have no serial part but the reading.
+//
+// Order and loss: the source is read under a lock, one frame at a time, in
+// order; each frame gets the slot of its sequence number in a fixed ring,
+// and Next() hands the slots out strictly in sequence order (waiting for a
+// slow worker), so no frame is lost or reordered between the stages. A slow
+// core back-pressures the workers (a full ring stops the reading); a live
+// camera then drops frames itself, oldest first, as without the stage (the
+// paced source, the camera ports' newest-frame handoff).
+//
+// Memory: the slots (descriptors and positions of max_keypoints keypoints
+// each) are taken in Init(); each worker keeps a copy of the frame it
+// describes (the source's buffer is only valid until its next read), grown
+// only when a frame is larger than any before it (for a camera: once);
+// nothing else is allocated per frame except OpenCV's own working memory
+// inside SIFT, per worker, as in the one-thread path
+// (tests/core/test_alloc.cc measures it).
+//
+// threads <= 1 runs both stages on the caller's thread, frame by frame,
+// through the same Fill(): the decisions cannot depend on the thread count.
+// The apps keep OpenCV's own parallel loops at one thread
+// (SetFeatureThreads(1)) when they use the workers.
+#pragma once
+
+#include <pthread.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+
+#include "pirfnav/core/config.h"
+#include "pirfnav/core/descriptor.h"
+#include "pirfnav/core/image_point.h"
+#include "pirfnav/core/status.h"
+#include "pirfnav/features/sift_extractor.h"
+#include "pirfnav/port/frame_source.h"
+
+namespace pirfnav {
+
+// The cores online now (sysconf), at least 1: the default thread count of
+// the apps.
+int OnlineCores();
+
+// One frame between the stages.
+struct FeatureSlot {
+  static constexpr int kNameCapacity = 256;
+  int index = -1;
+  char name[kNameCapacity] = {};
+  Status read;       // the source's status: not ok = a skipped frame, no features
+  Status features;   // SIFT's: not ok = the core sees the frame without features
+  bool described = false;  // SIFT ran (false: read failed, or index before `first`)
+  int count = 0;           // keypoints
+  float width = 0.f;       // image width in pixels (the shift limit's scale)
+  double decode_ms = 0.0;
+  double features_ms = 0.0;
+  // When the stage asked the source for this frame: latency is measured
+  // from here to the decision.
+  std::chrono::steady_clock::time_point arrived;
+  Descriptor* descriptors = nullptr;  // max_keypoints
+  ImagePoint* points = nullptr;       // max_keypoints
+};
+
+class FeatureStage {
+ public:
+  static constexpr int kMaxWorkers = 16;
+  static constexpr int kMaxSlots = 2 * kMaxWorkers + 2;
+
+  FeatureStage() = default;
+  FeatureStage(const FeatureStage&) = delete;
+  FeatureStage& operator=(const FeatureStage&) = delete;
+  ~FeatureStage();
+
+  // threads <= 1: no worker (one thread, frame after frame). Otherwise
+  // `threads` workers (at most kMaxWorkers), each with its own SIFT, and a
+  // ring of threads + 2 slots: one per worker, one held by the core, one
+  // ready ahead.
+  Status Init(const Config& config, int threads);
+  // Starts reading `source`. Frames with an index below `first` are read
+  // (a file source cannot seek) but not described; reading stops after
+  // index `last` (< 0: the end).
+  Status Start(FrameSource* source, int first = 0, int last = -1);
+  // The next frame in source order; blocks while a worker describes it.
+  // kOutOfRange once the source has ended (or passed `last`). The slot
+  // stays valid until the next call to Next() or Stop().
+  Status Next(const FeatureSlot** slot);
+  // Asks the workers to stop after the frame each is on, and joins them;
+  // frames described and not handed out are discarded. Safe to call twice.
+  void Stop();
+
+  int threads() const { return threads_; }
+  int workers() const { return n_workers_; }
+  // Bytes of the slots (OpenCV's working memory and the workers' frame
+  // copies are not included).
+  std::size_t slot_bytes() const;
+
+ private:
+  struct Worker {
+    FeatureStage* stage = nullptr;
+    SiftExtractor sift;
+    std::uint8_t* image = nullptr;  // the frame being described (a copy)
+    std::size_t image_bytes = 0;
+    pthread_t thread{};
+    bool started = false;
+  };
+  static void* WorkerMain(void* worker);
+  void Work(Worker* w);
+  // Reads the next frame into s (under mutex_ when there are workers: the
+  // source is not shared), copying its pixels to w's buffer; then (without
+  // the lock) describes it. false once the source is done.
+  bool Read(Worker* w, FeatureSlot* s, GrayImageView* image);
+  void Describe(Worker* w, FeatureSlot* s, const GrayImageView& image);
+  void FreeAll();
+
+  Worker workers_[kMaxWorkers];
+  Worker inline_;  // threads <= 1
+  FeatureSlot slots_[kMaxSlots];
+  bool ready_flag_[kMaxSlots] = {};
+  int n_slots_ = 0;
+  int n_workers_ = 0;
+  int max_keypoints_ = 0;
+  int threads_ = 1;
+  FrameSource* source_ = nullptr;
+  int first_ = 0;
+  int last_ = -1;
+
+  // Ring state (guarded by mutex_): frame number s (in reading order) uses
+  // slot s % n_slots_; next_read_ is the next to read, next_take_ the next
+  // Next() hands out; the caller holds next_take_ - 1 while holding_.
+  std::mutex mutex_;
+  std::condition_variable ready_;  // a slot was described, or the reading ended
+  std::condition_variable space_;  // a slot was given back, or stop
+  std::int64_t next_read_ = 0;
+  std::int64_t next_take_ = 0;
+  bool holding_ = false;
+  bool ended_ = false;  // the source is done: no more reads
+  bool stop_ = false;
+};
+
+}  // namespace pirfnav
