@@ -93,10 +93,16 @@ int main(int argc, char** argv) {
       s = nav->AddLocation(l, model.data(), pirfs);
     }
     std::vector<Descriptor> frame(static_cast<std::size_t>(config.max_keypoints));
+    // Positions too: with geom_verify (the default) ProcessFrame needs them.
+    // Random frames share no chains, so none becomes a location.
+    std::vector<ImagePoint> points(frame.size());
     for (int f = 0; f < config.window_max && s.ok(); ++f) {
       for (Descriptor& d : frame) RandomUnit(&rng, &d);
+      for (ImagePoint& q : points) {
+        q = ImagePoint{static_cast<float>(rng.Below(640)), static_cast<float>(rng.Below(480))};
+      }
       FrameResult r;
-      s = nav->ProcessFrame(locations + f, frame.data(), config.max_keypoints, &r);
+      s = nav->ProcessFrame(locations + f, frame.data(), points.data(), config.max_keypoints, &r);
     }
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-map-bench: building the map: %s\n", s.message());

@@ -302,6 +302,16 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                          "frame %d: %d descriptors at %p", frame_index, n,
                          static_cast<const void*>(descriptors));
   }
+  // Without positions nothing can be verified, so with geom_verify every
+  // loop closure would be turned away while the call says Ok: an embedder
+  // of the points-less overload would lose every closure without a word.
+  // Refused before any state changes, so the caller can retry the frame.
+  if (config_.geom_verify && points == nullptr && n > 0) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "frame %d: geom_verify is on but no keypoint positions were "
+                         "given; pass each keypoint's position, or set geom_verify 0",
+                         frame_index);
+  }
 #ifdef EIGEN_RUNTIME_NO_MALLOC
   // Debug builds prove the claim: Eigen asserts if it allocates in here.
   struct NoMalloc {

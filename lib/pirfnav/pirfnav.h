@@ -60,12 +60,15 @@ class PirfNav {
   // skipped input) given its descriptors (unit length, n <= max_keypoints;
   // extra ones are ignored). Fills every field of *result except
   // time.decode_ms and time.features_ms, which belong to the caller.
+  // Without keypoint positions (this overload, or points == nullptr below)
+  // no closure can be verified, so while geom_verify is on (the default) a
+  // frame with n > 0 is refused with InvalidArgument, changing nothing,
+  // rather than answered Ok with every candidate rejected_by_geometry. Use
+  // this overload with geom_verify 0.
   Status ProcessFrame(int frame_index, const Descriptor* descriptors, int n,
                       FrameResult* result);
   // The same with each keypoint's position in pixels (index for index with
-  // the descriptors), which geometric verification needs: without positions
-  // (the overload above, or points == nullptr) no closure can be verified,
-  // so with geom_verify every candidate is rejected_by_geometry.
+  // the descriptors), which geometric verification needs.
   Status ProcessFrame(int frame_index, const Descriptor* descriptors,
                       const ImagePoint* points, int n, FrameResult* result);
   // The same with the width in pixels of the image the points lie in, which

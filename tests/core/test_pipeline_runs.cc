@@ -113,7 +113,8 @@ TEST_CASE("Init with a caller buffer of exactly Budget().total bytes, one less f
     // It works: a frame goes through.
     FrameResult r;
     const Descriptor d = test::Axis(0);
-    CHECK(nav.ProcessFrame(0, &d, 1, &r).ok());
+    const ImagePoint p{10.f, 10.f};
+    CHECK(nav.ProcessFrame(0, &d, &p, 1, &r).ok());
     CHECK(r.decision == Decision::kBadImage);
   }
   PirfNav nav;
@@ -151,8 +152,9 @@ TEST_CASE("ProcessFrame argument checks") {
   CHECK(nav.frames_processed() == 1);  // rejected calls are not frames
   // More descriptors than max_keypoints: the extra ones are ignored.
   std::vector<Descriptor> many(40);
+  std::vector<ImagePoint> at(40);
   for (int i = 0; i < 40; ++i) many[i] = test::Axis(i);
-  CHECK(nav.ProcessFrame(7, many.data(), 40, &r).ok());
+  CHECK(nav.ProcessFrame(7, many.data(), at.data(), 40, &r).ok());
   CHECK(r.n_keypoints == 16);
 }
 
@@ -687,19 +689,71 @@ TEST_CASE("PirfNav run with geometry: matching features in unrelated places are 
   CHECK(verified >= 55);  // steps 1-4 accepted them, geometry vetoed
 }
 
-TEST_CASE("PirfNav run with geometry but no positions: nothing can be verified") {
-  PirfNav nav;
-  const RunLog log = RunGeometryRoute(&nav, 120, Positions::kNone);
-  int verified = 0;
-  for (const FrameResult& r : log.results) {
-    CHECK(r.decision != Decision::kLoopClosure);
-    if (!r.verified) continue;
-    ++verified;
-    CHECK(r.reason == Reason::kRejectedByGeometry);
-    CHECK(r.geom_correspondences == 0);
-    CHECK(r.geom_reason == GeometryReason::kTooFewCorrespondences);
+// Without keypoint positions nothing can be verified, so an embedder of
+// the points-less overload would lose every loop closure while each call
+// said Ok. The core refuses instead, naming the problem, and a refused
+// call changes nothing: the same frame given again with its positions
+// decides exactly what it would have decided without the refusals.
+TEST_CASE("PirfNav with geometry but no positions: ProcessFrame refuses, changing nothing") {
+  const Config c = GeometryRouteConfig();
+  REQUIRE(c.geom_verify);
+  PirfNav refused, plain;
+  REQUIRE(refused.Init(c).ok());
+  REQUIRE(plain.Init(c).ok());
+  test::Route route;
+  std::vector<Descriptor> d(route.per_frame);
+  std::vector<ImagePoint> p(route.per_frame);
+  int closures = 0;
+  for (int t = 0; t < 120; ++t) {
+    CAPTURE(t);
+    route.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
+    route.Points(t % route.length(), 1000u + static_cast<std::uint64_t>(t), p.data());
+    const int last = refused.last_frame();
+    const int frames = refused.frames_processed();
+    const int locations = refused.map().size();
+    const std::uint32_t pirfs = refused.map().stored_pirfs();
+    const int window = refused.window().size();
+    for (int form = 0; form < 3; ++form) {
+      CAPTURE(form);
+      FrameResult r;
+      r.frame = -77;  // a refused call leaves the caller's result alone
+      const Status s =
+          form == 0   ? refused.ProcessFrame(t, d.data(), route.per_frame, &r)
+          : form == 1 ? refused.ProcessFrame(t, d.data(), nullptr, route.per_frame, &r)
+                      : refused.ProcessFrame(t, d.data(), nullptr, route.per_frame, 640.f, &r);
+      CHECK(s.code() == StatusCode::kInvalidArgument);
+      CHECK(std::string(s.message()).find("geom_verify") != std::string::npos);
+      CHECK(std::string(s.message()).find("positions") != std::string::npos);
+      CHECK(r.frame == -77);
+      CHECK(refused.last_frame() == last);
+      CHECK(refused.frames_processed() == frames);
+      CHECK(refused.map().size() == locations);
+      CHECK(refused.map().stored_pirfs() == pirfs);
+      CHECK(refused.window().size() == window);
+    }
+    FrameResult a, b;
+    REQUIRE(refused.ProcessFrame(t, d.data(), p.data(), route.per_frame, 640.f, &a).ok());
+    REQUIRE(plain.ProcessFrame(t, d.data(), p.data(), route.per_frame, 640.f, &b).ok());
+    CHECK(a.decision == b.decision);
+    CHECK(a.reason == b.reason);
+    CHECK(a.matched_frame == b.matched_frame);
+    CHECK(a.score == b.score);
+    CHECK(a.store == b.store);
+    CHECK(a.n_pirf == b.n_pirf);
+    CHECK(a.geom_inliers == b.geom_inliers);
+    closures += a.decision == Decision::kLoopClosure;
   }
-  CHECK(verified >= 55);
+  CHECK(closures >= 50);  // the revisits are closed, as with positions alone
+
+  // A frame without keypoints needs no positions, and without geom_verify
+  // the overload is what it always was.
+  FrameResult r;
+  CHECK(refused.ProcessFrame(120, nullptr, 0, &r).ok());
+  Config off = c;
+  off.geom_verify = false;
+  PirfNav nav;
+  REQUIRE(nav.Init(off).ok());
+  CHECK(nav.ProcessFrame(0, d.data(), route.per_frame, &r).ok());
 }
 
 TEST_CASE("PirfNav run with geometry: the map keeps each PIRF's keypoint position") {

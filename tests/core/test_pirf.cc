@@ -537,6 +537,7 @@ TEST_CASE("window_persist starts each frame at the previous frame's window") {
     c.max_locations = 16;
     c.max_stored_pirfs = 1000;
     c.window_persist = persist != 0;
+    c.geom_verify = false;  // the window alone; no positions to verify on
     PirfNav nav;
     REQUIRE(nav.Init(c).ok());
     const Descriptor a[6] = {Axis(0), Axis(1), Axis(2), Axis(3), Axis(4), Axis(5)};
@@ -569,6 +570,7 @@ TEST_CASE("skip_featureless_frames keeps chains across a blank frame") {
       c.max_stored_pirfs = 1000;
       c.n_pirf_shrink = 0;  // the thesis's rule
       c.skip_featureless_frames = skip != 0;
+      c.geom_verify = false;  // the window alone; no positions to verify on
       PirfNav nav;
       REQUIRE(nav.Init(c).ok());
       std::vector<Descriptor> d;

@@ -58,13 +58,15 @@ Config FuzzConfig(bool indexed) {
   return c;
 }
 
-// Frame f of a short synthetic route with revisits (24 features, 8 places).
-void RouteFrame(int f, Descriptor* out) {
+// Frame f of a short synthetic route with revisits (24 features, 8 places)
+// and its keypoint positions (geom_verify is on: ProcessFrame needs them).
+void RouteFrame(int f, Descriptor* out, ImagePoint* points) {
   test::Route route;
   route.per_frame = 24;
   route.shift = 3;
   route.pool_size = 24;
   route.Frame(f % route.length(), 1000u + static_cast<std::uint64_t>(f), out);
+  route.Points(f % route.length(), 1000u + static_cast<std::uint64_t>(f), points);
   for (int i = 0; i < route.per_frame; ++i) {  // SIFT-like: non-negative
     for (float& x : out[i].v) x = x < 0 ? -x : x;
     out[i].Normalize();
@@ -75,11 +77,12 @@ struct Harness {
   PirfNav nav[2];
   MapFile file;
   Descriptor frame[24];
+  ImagePoint points[24];
   Harness() {
     for (int k = 0; k < 2; ++k) {
       if (!nav[k].Init(FuzzConfig(k == 1)).ok()) std::abort();
     }
-    RouteFrame(3, frame);
+    RouteFrame(3, frame, points);
   }
 };
 
@@ -137,7 +140,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (nav.last_frame() < 2147483647 - 4) {
     for (int k = 1; k <= 3; ++k) {
       FrameResult r;
-      if (!nav.ProcessFrame(nav.last_frame() + 1, h->frame, 24, &r).ok()) std::abort();
+      if (!nav.ProcessFrame(nav.last_frame() + 1, h->frame, h->points, 24, &r).ok()) std::abort();
     }
   }
   return 0;
@@ -157,10 +160,11 @@ int main(int argc, char** argv) {
       PirfNav& nav = h.nav[k];
       nav.Reset();
       Descriptor d[24];
+      ImagePoint p[24];
       for (int f = 0; f < frames; ++f) {
-        RouteFrame(f, d);
+        RouteFrame(f, d, p);
         FrameResult r;
-        if (!nav.ProcessFrame(f, d, 24, &r).ok()) return 1;
+        if (!nav.ProcessFrame(f, d, p, 24, &r).ok()) return 1;
       }
       const std::string map = std::string(argv[1]) + "/tmp.map";
       if (!h.file.Save(nav, map.c_str()).ok()) return 1;
