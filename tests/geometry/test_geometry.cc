@@ -5,13 +5,17 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "pirfnav/core/arena.h"
+#include "pirfnav/core/config.h"
 #include "pirfnav/core/rng.h"
 #include "pirfnav/geometry/two_view.h"
 
@@ -147,11 +151,12 @@ PointPair AsPair(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return p;
 }
 
-PointPair RandomPair(Draw* draw) {
-  const double v2 = draw->Uniform(0.0, kHeight);  // sequenced: see MakePoint
-  const double u2 = draw->Uniform(0.0, kWidth);
-  const double v1 = draw->Uniform(0.0, kHeight);
-  const double u1 = draw->Uniform(0.0, kWidth);
+// Both points uniform in a width x height image (640 x 480 unless told).
+PointPair RandomPair(Draw* draw, double width = kWidth, double height = kHeight) {
+  const double v2 = draw->Uniform(0.0, height);  // sequenced: see MakePoint
+  const double u2 = draw->Uniform(0.0, width);
+  const double v1 = draw->Uniform(0.0, height);
+  const double u1 = draw->Uniform(0.0, width);
   return AsPair(Eigen::Vector2d(u1, v1), Eigen::Vector2d(u2, v2));
 }
 
@@ -438,9 +443,10 @@ TEST_CASE("planar scene seen from a translated camera gives H") {
 }
 
 TEST_CASE("random pairs find no real model") {
-  // A real set of 150 gives ~100+ inliers. Here the best of 1000 F through
-  // 8 random pairs catches 2..6 more by chance (10.2 on average over 50
-  // sets, 14 at most), H none beyond its 4.
+  // A real set of 150 gives ~100+ inliers; random ones give F a few more
+  // than its 8 by chance and H a pair or two beyond its 4, so F is the
+  // model reported, if any. (How many, against the acceptance rule: the
+  // next case.)
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
     const Scene s =
         MakeScene(GeneralMotion(), Surface::kVolume, 0, 150, 0.3, 40 + seed);
@@ -453,12 +459,123 @@ TEST_CASE("random pairs find no real model") {
     CAPTURE(r.fundamental_inliers);
     CAPTURE(r.homography_inliers);
     CHECK(r.usable == 150);
-    CHECK(r.inliers < 16);
-    CHECK(r.fundamental_inliers < 16);
-    CHECK(r.homography_inliers < 8);
+    CHECK(r.inliers == (r.model == GeometryModel::kNone ? 0 : r.fundamental_inliers));
+    CHECK(r.homography_inliers < r.fundamental_inliers);
     if (r.model == GeometryModel::kNone) {
       CHECK(r.reason == GeometryReason::kNoConsensus);
       CHECK(r.inliers == 0);
+    }
+  }
+}
+
+// The most inliers chance gives: `seeds` sets of n pairs, both points of
+// each uniform in a width x height image, verified as the detector
+// verifies a location (its Config's parameters, a seed per set).
+struct ChanceMax {
+  int reported = 0;  // the model the verifier reports (what is judged)
+  int fundamental = 0;
+  int homography = 0;
+};
+
+ChanceMax RandomSetsMax(double width, double height, int n, int seeds) {
+  const Config c;
+  GeometryParams params;
+  params.max_error_px = c.geom_max_error_px;
+  params.max_iterations = c.geom_max_iterations;
+  params.confidence = c.geom_confidence;
+  params.homography_ratio = c.geom_homography_ratio;
+  Verifier v(n);
+  ChanceMax m;
+  std::vector<PointPair> pairs(static_cast<std::size_t>(n));
+  for (int k = 1; k <= seeds; ++k) {
+    Draw draw(7919u * static_cast<std::uint64_t>(k) + static_cast<std::uint64_t>(n));
+    for (PointPair& p : pairs) p = RandomPair(&draw, width, height);
+    params.seed = static_cast<std::uint64_t>(k);
+    const GeometryResult r = v.Run(pairs, params);
+    m.reported = std::max(m.reported, r.inliers);
+    m.fundamental = std::max(m.fundamental, r.fundamental_inliers);
+    m.homography = std::max(m.homography, r.homography_inliers);
+  }
+  return m;
+}
+
+// The acceptance rule (LoopDetector::JudgeFit) asks a fit for a count of
+// inliers that chance does not give, besides its share or coverage and
+// the view limits; its bars are the Config defaults read below. Chance
+// grows with the number of pairs and with a smaller image (a 2 px band
+// around an epipolar line is a larger part of a 240 px frame), so a fixed
+// bar is above chance only up to some set size. Each row says: at the two
+// image sizes the defaults run at, no random set of up to that many pairs
+// reaches the bar. The sizes are the largest of the grid where the most
+// of 1,000 sets stayed below (2026-12-24, this verifier and seeds; the
+// case runs the first kChanceSets of them): a bar loosened below chance
+// there fails here. The counts chance gave (reported model, most of 1,000
+// sets; F in every case, H at most 5 at 640 x 480 and 6 at 240 x 192):
+//   pairs     10  15  20  25  30  40  50  60  75 100 125 150
+//   640x480    9  10  10  11  11  12  12  12  13  14  16  15
+//   240x192    9  10  11  12  12  14  15  15  17  19  19  21
+// So the bars are not above chance at every set size a fit takes (up to
+// 150 pairs, below): at 640 x 480 chance reaches the keypoint fits' track
+// bar (16) at 125 pairs and the PIRF fits' 13 from 75; at 240 x 192 the
+// keypoint track bar from 75 and the keypoint new-closure bar (20) at 150.
+// There the rule rests on coverage, share and the view limits, and on
+// unrelated real frames giving few correspondences (pirfnav-bench
+// --chance on the sample: 24 at most). The PIRF fits' track bar (6) is at
+// chance from 10 pairs on (F picks up a pair or two beyond its 8-point
+// sample); its row holds only below that. A loosening by one of any bar
+// but that one fails with these sets (checked by hand).
+constexpr int kChanceSets = 200;
+constexpr int kChanceGrid[] = {8, 10, 15, 20, 25, 30, 40, 50, 60, 75, 100, 125, 150};
+
+// A PIRF fit's floor for a new closure: geom_min_inliers, and a share of
+// M_t's PIRFs, whose count is at least the n correspondences drawn from it.
+int PirfNewClosureBar(const Config& c, int n) {
+  return std::max(c.geom_min_inliers, static_cast<int>(std::ceil(c.geom_min_share * n)));
+}
+
+TEST_CASE("random pairs stay below the acceptance rule's inlier bars up to measured set sizes") {
+  const Config c;
+  // The grid reaches the most pairs a fit is given at the defaults.
+  CHECK(kChanceGrid[std::size(kChanceGrid) - 1] ==
+        std::min(c.geom_keypoints, c.geom_query_keypoints));
+  CHECK(kChanceGrid[std::size(kChanceGrid) - 1] == c.max_pirfs_per_image);
+  struct Row {
+    const char* bar;
+    int (*floor)(const Config&, int n);
+    int up_to[2];  // pairs, at 640 x 480 and at 240 x 192
+  };
+  const Row rows[] = {
+      {"keypoint fits, lowest bar (new closure or track)",
+       [](const Config& k, int) {
+         return std::min(k.geom_keypoint_min_inliers, k.geom_keypoint_track_min_inliers);
+       },
+       {100, 60}},
+      {"keypoint fits, new closure (geom_keypoint_min_inliers)",
+       [](const Config& k, int) { return k.geom_keypoint_min_inliers; }, {150, 125}},
+      {"PIRF fits, new closure (geom_min_inliers, geom_min_share)", PirfNewClosureBar, {60, 30}},
+      {"PIRF fits, lowest bar (geom_track_min_inliers)",
+       [](const Config& k, int n) { return std::min(PirfNewClosureBar(k, n), k.geom_track_min_inliers); },
+       {8, 8}},
+  };
+  const double sizes[2][2] = {{640.0, 480.0}, {240.0, 192.0}};
+  for (int z = 0; z < 2; ++z) {
+    for (int n : kChanceGrid) {
+      int most = 0;
+      for (const Row& row : rows) most = std::max(most, row.up_to[z]);
+      if (n > most) break;
+      const ChanceMax m = RandomSetsMax(sizes[z][0], sizes[z][1], n, kChanceSets);
+      for (const Row& row : rows) {
+        if (n > row.up_to[z]) continue;
+        const std::string bar = row.bar;
+        CAPTURE(bar);
+        CAPTURE(sizes[z][0]);
+        CAPTURE(sizes[z][1]);
+        CAPTURE(n);
+        CAPTURE(m.fundamental);
+        CAPTURE(m.homography);
+        // The reported model's count is what the rule judges.
+        CHECK(m.reported < row.floor(c, n));
+      }
     }
   }
 }
