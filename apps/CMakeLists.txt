@@ -83,3 +83,5 @@ target_compile_options(pirfnav_junction_eval PRIVATE ${PIRFNAV_WARNINGS} ${PIRFN
 add_executable(pirfnav-junctions pirfnav-junctions/main.cc)
 target_link_libraries(pirfnav-junctions PRIVATE pirfnav_core pirfnav_app_args pirfnav_junction_eval pirfnav_port_generated)
 target_compile_options(pirfnav-junctions PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
+# Installed with the other programs (docs/junctions.md runs it).
+install(TARGETS pirfnav-junctions RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

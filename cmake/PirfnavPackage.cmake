@@ -52,24 +52,34 @@ endforeach()
 get_property(pc_libs GLOBAL PROPERTY PIRFNAV_PC_LIBS)
 list(JOIN pc_libs " " PIRFNAV_PC_LIBS)
 # Dependencies with a .pc file go through Requires; OpenCV (no .pc without
-# the full libopencv-dev) by the files this build linked.
+# the full libopencv-dev) by the names of the files this build linked, not
+# their paths (those are this machine's): -lNAME for libNAME.so / .a, and
+# -l:FILE for a versioned file without a development link (arm64:
+# libopencv_features2d.so.406), which the linker finds in its own
+# directories, on the user's machine or sysroot. Eigen is none of them:
+# no installed header includes it.
 set(pc_requires "zlib libjpeg libpng")
 if(PIRFNAV_WITH_LIBCAMERA)
   string(APPEND pc_requires " libcamera")
 endif()
-set(pc_opencv "${OPENCV_FEATURES2D_LIB} ${OPENCV_CORE_LIB}")
-set(PIRFNAV_PC_CFLAGS "")
-if(PIRFNAV_EIGEN_NO_MALLOC)
-  set(PIRFNAV_PC_CFLAGS " -DEIGEN_RUNTIME_NO_MALLOC")
-endif()
+set(pc_opencv "")
+foreach(lib IN ITEMS ${OPENCV_FEATURES2D_LIB} ${OPENCV_CORE_LIB})
+  get_filename_component(file ${lib} NAME)
+  if(file MATCHES "^lib(.+)\\.(so|a)$")
+    list(APPEND pc_opencv "-l${CMAKE_MATCH_1}")
+  else()
+    list(APPEND pc_opencv "-l:${file}")
+  endif()
+endforeach()
+list(JOIN pc_opencv " " pc_opencv)
 if(PIRFNAV_STATIC)
   # `pkg-config --libs pirfnav` must link a static build without --static.
-  set(PIRFNAV_PC_REQUIRES "eigen3 ${pc_requires}")
+  set(PIRFNAV_PC_REQUIRES "${pc_requires}")
   set(PIRFNAV_PC_REQUIRES_PRIVATE "")
   set(PIRFNAV_PC_LIBS "${PIRFNAV_PC_LIBS} ${pc_opencv}")
   set(PIRFNAV_PC_LIBS_PRIVATE "")
 else()
-  set(PIRFNAV_PC_REQUIRES "eigen3")
+  set(PIRFNAV_PC_REQUIRES "")
   set(PIRFNAV_PC_REQUIRES_PRIVATE "${pc_requires}")
   set(PIRFNAV_PC_LIBS_PRIVATE "${pc_opencv}")
 endif()

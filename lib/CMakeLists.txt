@@ -51,7 +51,11 @@ endif()
 target_compile_features(pirfnav_core PUBLIC cxx_std_20)
 # zlib: CRC-32 of the map file's sections (pirfnav/persist).
 find_package(ZLIB REQUIRED)
-target_link_libraries(pirfnav_core PUBLIC Eigen3::Eigen)
+# Eigen is private: it is header-only and no installed header includes it
+# (only the .cc files do), so users neither find nor link it. BUILD_INTERFACE
+# keeps it out of the exported targets, where a static library would carry
+# it as a link-only dependency.
+target_link_libraries(pirfnav_core PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
 pirfnav_private_dependency(pirfnav_core ZLIB::ZLIB zlib)
 # Eigen's GEMM packs its operands in buffers it puts on the stack below this
 # size and on the heap above it; our search blocks (kSearch*Block) need
@@ -68,7 +72,9 @@ if(PIRFNAV_DISPATCH)
 endif()
 if(PIRFNAV_EIGEN_NO_MALLOC)
   # Debug proof: Eigen asserts on any heap allocation while it is disabled.
-  target_compile_definitions(pirfnav_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  # Public in the build tree only: tests that call Eigen themselves switch
+  # it too; an installed user's Eigen code is none of pirfnav's business.
+  target_compile_definitions(pirfnav_core PUBLIC $<BUILD_INTERFACE:EIGEN_RUNTIME_NO_MALLOC>)
 endif()
 
 # The OpenCV edge: the only target that may see cv:: and exceptions.

@@ -8,7 +8,7 @@ cmake_minimum_required(VERSION 3.22)
 project(pirfnav_embed_example LANGUAGES CXX)
 
 # CONFIG: pirfnav ships pirfnavConfig.cmake, there is no Find module. It
-# finds pirfnav's own dependencies (Eigen, OpenCV, libjpeg, ...) again.
+# finds pirfnav's own dependencies (OpenCV, libjpeg, ...) again.
 find_package(pirfnav 0.1 CONFIG REQUIRED COMPONENTS pipeline port_file port_generated)
 
 add_executable(embed main.cc)

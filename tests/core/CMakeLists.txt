@@ -20,7 +20,9 @@ target_compile_options(test_core PRIVATE ${PIRFNAV_WARNINGS})
 doctest_discover_tests(test_core TEST_PREFIX "core.")
 
 add_executable(test_alloc test_alloc.cc)
-target_link_libraries(test_alloc PRIVATE pirfnav_core pirfnav_features pirfnav_test_main)
+# Eigen: the case that checks the counter sees a dynamic matrix allocate
+# (the core links Eigen privately).
+target_link_libraries(test_alloc PRIVATE pirfnav_core pirfnav_features pirfnav_test_main Eigen3::Eigen)
 target_compile_options(test_alloc PRIVATE ${PIRFNAV_WARNINGS})
 pirfnav_counting_allocator(test_alloc)  # tests/CMakeLists.txt
 # COST: start these first under ctest -j (minutes each under qemu-aarch64,

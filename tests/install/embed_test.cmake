@@ -5,8 +5,12 @@
 #         [-DTOOLCHAIN_FILE=f -DEMULATOR=qemu-aarch64] [-DINPUTS=generated;folder]
 #         [-DWRITE_FRAMES=OFF]
 #         -P embed_test.cmake
-#   install    cmake --install B --prefix P (P emptied first), check that
-#              headers, libraries, apps and package files are there, and
+#   install    cmake --install B --prefix P.installed, check that the
+#              package files (.pc, lib/cmake/pirfnav) name no absolute path,
+#              then move P.installed to P (both emptied first): everything
+#              below uses the moved copy, so a path of the install baked in
+#              anywhere fails. Check that headers, libraries, apps and
+#              package files are there, and
 #              write W/frames/ with the installed pirfnav-run: 40 PGM frames
 #              of the generated route (its first 20 and the last 20 of the
 #              lap, which comes back round to them), so the folder input
@@ -42,8 +46,29 @@ function(run what)
 endfunction()
 
 if(MODE STREQUAL "install")
-  file(REMOVE_RECURSE ${PREFIX} ${frames})
-  run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${PREFIX})
+  # Relocatable: installed into one folder, used from another. The package
+  # files may name no absolute path (of the install, the build, this
+  # machine's libraries): everything they point at is relative to where
+  # they lie, or found again by name on the user's machine.
+  set(installed ${PREFIX}.installed)
+  file(REMOVE_RECURSE ${PREFIX} ${installed} ${frames})
+  run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${installed})
+  file(GLOB package_files ${installed}/${LIBDIR}/pkgconfig/*.pc
+                          ${installed}/${LIBDIR}/cmake/pirfnav/*.cmake)
+  if(NOT package_files)
+    message(FATAL_ERROR "no package files under ${installed}/${LIBDIR}")
+  endif()
+  foreach(f IN LISTS package_files)
+    file(READ ${f} text)
+    string(REGEX REPLACE "(^|\n)[ \t]*#[^\n]*" "\\1" text "${text}")  # comments
+    # A path starts a word, a value or a -I/-L flag ("/" alone is CMake's
+    # test for an install at the root).
+    string(REGEX MATCH "(^|[\n \t;\"'=:(]|-[IL])/[A-Za-z0-9_.][^\n \t;\")]*" hit "${text}")
+    if(hit)
+      message(FATAL_ERROR "${f} names an absolute path: ${hit}")
+    endif()
+  endforeach()
+  file(RENAME ${installed} ${PREFIX})
   foreach(f include/pirfnav/pirfnav.h include/pirfnav/pipeline.h
             include/pirfnav/core/status.h include/pirfnav/port/frame_source.h
             include/pirfnav/port/file_source.h include/pirfnav/port/generated_source.h
@@ -52,7 +77,7 @@ if(MODE STREQUAL "install")
             ${LIBDIR}/cmake/pirfnav/pirfnavTargets.cmake
             ${LIBDIR}/pkgconfig/pirfnav.pc
             bin/pirfnav-run bin/pirfnav-bench bin/pirfnav-onboard
-            bin/pirfnav-places bin/pirfnav-map-bench)
+            bin/pirfnav-places bin/pirfnav-map-bench bin/pirfnav-junctions)
     if(NOT EXISTS ${PREFIX}/${f})
       message(FATAL_ERROR "not installed: ${PREFIX}/${f}")
     endif()
@@ -79,7 +104,7 @@ if(MODE STREQUAL "install")
          DESTINATION ${frames})
   endforeach()
   file(REMOVE_RECURSE ${WORK_DIR}/generated)
-  message(STATUS "installed into ${PREFIX}; 40 frames in ${frames}")
+  message(STATUS "installed into ${installed}, moved to ${PREFIX}; 40 frames in ${frames}")
   return()
 endif()
 
