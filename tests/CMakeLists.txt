@@ -49,7 +49,8 @@ set(PIRFNAV_TEST_AREAS "" CACHE STRING
     "Test folders to build (;-separated, e.g. core;geometry); empty: all")
 set(pirfnav_all_test_areas port_file port_generated core geometry e2e index places persist junction
     forgetting port_v4l2 port_libcamera onboard export
-    install)  # install: installs into a temporary prefix, builds examples/embed against it
+    install  # install: installs into a temporary prefix, builds examples/embed against it
+    repo)    # repo: checks of the tracked files (no machine paths)
 set(pirfnav_test_areas ${PIRFNAV_TEST_AREAS})
 if(NOT pirfnav_test_areas)
   set(pirfnav_test_areas ${pirfnav_all_test_areas})
