@@ -11,10 +11,10 @@ namespace {
 
 // Ground truth: lap-1 frames whose view overlaps the query's by at least
 // half (GeneratedSource::half_view_tolerance_px), scored at tolerance 0.
-// Measured at the defaults (x86-64): precision 1.000, recall 0.968
-// (121/125; 0.944 before verification sets). The recall floor is the best
-// main has reached, the precision floor the 1: floors only rise,
-// never follow a regression down (docs/ci.md, "Accuracy floors").
+// kRecallFloor is the best recall main has measured here (the run prints
+// today's figure; README and docs/ci.md quote it), kPrecisionFloor the
+// issue's 1: floors only rise, never follow a regression down (docs/ci.md,
+// "Accuracy floors"), so a better measurement raises kRecallFloor.
 constexpr int kTolerance = 0;
 constexpr double kRecallFloor = 121.0 / 125.0;
 constexpr double kPrecisionFloor = 1.0;

@@ -45,8 +45,9 @@
 // against its set (KeypointMatcher); one without is fitted on step 1's own
 // matches (PIRF q of M_t -> the nearest stored PIRF of that location, with
 // both keypoint positions). A neighbour is only tried when step 1 matched
-// it at least geom_min_inliers times (PIRF fits: it could not pass
-// otherwise) or tau1 times (with sets: the cost bound); j' always is. So
+// it at least geom_min_inliers times (PIRF fits: fewer cannot pass a new
+// closure's bar; the track's lower bar does not lower this gate) or tau1
+// times (with sets: the cost bound); j' always is. So
 // are the geom_top_matches locations with the most step-1 matches elsewhere
 // in the map (an earlier pass of the same place may agree better). Each
 // is judged by the acceptance test below and the one that passes it best
@@ -55,12 +56,17 @@
 // model has at least geom_min_inliers inliers and they are at least
 // geom_min_share of M_t's PIRFs; a keypoint fit when it has at least
 // geom_keypoint_min_inliers inliers (above the chance maximum) covering at
-// least geom_keypoint_min_coverage of the view (InlierCoverage); otherwise
-// the frame is rejected_by_geometry. The count says the fit is more than
-// chance (F fits any 8 pairs, H any 4); the share says the motion explains
-// the view, not one object in it: a door or shopfront repeated in another
-// street gives a consistent but small set (measured on the synthetic
-// cities: wrong closures explain <= 0.21 of M_t, right ones 0.26 median).
+// least geom_keypoint_min_coverage of the view (InlierCoverage). On the
+// track (after a verified closure, a location at most geom_track_ordinals
+// creation ordinals on from it) a count of geom_track_min_inliers (PIRF
+// fits) or of geom_keypoint_track_min_inliers within a zoom of
+// geom_keypoint_track_max_zoom (keypoint fits) is enough, without share or
+// coverage. Otherwise the frame is rejected_by_geometry. The count says
+// the fit is more than chance (F fits any 8 pairs, H any 4); the share
+// says the motion explains the view, not one object in it: a door or
+// shopfront repeated in another street gives a consistent but small set
+// (measured on the synthetic cities: wrong closures explain <= 0.21 of
+// M_t, right ones 0.26 median).
 // Steps 1-4 keep their role: they choose where to look; geometry only
 // vetoes. A third test, the zoom (InlierZoom), turns away views from
 // further along the line of sight; a fourth, the shift (InlierShift, a
@@ -69,8 +75,9 @@
 // the weakest margin: min(inliers / geom_min_inliers, share /
 // geom_min_share, ln geom_max_zoom / |ln zoom|, geom_max_shift / shift) for
 // a PIRF fit, with inliers / geom_keypoint_min_inliers and coverage /
-// geom_keypoint_min_coverage in place of the first two for a keypoint fit
-// (on the track, JudgeFit): accepted exactly when score >= 1, and a sweep
+// geom_keypoint_min_coverage in place of the first two for a keypoint fit;
+// on the track at least min(inliers / the track's bar, the zoom and shift
+// margins) (JudgeFit): accepted exactly when score >= 1, and a sweep
 // over it ranks right closures above wrong ones where beta_j - T cannot.
 #pragma once
 
@@ -169,8 +176,6 @@ class LoopDetector {
   // the frame's keypoints): the shift limit (geom_max_shift) is a fraction
   // of it. 0: unknown, no shift limit.
   void SetViewWidth(float width) { view_width_ = width; }
-  // The geometry of the last verified location (inlier mask and all).
-  const TwoViewVerifier& verifier() const { return verifier_; }
 
   // The track (geom_track_ordinals): after every frame, whether it closed a
   // loop and on which location; the next frame's verification reads it.

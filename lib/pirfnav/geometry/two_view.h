@@ -12,8 +12,9 @@
 //    pixels, refined on its inliers (normalised 8-point over all of them);
 //  - the homography H (planar scene, or a camera turning on the spot, where
 //    F is degenerate: any F through the epipole fits), from normalised
-//    4-point DLT samples, scored by the symmetric transfer error in pixels,
-//    refined on its inliers.
+//    4-point DLT samples, scored by the larger of its two transfer errors
+//    in pixels (query -> stored by H, stored -> query by its inverse: an
+//    inlier is within max_error_px both ways), refined on its inliers.
 // Model rule: H is reported when its inliers reach
 // homography_ratio x F's inliers (F's extra freedom then explains almost
 // nothing more, the sign of a degenerate F); otherwise F.
