@@ -34,3 +34,11 @@ add_test(NAME e2e.kidnap_cli
 # port_generated and persist doctests; the app's sequence bookkeeping
 # (apps/pirfnav-run/sequences.cc) is checked natively only.
 set_tests_properties(e2e.kidnap_cli PROPERTIES TIMEOUT 300 LABELS no-sanitizer)
+
+# tools/eval-suite (where the README's results come from) on the generated
+# sequence: its table parses and agrees with pirfnav-run run directly.
+# no-sanitizer: SIFT over 2 x 250 frames; the script itself is Python.
+add_test(NAME e2e.eval_suite
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/eval_suite.sh $<TARGET_FILE:pirfnav-run>
+                 ${PROJECT_SOURCE_DIR}/tools/eval-suite)
+set_tests_properties(e2e.eval_suite PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS no-sanitizer)
