@@ -60,6 +60,7 @@ Status RunStaged(FrameSource* source, const Config& config, int threads, Run* ru
                     slot->width, slot->features, slot->features_ms, &r)
         .IgnoreError();  // a feature error is in r, as in pirfnav-run
     run->latency_ms.push_back(
+        slot->decode_ms +
         std::chrono::duration<double, std::milli>(Clock::now() - slot->arrived).count());
     run->results.push_back(r);
   }

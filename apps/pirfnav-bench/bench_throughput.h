@@ -3,7 +3,7 @@
 // thread of their own, OpenCV's SIFT loops on `threads` threads, the core
 // on the caller's thread) at 1, 2 and every online core: throughput (wall
 // ms per frame over the whole run, and frames per second) and latency
-// (from the stage asking the source for a frame to its decision, p50 and
+// (from the frame read - its decode included - to its decision, p50 and
 // p99), and whether every decision column equals the one-thread run's.
 // Run by --throughput, on the generated sequence at 640x480 and 240x192
 // (labelled generated), the sample where found, and --throughput-dir DIR.

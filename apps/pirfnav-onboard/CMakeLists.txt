@@ -10,7 +10,7 @@ add_library(pirfnav_onboard STATIC
   paced_source.cc
 )
 target_include_directories(pirfnav_onboard PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pirfnav_onboard PUBLIC pirfnav pirfnav_port pirfnav_port_handoff Threads::Threads PRIVATE pirfnav_app_args)
+target_link_libraries(pirfnav_onboard PUBLIC pirfnav pirfnav_port pirfnav_port_handoff pirfnav_port_stage Threads::Threads PRIVATE pirfnav_app_args)
 target_compile_options(pirfnav_onboard PRIVATE ${PIRFNAV_WARNINGS} ${PIRFNAV_NO_EXCEPTIONS})
 
 add_executable(pirfnav-onboard main.cc)

@@ -58,12 +58,14 @@ int Fail(int code, const char* what, const Status& s) {
 // Fixed memory taken at start, per part (bytes).
 struct MemoryParts {
   MemoryBudget core;
-  std::size_t descriptors = 0;
+  std::size_t descriptors = 0;    // the feature stage's frame slots
   std::size_t source = 0;         // the source's own buffers
   std::size_t camera_mapped = 0;  // driver buffers mapped into the process
   std::size_t handoff = 0;        // --fps frame ring
   int width = 0;
   int height = 0;
+  int threads = 1;          // cores used (--threads)
+  int feature_workers = 0;  // threads that read and describe frames (0: the loop's own)
   std::size_t total() const { return core.total + descriptors + source + camera_mapped + handoff; }
 };
 
@@ -71,6 +73,7 @@ bool EmitMemory(const MemoryParts& m, const OnboardOptions& o) {
   JsonLine j("memory");
   j.Num("t", 0.0, 3).Str("source", SourceKindName(o.source.kind)).Str("source_arg", o.source.arg);
   j.Int("width", m.width).Int("height", m.height).Num("fps", o.fps, 3);
+  j.Int("threads", m.threads).Int("feature_workers", m.feature_workers);
   j.BeginObject("core")
       .UInt("window", m.core.window)
       .UInt("locations", m.core.locations)
@@ -178,7 +181,9 @@ int main(int argc, char** argv) {
   static char stdout_buffer[1 << 14];
   std::setvbuf(stdout, stdout_buffer, _IOFBF, sizeof stdout_buffer);
   InstallSignals();
-  SetFeatureThreads(o.threads);
+  if (o.threads <= 0) o.threads = OnlineCores();
+  // Cores are shared by whole frames (port/stage), not inside one SIFT.
+  SetFeatureThreads(1);
   RetainFeatureWorkingMemory();  // see its header: no per-frame page faults
 
   // ---- the source ----
@@ -289,12 +294,16 @@ int main(int argc, char** argv) {
     }
   }
 
-  // ---- the pipeline ----
-  Pipeline pipeline;
-  const Status init = pipeline.Init(config);
+  // ---- the core, and the feature stage that feeds it ----
+  static PirfNav core;  // static: the object is large, its arena is on the heap
+  static FeatureStage stage;
+  Status init = core.Init(config);
+  if (init.ok()) init = stage.Init(config, o.threads);
   if (!init.ok()) return Fail(kExitRuntime, "init", init);
-  mem.core = pipeline.core().budget();
-  mem.descriptors = pipeline.fixed_bytes() - mem.core.total;
+  mem.core = core.budget();
+  mem.descriptors = stage.slot_bytes();
+  mem.threads = o.threads;
+  mem.feature_workers = stage.workers();
 
   // ---- pacing: file or generated played like a camera ----
   if (o.fps > 0 && (o.source.kind == SourceKind::kFile ||
@@ -321,12 +330,12 @@ int main(int argc, char** argv) {
   LoopSettings settings;
   if (o.load_map != nullptr) {
     const auto t0 = std::chrono::steady_clock::now();
-    const Status s = map_file.Load(o.load_map, &pipeline.core());
+    const Status s = map_file.Load(o.load_map, &core);
     if (!s.ok()) {
       std::fprintf(stderr, "pirfnav-onboard: --load-map %s: %s\n", o.load_map, s.message());
       return kExitMap;
     }
-    settings.frame_offset = pipeline.core().last_frame() + 1;
+    settings.frame_offset = core.last_frame() + 1;
     JsonLine j("map_loaded");
     j.Str("path", o.load_map).UInt("bytes", map_file.stats().bytes);
     j.Int("locations", map_file.stats().locations).UInt("pirfs", map_file.stats().pirfs);
@@ -335,7 +344,7 @@ int main(int argc, char** argv) {
                     .count(), 1);
     if (!Emit(stdout, j)) return kExitRuntime;
   }
-  FileCheckpoint checkpoint(&map_file, &pipeline.core(), o.save_map);
+  FileCheckpoint checkpoint(&map_file, &core, o.save_map);
   if (o.save_map != nullptr) {
     settings.checkpoint = &checkpoint;
     settings.save_every = o.save_every;
@@ -343,8 +352,9 @@ int main(int argc, char** argv) {
   settings.max_frames = o.max_frames;
   settings.health_seconds = o.health_seconds;
   settings.source_name = source_name;
-  PipelineProcessor processor(&pipeline);
-  OnboardLoop loop(&processor, source, control, stdout, settings);
+  settings.threads = o.threads;
+  CoreProcessor processor(&core);
+  OnboardLoop loop(&processor, &stage, source, control, stdout, settings);
   const int rc = loop.Run(&g_stop);
   paced.Stop();
   return rc;

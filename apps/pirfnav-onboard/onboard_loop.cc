@@ -74,6 +74,14 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
   next_health_ = settings_.health_seconds > 0 ? settings_.health_seconds : 0.0;
   int exit_code = kExitOk;
   reason_ = StopReason::kEndOfSource;
+  const Status started = stage_->Start(source_);
+  if (!started.ok()) {
+    JsonLine j("error");
+    j.Num("t", Now(), 3).Str("source", settings_.source_name).Str("message", started.message());
+    Write(j);
+    Summary(Now(), kExitRuntime);
+    return kExitRuntime;
+  }
 
   for (;;) {
     if (Stopped(stop)) {
@@ -89,13 +97,16 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
       reason_ = StopReason::kMaxFrames;
       break;
     }
-    Frame frame;
-    const Status s = source_->Next(&frame);
-    if (s.ok()) {
-      OnFrame(frame);
-    } else if (s.code() == StatusCode::kOutOfRange) {
+    const FeatureSlot* slot = nullptr;
+    const Status next = stage_->Next(&slot);
+    if (next.code() == StatusCode::kOutOfRange) {
       reason_ = StopReason::kEndOfSource;
       break;
+    }
+    const FeatureSlot& frame = *slot;
+    const Status& s = frame.read;
+    if (s.ok()) {
+      OnFrame(frame);
     } else if (s.code() == StatusCode::kUnavailable) {
       // A timeout, or the camera is gone.
       if (control_ != nullptr && control_->lost() && !Reconnect(s, stop)) {
@@ -114,6 +125,8 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
     }
     MaybeHealth(Now());
   }
+  // The workers stop before the map is saved: nothing reads on.
+  stage_->Stop();
   // The map is saved however the loop ended (a signal included).
   if (settings_.checkpoint != nullptr && !SaveMap()) exit_code = kExitRuntime;
   if (output_failed_) exit_code = kExitRuntime;
@@ -121,15 +134,17 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
   return output_failed_ ? kExitRuntime : exit_code;
 }
 
-void OnboardLoop::OnFrame(const Frame& frame) {
+void OnboardLoop::OnFrame(const FeatureSlot& frame) {
   ++totals_.frames;
   FrameResult r;
-  const std::int64_t t0 = SteadyNs();
   const std::int64_t c0 = ThreadCpuNs();
   const int index = frame.index + settings_.frame_offset;
-  const Status p = processor_->Process(index, frame.image, &r);
-  const double ms = static_cast<double>(SteadyNs() - t0) * 1e-6 + frame.decode_ms;
-  cpu_latency_.Add(static_cast<double>(ThreadCpuNs() - c0) * 1e-6);
+  const Status p = processor_->Process(index, frame, &r);
+  const double ms =
+      frame.decode_ms +
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - frame.arrived)
+          .count();
+  cpu_latency_.Add(frame.features_cpu_ms + static_cast<double>(ThreadCpuNs() - c0) * 1e-6);
   r.time.decode_ms = frame.decode_ms;
   ++totals_.processed;
   latency_.Add(ms);
@@ -177,7 +192,7 @@ bool OnboardLoop::SaveMap() {
   return s.ok();
 }
 
-void OnboardLoop::OnSourceError(const Frame& frame, const Status& status) {
+void OnboardLoop::OnSourceError(const FeatureSlot& frame, const Status& status) {
   ++totals_.frames;
   ++totals_.bad_frames;
   JsonLine j("bad_frame");
@@ -209,7 +224,9 @@ bool OnboardLoop::Reconnect(const Status& why, const volatile std::sig_atomic_t*
     }
     if (Stopped(stop)) break;
     ++attempts;
-    const Status r = control_->Reopen();
+    // No worker reads while the device is reopened.
+    Status r;
+    stage_->WithSourceLocked([&] { r = control_->Reopen(); });
     if (r.ok()) {
       ++totals_.camera_back;
       JsonLine j("camera_back");
@@ -236,6 +253,7 @@ void OnboardLoop::Health(double now) {
   const StoreFill fill = processor_->fill();
   JsonLine j("health");
   j.Num("t", now, 3).Int("frames", totals_.frames).Int("processed", totals_.processed);
+  j.Int("threads", settings_.threads);
   j.Num("fps", dt > 0 ? static_cast<double>(n) / dt : 0.0, 2);
   j.Num("ms_p50", latency_.Percentile(50), 2).Num("ms_p99", latency_.Percentile(99), 2);
   j.Int("ms_window", latency_.count());
@@ -254,6 +272,7 @@ void OnboardLoop::Summary(double now, int exit_code) {
   JsonLine j("summary");
   j.Num("t", now, 3).Str("reason", StopReasonName(reason_)).Int("exit_code", exit_code);
   j.Int("frames", totals_.frames).Int("processed", totals_.processed);
+  j.Int("threads", settings_.threads);
   j.Int("new_places", totals_.new_places).Int("loop_closures", totals_.loop_closures);
   j.Int("bad_frames", totals_.bad_frames).UInt("dropped", Dropped());
   j.Int("camera_lost", totals_.camera_lost).Num("seconds", now, 3);

@@ -10,7 +10,7 @@
 //                 a frame the source could not deliver), message
 //   camera_lost   source, message            (then Reopen() with backoff,
 //   camera_back   source, attempts, down_s    initial doubling up to max)
-//   health        frames, processed, fps (since the last health line),
+//   health        frames, processed, threads, fps (since the last health line),
 //                 ms_p50, ms_p99, ms_window (frames they cover),
 //                 cpu_ms_p50, cpu_ms_p99 (the processing thread's CPU time
 //                 for SIFT + core: wall time minus waiting for the CPU), dropped,
@@ -29,8 +29,12 @@
 //                 removed_pirfs, rss_kb
 //
 // "frames" counts what the source delivered (processed + bad source
-// frames); --max-frames counts the same. ms/frame is decode + features +
-// core for one frame, measured on the processing thread.
+// frames); --max-frames counts the same. ms/frame is a frame's latency:
+// its decode, then from the source delivering it to its decision (SIFT on
+// a feature worker, port/stage, and the core on the loop's thread, with
+// any wait between them); cpu_ms is that frame's own compute: SIFT's CPU
+// time on its worker plus the core's on the loop's thread. "threads"
+// (health, summary) is the cores the run uses (--threads).
 //
 // Allocation: Run() allocates nothing (fixed-size lines and windows); the
 // processor (SIFT) and the source are accounted for by their own tests.
@@ -45,6 +49,7 @@
 #include "pirfnav/core/status.h"
 #include "pirfnav/decision/frame_result.h"
 #include "pirfnav/pipeline.h"
+#include "pirfnav/port/feature_stage.h"
 #include "pirfnav/port/frame_source.h"
 
 namespace pirfnav {
@@ -68,30 +73,31 @@ struct StoreFill {
   std::uint64_t removed_pirfs = 0;
 };
 
-// What the loop runs frames through: the Pipeline in the app, a script in
-// tests (so the loop's own allocations can be counted without SIFT's).
+// What the loop runs a described frame through (the second stage): the
+// core in the app.
 class FrameProcessor {
  public:
   virtual ~FrameProcessor() = default;
-  virtual Status Process(int frame_index, const GrayImageView& image, FrameResult* result) = 0;
+  virtual Status Process(int frame_index, const FeatureSlot& frame, FrameResult* result) = 0;
   virtual StoreFill fill() const = 0;
 };
 
-class PipelineProcessor final : public FrameProcessor {
+class CoreProcessor final : public FrameProcessor {
  public:
-  explicit PipelineProcessor(Pipeline* pipeline) : pipeline_(pipeline) {}
-  Status Process(int frame_index, const GrayImageView& image, FrameResult* result) override {
-    return pipeline_->Process(frame_index, image, result);
+  explicit CoreProcessor(PirfNav* core) : core_(core) {}
+  Status Process(int frame_index, const FeatureSlot& frame, FrameResult* result) override {
+    return ProcessFeatures(core_, frame_index, frame.descriptors, frame.points, frame.count,
+                           frame.width, frame.features, frame.features_ms, result);
   }
   StoreFill fill() const override {
-    const LocationMap& map = pipeline_->core().map();
-    const Forgetting& f = pipeline_->core().forgetting();
+    const LocationMap& map = core_->map();
+    const Forgetting& f = core_->forgetting();
     return {map.size(), map.capacity(), map.stored_pirfs(), map.pirf_capacity(),
             f.events(), f.forgotten_locations(), f.removed_pirfs()};
   }
 
  private:
-  Pipeline* pipeline_;
+  PirfNav* core_;
 };
 
 // What a live source adds to FrameSource: frames it dropped, and loss of
@@ -129,6 +135,7 @@ struct LoopSettings {
   int frame_offset = 0;
   MapCheckpoint* checkpoint = nullptr;  // null: no saving
   long long save_every = 0;             // processed frames; 0: only at the end
+  int threads = 1;                      // reported in health and summary
 };
 
 // 0.5 s, 1 s, 2 s, 4 s, 5 s, 5 s, ... (initial doubling up to max).
@@ -164,10 +171,11 @@ const char* StopReasonName(StopReason reason);
 
 class OnboardLoop {
  public:
-  // `control` may be null (a source that cannot drop or disappear).
-  OnboardLoop(FrameProcessor* processor, FrameSource* source, SourceControl* control,
-              std::FILE* out, const LoopSettings& settings)
-      : processor_(processor), source_(source), control_(control), out_(out),
+  // `control` may be null (a source that cannot drop or disappear). The
+  // stage (Init()ed) reads and describes the source's frames.
+  OnboardLoop(FrameProcessor* processor, FeatureStage* stage, FrameSource* source,
+              SourceControl* control, std::FILE* out, const LoopSettings& settings)
+      : processor_(processor), stage_(stage), source_(source), control_(control), out_(out),
         settings_(settings) {}
 
   // Runs until *stop is nonzero (set by a signal handler), --max-frames,
@@ -181,8 +189,8 @@ class OnboardLoop {
 
  private:
   double Now() const;  // seconds since Run() started
-  void OnFrame(const Frame& frame);
-  void OnSourceError(const Frame& frame, const Status& status);
+  void OnFrame(const FeatureSlot& frame);
+  void OnSourceError(const FeatureSlot& frame, const Status& status);
   // Camera gone: reports it, reopens with backoff until it is back or
   // *stop. False if stopped.
   bool Reconnect(const Status& why, const volatile std::sig_atomic_t* stop);
@@ -195,6 +203,7 @@ class OnboardLoop {
   void Write(JsonLine& line);
 
   FrameProcessor* processor_;
+  FeatureStage* stage_;
   FrameSource* source_;
   SourceControl* control_;
   std::FILE* out_;

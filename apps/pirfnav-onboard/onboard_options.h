@@ -34,7 +34,7 @@ struct OnboardOptions {
   int max_height = 2048;
   int buffers = 4;              // camera buffers / requests
   int timeout_ms = 1000;        // camera wait per frame
-  int threads = 1;              // OpenCV threads
+  int threads = 0;              // cores to use; 0: every online core
   bool print_config = false;
   const char* load_map = nullptr;  // start from this saved map
   const char* save_map = nullptr;  // save the map here (atomically) ...

@@ -49,7 +49,7 @@ TEST_CASE("Run() over 5,000 frames with a health line per frame: zero allocation
   LoopSettings settings;
   settings.health_seconds = 1e-9;
   settings.source_name = "generated";
-  OnboardLoop loop(&proc, &gen, nullptr, out, settings);
+  OnboardLoop loop(&proc, ScriptedStage(), &gen, nullptr, out, settings);
   const long before = pirfnav_test::Allocations();
   CHECK(loop.Run(nullptr) == kExitOk);
   const long after = pirfnav_test::Allocations();
@@ -76,12 +76,39 @@ TEST_CASE("paced: producer thread, handoff and Run(): zero allocations after Sta
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   REQUIRE(paced.published() > 0);
+  FeatureStage* stage = ScriptedStage();  // its slots: taken at Init, before the count
   const long before = pirfnav_test::Allocations();
-  OnboardLoop loop(&proc, &paced, nullptr, out, settings);
+  OnboardLoop loop(&proc, stage, &paced, nullptr, out, settings);
   CHECK(loop.Run(nullptr) == kExitOk);
   paced.Stop();
   const long after = pirfnav_test::Allocations();
   std::fclose(out);
   CHECK(paced.published() == 1210);
+  CHECK(after - before == 0);
+}
+
+TEST_CASE("feature stage with 2 workers: zero allocations per frame once each worker has its frame copy") {
+  GeneratedSource gen;
+  REQUIRE(gen.Open(Small(10)).ok());  // 1,210 frames
+  static NoFeatures none;
+  FeatureStage stage;
+  Config config;
+  config.max_keypoints = 16;
+  REQUIRE(stage.Init(config, 2, &none).ok());
+  REQUIRE(stage.Start(&gen).ok());
+  // The first frames: the threads' own first steps and each worker's copy
+  // of a frame (taken once, at the first frame that worker describes: with
+  // a describer this quick one worker can read the first dozens alone).
+  const FeatureSlot* slot = nullptr;
+  for (int i = 0; i < 200; ++i) REQUIRE(stage.Next(&slot).ok());
+  const long before = pirfnav_test::Allocations();
+  int frames = 200;
+  while (stage.Next(&slot).ok()) {
+    CHECK(slot->index == frames);
+    ++frames;
+  }
+  const long after = pirfnav_test::Allocations();
+  stage.Stop();
+  CHECK(frames == 1210);
   CHECK(after - before == 0);
 }

@@ -330,7 +330,7 @@ TEST_CASE("loop: one event per frame with its keys, health lines, summary last")
   settings.max_frames = 100;
   settings.health_seconds = 1e-6;  // a health line after every frame
   settings.source_name = "generated:1";
-  OnboardLoop loop(&proc, &gen, nullptr, out, settings);
+  OnboardLoop loop(&proc, ScriptedStage(), &gen, nullptr, out, settings);
   CHECK(loop.Run(nullptr) == kExitOk);
   CHECK(loop.stop_reason() == StopReason::kMaxFrames);
   const std::vector<std::string> lines = ReadLines(out);
@@ -385,7 +385,7 @@ TEST_CASE("loop: camera lost, reopened with backoff, back, and the run goes on")
   settings.source_name = "fake";
   settings.backoff_initial_s = 0.02;
   settings.backoff_max_s = 0.05;
-  OnboardLoop loop(&proc, &cam, &cam, out, settings);
+  OnboardLoop loop(&proc, ScriptedStage(), &cam, &cam, out, settings);
   CHECK(loop.Run(nullptr) == kExitOk);
   const std::vector<std::string> lines = ReadLines(out);
   std::fclose(out);
@@ -423,7 +423,7 @@ TEST_CASE("loop: the stop flag ends it (also while the camera is away) with the 
   settings.health_seconds = 0.05;
   settings.backoff_initial_s = 0.5;
   volatile std::sig_atomic_t stop = 0;
-  OnboardLoop loop(&proc, &cam, &cam, out, settings);
+  OnboardLoop loop(&proc, ScriptedStage(), &cam, &cam, out, settings);
   std::thread stopper([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     stop = 1;
@@ -465,7 +465,7 @@ TEST_CASE("loop: bad source frames are reported and counted, a fatal error exits
   std::FILE* out = std::tmpfile();
   LoopSettings settings;
   settings.health_seconds = 0;
-  OnboardLoop loop(&proc, &src, nullptr, out, settings);
+  OnboardLoop loop(&proc, ScriptedStage(), &src, nullptr, out, settings);
   CHECK(loop.Run(nullptr) == kExitRuntime);
   const std::vector<std::string> lines = ReadLines(out);
   std::fclose(out);

@@ -13,14 +13,33 @@ namespace onboard_test {
 
 using namespace pirfnav;
 
+// The stage's stand-in for SIFT: no keypoints, no allocation.
+class NoFeatures final : public FrameDescriber {
+ public:
+  Result<int> Describe(const GrayImageView&, Descriptor*, ImagePoint*) const override {
+    return 0;
+  }
+};
+
+// A feature stage on one thread with NoFeatures: what the loop reads its
+// frames through, without SIFT.
+inline FeatureStage* ScriptedStage() {
+  static NoFeatures none;
+  static FeatureStage stage;
+  Config config;
+  config.max_keypoints = 16;
+  if (!stage.Init(config, 1, &none).ok()) return nullptr;
+  return &stage;
+}
+
 // Every 3rd frame a loop closure with frame index - 100, every 7th a bad
 // image, else a new place; no allocation.
 class ScriptedProcessor final : public FrameProcessor {
  public:
-  Status Process(int frame_index, const GrayImageView& image, FrameResult* r) override {
+  Status Process(int frame_index, const FeatureSlot& frame, FrameResult* r) override {
     *r = FrameResult{};
     r->frame = frame_index;
-    (void)image;
+    (void)frame;
     if (frame_index % 7 == 6) {
       r->decision = Decision::kBadImage;
       r->reason = Reason::kNotEnoughPirfs;

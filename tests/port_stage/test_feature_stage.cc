@@ -146,6 +146,45 @@ TEST_CASE("FeatureStage: a slow core holds the reading back, a stop in the middl
   CHECK(s->index == 0);
 }
 
+// A describer without OpenCV: the frame's first pixels as a count. With it
+// the ring can be checked under ThreadSanitizer without an uninstrumented
+// library in the way.
+class PixelCount final : public FrameDescriber {
+ public:
+  Result<int> Describe(const GrayImageView& image, Descriptor* out, ImagePoint*) const override {
+    const int n = 1 + image.data[0] % 8;
+    for (int k = 0; k < n; ++k) out[k].v[0] = static_cast<float>(image.data[k]);
+    return n;
+  }
+};
+
+TEST_CASE("FeatureStage: the ring with a stand-in describer, 4 workers, 3000 frames, in order") {
+  Config config;
+  config.max_keypoints = 8;
+  PixelCount count;
+  FeatureStage one, four;
+  REQUIRE(one.Init(config, 1, &count).ok());
+  REQUIRE(four.Init(config, 4, &count).ok());
+  NoiseSource a(3000, 11), b(3000, 11);
+  REQUIRE(one.Start(&a).ok());
+  REQUIRE(four.Start(&b).ok());
+  int n = 0;
+  for (;; ++n) {
+    const FeatureSlot* s1 = nullptr;
+    const FeatureSlot* s4 = nullptr;
+    const Status e1 = one.Next(&s1);
+    const Status e4 = four.Next(&s4);
+    REQUIRE(e1.code() == e4.code());
+    if (e1.code() == StatusCode::kOutOfRange) break;
+    REQUIRE(s4->index == n);
+    REQUIRE(s1->index == n);
+    CHECK(s4->read.ok() == s1->read.ok());
+    REQUIRE(s4->count == s1->count);
+    for (int k = 0; k < s1->count; ++k) CHECK(s4->descriptors[k].v[0] == s1->descriptors[k].v[0]);
+  }
+  CHECK(n == 3000);
+}
+
 TEST_CASE("FeatureStage: Next before Start, and a bad slot count, are refused") {
   FeatureStage stage;
   const FeatureSlot* s = nullptr;

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <ctime>
 #include <cstring>
 #include <new>
 
@@ -13,6 +14,12 @@ namespace {
 double MsBetween(std::chrono::steady_clock::time_point a,
                  std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+double ThreadCpuMs() {
+  timespec ts;
+  if (::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
 }  // namespace
@@ -46,18 +53,19 @@ void FeatureStage::FreeAll() {
   n_workers_ = 0;
 }
 
-Status FeatureStage::Init(const Config& config, int threads) {
+Status FeatureStage::Init(const Config& config, int threads, const FrameDescriber* describer) {
   Stop();
   FreeAll();
+  describer_ = describer;
   threads_ = threads < 1 ? 1 : threads;
   n_workers_ = threads_ > 1 ? (threads_ < kMaxWorkers ? threads_ : kMaxWorkers) : 0;
   max_keypoints_ = config.max_keypoints;
-  if (n_workers_ == 0) {
+  if (n_workers_ == 0 && describer_ == nullptr) {
     PIRFNAV_TRY(inline_.sift.Init(config));
   }
   for (int i = 0; i < n_workers_; ++i) {
     workers_[i].stage = this;
-    PIRFNAV_TRY(workers_[i].sift.Init(config));
+    if (describer_ == nullptr) PIRFNAV_TRY(workers_[i].sift.Init(config));
   }
   // One slot without workers: the frame described is the one the core
   // gets next. With them: one each, the core's, and one ready ahead.
@@ -117,10 +125,10 @@ void* FeatureStage::WorkerMain(void* worker) {
   return nullptr;
 }
 
-bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image) {
-  s->arrived = std::chrono::steady_clock::now();
+bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image, bool copy) {
   Frame frame;
   const Status read = source_->Next(&frame);
+  s->arrived = std::chrono::steady_clock::now();
   if (read.code() == StatusCode::kOutOfRange) return false;
   if (last_ >= 0 && frame.index > last_) return false;
   s->index = frame.index;
@@ -129,10 +137,15 @@ bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image) {
   s->features = Status::Ok();
   s->decode_ms = frame.decode_ms;
   s->features_ms = 0.0;
+  s->features_cpu_ms = 0.0;
   s->count = 0;
   s->width = static_cast<float>(frame.image.width);
   s->described = read.ok() && frame.index >= first_ && !frame.image.empty();
   if (!s->described) return true;
+  if (!copy) {
+    *image = frame.image;
+    return true;
+  }
   // The source's buffer is only valid until its next read (by another
   // worker, at once): SIFT runs on a copy.
   const auto width = static_cast<std::size_t>(frame.image.width);
@@ -160,8 +173,12 @@ bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image) {
 void FeatureStage::Describe(Worker* w, FeatureSlot* s, const GrayImageView& image) {
   if (!s->described) return;
   const auto t0 = std::chrono::steady_clock::now();
-  Result<int> n = w->sift.Extract(image, s->descriptors, s->points);
+  const double c0 = ThreadCpuMs();
+  Result<int> n = describer_ != nullptr
+                     ? describer_->Describe(image, s->descriptors, s->points)
+                     : w->sift.Extract(image, s->descriptors, s->points);
   s->features_ms = MsBetween(t0, std::chrono::steady_clock::now());
+  s->features_cpu_ms = ThreadCpuMs() - c0;
   if (n.ok()) {
     s->count = n.value();
   } else {
@@ -182,7 +199,7 @@ void FeatureStage::Work(Worker* w) {
     const std::int64_t seq = next_read_;
     FeatureSlot* s = &slots_[seq % n_slots_];
     GrayImageView image;
-    if (!Read(w, s, &image)) {
+    if (!Read(w, s, &image, true)) {
       ended_ = true;
       ready_.notify_all();
       space_.notify_all();  // the other workers end too
@@ -206,7 +223,9 @@ Status FeatureStage::Next(const FeatureSlot** slot) {
   if (n_workers_ == 0) {
     GrayImageView image;
     FeatureSlot* s = &slots_[0];
-    if (ended_ || !Read(&inline_, s, &image)) {
+    // One thread: SIFT runs before the source is read again, on its own
+    // buffer.
+    if (ended_ || !Read(&inline_, s, &image, false)) {
       ended_ = true;
       return Status::Error(StatusCode::kOutOfRange, "end of frames");
     }

@@ -25,13 +25,15 @@
 // Memory: the slots (descriptors and positions of max_keypoints keypoints
 // each) are taken in Init(); each worker keeps a copy of the frame it
 // describes (the source's buffer is only valid until its next read), grown
-// only when a frame is larger than any before it (for a camera: once);
+// only when a frame is larger than any before it (for a camera: once; the
+// one-thread path describes the source's own buffer, no copy);
 // nothing else is allocated per frame except OpenCV's own working memory
 // inside SIFT, per worker, as in the one-thread path
 // (tests/core/test_alloc.cc measures it).
 //
 // threads <= 1 runs both stages on the caller's thread, frame by frame,
-// through the same Fill(): the decisions cannot depend on the thread count.
+// through the same Read() and Describe(): the decisions cannot depend on
+// the thread count.
 // The apps keep OpenCV's own parallel loops at one thread
 // (SetFeatureThreads(1)) when they use the workers.
 #pragma once
@@ -68,11 +70,23 @@ struct FeatureSlot {
   float width = 0.f;       // image width in pixels (the shift limit's scale)
   double decode_ms = 0.0;
   double features_ms = 0.0;
-  // When the stage asked the source for this frame: latency is measured
-  // from here to the decision.
+  double features_cpu_ms = 0.0;  // SIFT's CPU time on the thread that ran it
+  // When the source delivered the frame (its read returned): a frame's
+  // latency is decode_ms + (decision time - arrived), the time from the
+  // frame being there to its decision, waiting for a camera not included.
   std::chrono::steady_clock::time_point arrived;
   Descriptor* descriptors = nullptr;  // max_keypoints
   ImagePoint* points = nullptr;       // max_keypoints
+};
+
+// What describes a frame: SIFT by default, or a stand-in (the tests of the
+// loops around the stage, which count their own allocations without
+// SIFT's). Called from the worker threads at once: must be thread-safe.
+class FrameDescriber {
+ public:
+  virtual ~FrameDescriber() = default;
+  virtual Result<int> Describe(const GrayImageView& image, Descriptor* out,
+                               ImagePoint* points) const = 0;
 };
 
 class FeatureStage {
@@ -89,7 +103,9 @@ class FeatureStage {
   // `threads` workers (at most kMaxWorkers), each with its own SIFT, and a
   // ring of threads + 2 slots: one per worker, one held by the core, one
   // ready ahead.
-  Status Init(const Config& config, int threads);
+  // describer: null for SIFT (config's feature settings), else it
+  // describes every frame instead (and OpenCV is not touched).
+  Status Init(const Config& config, int threads, const FrameDescriber* describer = nullptr);
   // Starts reading `source`. Frames with an index below `first` are read
   // (a file source cannot seek) but not described; reading stops after
   // index `last` (< 0: the end).
@@ -101,6 +117,14 @@ class FeatureStage {
   // Asks the workers to stop after the frame each is on, and joins them;
   // frames described and not handed out are discarded. Safe to call twice.
   void Stop();
+
+  // Runs f() while no worker reads the source (e.g. a camera's Reopen()
+  // after it was lost: the source is not shared).
+  template <typename F>
+  void WithSourceLocked(F&& f) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    f();
+  }
 
   int threads() const { return threads_; }
   int workers() const { return n_workers_; }
@@ -122,7 +146,7 @@ class FeatureStage {
   // Reads the next frame into s (under mutex_ when there are workers: the
   // source is not shared), copying its pixels to w's buffer; then (without
   // the lock) describes it. false once the source is done.
-  bool Read(Worker* w, FeatureSlot* s, GrayImageView* image);
+  bool Read(Worker* w, FeatureSlot* s, GrayImageView* image, bool copy);
   void Describe(Worker* w, FeatureSlot* s, const GrayImageView& image);
   void FreeAll();
 
@@ -134,6 +158,7 @@ class FeatureStage {
   int n_workers_ = 0;
   int max_keypoints_ = 0;
   int threads_ = 1;
+  const FrameDescriber* describer_ = nullptr;
   FrameSource* source_ = nullptr;
   int first_ = 0;
   int last_ = -1;
