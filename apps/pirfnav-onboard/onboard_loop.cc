@@ -83,10 +83,14 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
     return kExitRuntime;
   }
 
+  bool draining = false;
   for (;;) {
-    if (Stopped(stop)) {
+    if (Stopped(stop) && !draining) {
+      // A signal: read no further, but decide the frames already read (at
+      // most one per feature worker and one ready), so none is lost.
       reason_ = StopReason::kSignal;
-      break;
+      stage_->StopReading();
+      draining = true;
     }
     if (output_failed_) {
       reason_ = StopReason::kError;
@@ -100,7 +104,7 @@ int OnboardLoop::Run(const volatile std::sig_atomic_t* stop) {
     const FeatureSlot* slot = nullptr;
     const Status next = stage_->Next(&slot);
     if (next.code() == StatusCode::kOutOfRange) {
-      reason_ = StopReason::kEndOfSource;
+      if (!draining) reason_ = StopReason::kEndOfSource;
       break;
     }
     const FeatureSlot& frame = *slot;

@@ -321,6 +321,53 @@ TEST_CASE("PacedSource: bad rate refused, Stop is prompt at a slow rate") {
 
 // --------------------------------------------------------------- the loop
 
+namespace {
+// Raises the stop flag (as the signal handler does) at one frame.
+class StoppingProcessor final : public FrameProcessor {
+ public:
+  StoppingProcessor(volatile std::sig_atomic_t* stop, int at) : stop_(stop), at_(at) {}
+  Status Process(int frame_index, const FeatureSlot&, FrameResult* r) override {
+    *r = FrameResult{};
+    r->frame = frame_index;
+    r->decision = Decision::kNewPlace;
+    if (frame_index == at_) *stop_ = 1;
+    ++calls;
+    return Status::Ok();
+  }
+  StoreFill fill() const override { return {}; }
+  int calls = 0;
+
+ private:
+  volatile std::sig_atomic_t* stop_;
+  int at_;
+};
+}  // namespace
+
+TEST_CASE("loop: a signal with 2 feature workers decides every frame already read, then stops") {
+  GeneratedSource gen;
+  REQUIRE(gen.Open(SmallGenerated(1)).ok());
+  static NoFeatures none;
+  FeatureStage stage;
+  Config config;
+  config.max_keypoints = 16;
+  REQUIRE(stage.Init(config, 2, &none).ok());
+  volatile std::sig_atomic_t stop = 0;
+  StoppingProcessor proc(&stop, 10);
+  std::FILE* out = std::tmpfile();
+  LoopSettings settings;
+  settings.health_seconds = 0;
+  settings.threads = 2;
+  OnboardLoop loop(&proc, &stage, &gen, nullptr, out, settings);
+  CHECK(loop.Run(&stop) == kExitOk);
+  std::fclose(out);
+  CHECK(loop.stop_reason() == StopReason::kSignal);
+  // Frames 0..10, then the ones the workers had read (up to 3 more): all
+  // decided, none after the reading stopped, none lost.
+  CHECK(loop.totals().frames == proc.calls);
+  CHECK(proc.calls >= 11);
+  CHECK(proc.calls <= 14);
+}
+
 TEST_CASE("loop: one event per frame with its keys, health lines, summary last") {
   GeneratedSource gen;
   REQUIRE(gen.Open(SmallGenerated(1)).ok());
@@ -342,7 +389,7 @@ TEST_CASE("loop: one event per frame with its keys, health lines, summary last")
     CHECK(v.has("t"));
     if (e == "health") {
       ++health;
-      for (const char* k : {"frames", "processed", "fps", "ms_p50", "ms_p99", "ms_window", "cpu_ms_p50", "cpu_ms_p99",
+      for (const char* k : {"frames", "processed", "threads", "fps", "ms_p50", "ms_p99", "ms_window", "cpu_ms_p50", "cpu_ms_p99",
                             "dropped", "locations", "locations_capacity", "pirfs",
                             "pirfs_capacity", "rss_kb"}) {
         CHECK_MESSAGE(v.has(k), k);

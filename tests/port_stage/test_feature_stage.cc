@@ -185,6 +185,31 @@ TEST_CASE("FeatureStage: the ring with a stand-in describer, 4 workers, 3000 fra
   CHECK(n == 3000);
 }
 
+TEST_CASE("FeatureStage: StopReading hands out every frame already read, in order, then ends") {
+  Config config;
+  config.max_keypoints = 8;
+  PixelCount count;
+  for (int threads : {1, 2, 4}) {
+    CAPTURE(threads);
+    FeatureStage stage;
+    REQUIRE(stage.Init(config, threads, &count).ok());
+    NoiseSource source(500, 0);
+    REQUIRE(stage.Start(&source).ok());
+    int taken = 0;
+    const FeatureSlot* s = nullptr;
+    for (; taken < 5; ++taken) REQUIRE(stage.Next(&s).ok());
+    stage.StopReading();
+    while (stage.Next(&s).ok()) {
+      CHECK(s->index == taken);
+      ++taken;
+    }
+    // Nothing read was lost, and the reading stopped.
+    CHECK(taken == source.reads.load());
+    CHECK(taken < 500);
+    CHECK(stage.Next(&s).code() == StatusCode::kOutOfRange);
+  }
+}
+
 TEST_CASE("FeatureStage: Next before Start, and a bad slot count, are refused") {
   FeatureStage stage;
   const FeatureSlot* s = nullptr;

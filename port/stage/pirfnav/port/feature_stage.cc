@@ -188,31 +188,51 @@ void FeatureStage::Describe(Worker* w, FeatureSlot* s, const GrayImageView& imag
 
 void FeatureStage::Work(Worker* w) {
   for (;;) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    // Frames in use: the one the caller holds, and every one read and not
-    // yet handed out; one more may be read while that leaves a slot.
-    space_.wait(lock, [&] {
-      return stop_ || ended_ ||
-             next_read_ - (next_take_ - (holding_ ? 1 : 0)) < n_slots_;
-    });
-    if (stop_ || ended_) return;
-    const std::int64_t seq = next_read_;
+    // One reader at a time, so frames are read in the order of their
+    // numbers; the ring's own lock is not held while the source blocks (a
+    // camera waiting for its next frame), so the core keeps taking the
+    // frames already described.
+    std::unique_lock<std::mutex> reading(read_mutex_);
+    std::int64_t seq;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      // Frames in use: the one the caller holds, and every one read and
+      // not yet handed out; one more may be read while that leaves a slot.
+      space_.wait(lock, [&] {
+        return stop_ || ended_ || next_read_ - (next_take_ - (holding_ ? 1 : 0)) < n_slots_;
+      });
+      if (stop_ || ended_) return;
+      seq = next_read_++;
+    }
     FeatureSlot* s = &slots_[seq % n_slots_];
     GrayImageView image;
-    if (!Read(w, s, &image, true)) {
+    const bool more = Read(w, s, &image, true);
+    reading.unlock();
+    if (!more) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      --next_read_;  // nothing was read as `seq`, the last number given out
       ended_ = true;
       ready_.notify_all();
       space_.notify_all();  // the other workers end too
       return;
     }
-    ++next_read_;
-    lock.unlock();
     // The slot and the copy are this worker's alone until published.
     Describe(w, s, image);
-    lock.lock();
+    std::lock_guard<std::mutex> lock(mutex_);
     ready_flag_[seq % n_slots_] = true;
     ready_.notify_all();
   }
+}
+
+void FeatureStage::StopReading() {
+  if (n_workers_ == 0) {
+    ended_ = true;
+    return;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  ended_ = true;
+  space_.notify_all();
+  ready_.notify_all();
 }
 
 Status FeatureStage::Next(const FeatureSlot** slot) {

@@ -14,8 +14,9 @@
 // 2 cores against 16.5 for a perfect split); frames are independent, so two
 // SIFTs side by side have no serial part but the reading.
 //
-// Order and loss: the source is read under a lock, one frame at a time, in
-// order; each frame gets the slot of its sequence number in a fixed ring,
+// Order and loss: the source is read under a lock of its own, one frame at
+// a time, in order (the ring's lock is not held while a camera blocks);
+// each frame gets the slot of its sequence number in a fixed ring,
 // and Next() hands the slots out strictly in sequence order (waiting for a
 // slow worker), so no frame is lost or reordered between the stages. A slow
 // core back-pressures the workers (a full ring stops the reading); a live
@@ -114,6 +115,10 @@ class FeatureStage {
   // kOutOfRange once the source has ended (or passed `last`). The slot
   // stays valid until the next call to Next() or Stop().
   Status Next(const FeatureSlot** slot);
+  // Reads no further frame: Next() goes on handing out the frames already
+  // read (described by then), then returns kOutOfRange. A stop that loses
+  // nothing read (pirfnav-onboard on a signal).
+  void StopReading();
   // Asks the workers to stop after the frame each is on, and joins them;
   // frames described and not handed out are discarded. Safe to call twice.
   void Stop();
@@ -122,7 +127,7 @@ class FeatureStage {
   // after it was lost: the source is not shared).
   template <typename F>
   void WithSourceLocked(F&& f) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(read_mutex_);
     f();
   }
 
@@ -167,6 +172,7 @@ class FeatureStage {
   // slot s % n_slots_; next_read_ is the next to read, next_take_ the next
   // Next() hands out; the caller holds next_take_ - 1 while holding_.
   std::mutex mutex_;
+  std::mutex read_mutex_;  // held by the one worker reading the source (taken first)
   std::condition_variable ready_;  // a slot was described, or the reading ended
   std::condition_variable space_;  // a slot was given back, or stop
   std::int64_t next_read_ = 0;
