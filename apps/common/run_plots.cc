@@ -19,6 +19,8 @@ constexpr const char* kBlue = "#1f77b4";
 constexpr const char* kOrange = "#ff7f0e";
 constexpr const char* kGreen = "#2ca02c";
 constexpr const char* kRed = "#d62728";
+constexpr const char* kPurple = "#9467bd";
+constexpr const char* kBrown = "#8c564b";
 constexpr const char* kGrey = "#8c8c8c";
 constexpr const char* kRevisitBand = "#dbe9f6";
 constexpr const char* kClosureBand = "#d9f0d3";
@@ -43,10 +45,6 @@ SeriesStyle Markers(const char* color, Marker marker, double size, bool filled) 
 const std::vector<int>& Skipped(const RunPlotInput& in) {
   static const std::vector<int> kNone;
   return in.skipped_frames ? *in.skipped_frames : kNone;
-}
-
-bool PastStep1(const FrameResult& r) {
-  return r.reason == Reason::kAccepted || r.reason == Reason::kRejectedByTau2;
 }
 
 // The frame axis spans the run, scored or not.
@@ -74,8 +72,10 @@ std::string PrecisionRecallSvg(const RunPlotInput& in) {
     lowest = std::min(lowest, it->metrics.precision());
   }
   SvgPlot plot("Precision–recall over the score sweep", "recall", "precision");
-  plot.set_subtitle(StrFormat("%zu thresholds over the frames the score alone decides "
-                           "(verified inliers with geom_verify, else β_j − T past step 1) · "
+  // Wrapped onto two lines by SvgPlot (the test checks it is not cut).
+  plot.set_subtitle(StrFormat("%zu thresholds over the frames the score alone decides: with "
+                           "geom_verify the verified ones, scored by their weakest acceptance "
+                           "margin; without, those past step 1, scored by β_j − T · "
                            "%d ground-truth revisits · tolerance %d frames",
                            sweep.size(), run.queries, in.tolerance));
   // Recall over its whole range; precision from the tenth below the lowest
@@ -103,7 +103,38 @@ std::string PrecisionRecallSvg(const RunPlotInput& in) {
 
 std::string ScoreTraceSvg(const RunPlotInput& in) {
   const std::vector<FrameResult>& results = *in.results;
-  std::vector<PlotPoint> trace, stopped, rejected, right, wrong;
+  // One series per way a scored frame ended, by its `reason` (the CSV's):
+  // drawn in this order (later on top), each with its own mark; accepted
+  // closures split by the ground truth.
+  struct Kind {
+    Reason reason;
+    const char* legend;
+    SeriesStyle style;
+    std::vector<PlotPoint> points;
+  };
+  std::vector<Kind> kinds = {
+      {Reason::kVirtualWon, "stopped at step 1: M_0 won",
+       Markers(kGrey, Marker::kCircle, 2.5, false), {}},
+      {Reason::kBelowTau1, "stopped at step 1: below τ1",
+       Markers(kGrey, Marker::kTriangle, 2.8, false), {}},
+      // A bad image queried with its raw keypoints (bad_image_query) that
+      // did not close a loop.
+      {Reason::kNotEnoughPirfs, "bad image, raw keypoints queried, not closed",
+       Markers(kBrown, Marker::kSquare, 2.5, false), {}},
+      {Reason::kRejectedByTau2, "past step 1, rejected (≤ τ2)",
+       Markers(kBlue, Marker::kCircle, 2.5, true), {}},
+      {Reason::kRejectedByGeometry, "past τ2, rejected by geometric verification",
+       Markers(kPurple, Marker::kDiamond, 3.2, true), {}},
+  };
+  const auto kind_of = [&](Reason why) -> Kind& {
+    for (Kind& k : kinds) {
+      if (k.reason == why) return k;
+    }
+    // No other reason has a score today; should one, it is drawn as itself.
+    kinds.push_back({why, ReasonName(why), Markers(kGrey, Marker::kCross, 3.0, true), {}});
+    return kinds.back();
+  };
+  std::vector<PlotPoint> trace, right, wrong;
   int last = -2, scored = 0;
   for (const FrameResult& r : results) {
     if (r.frame != last + 1 || !r.has_score) trace.push_back({static_cast<double>(r.frame), kGap});
@@ -111,7 +142,7 @@ std::string ScoreTraceSvg(const RunPlotInput& in) {
     if (!r.has_score) continue;
     ++scored;
     // beta_j - T, whatever `score` is (with geom_verify, the sweep's score
-    // is the verified inlier count; this trace shows step 3 against tau2).
+    // is the acceptance test's margin; this trace shows step 3 against tau2).
     const PlotPoint p{static_cast<double>(r.frame), r.tau2_margin};
     trace.push_back(p);
     if (r.decision == Decision::kLoopClosure) {
@@ -119,7 +150,7 @@ std::string ScoreTraceSvg(const RunPlotInput& in) {
                       in.ground_truth->Matches(r.frame, r.matched_frame, in.tolerance);
       (ok ? right : wrong).push_back(p);
     } else {
-      (PastStep1(r) ? rejected : stopped).push_back(p);
+      kind_of(r.reason).points.push_back(p);
     }
   }
   SvgPlot plot("Loop-closure score per frame", "frame", "score β_j − T");
@@ -135,18 +166,24 @@ std::string ScoreTraceSvg(const RunPlotInput& in) {
                    }),
                    kRevisitBand);
   }
-  plot.AddSeries("", std::move(trace), Line(kGrey, 1.0));
-  plot.AddSeries("stopped at step 1 (M_0 won or below τ1)", std::move(stopped),
-                 Markers(kGrey, Marker::kCircle, 2.5, false));
-  plot.AddSeries("past step 1, rejected (≤ τ2)", std::move(rejected),
-                 Markers(kBlue, Marker::kCircle, 2.5, true));
+  plot.AddSeries("", std::move(trace), Line(kGrey, 1.0), "trace");
+  // Only what is drawn has a legend entry.
+  const char* accepted = ReasonName(Reason::kAccepted);
+  for (Kind& k : kinds) {
+    if (k.points.empty()) continue;
+    const std::size_t n = k.points.size();
+    plot.AddSeries(StrFormat("%s (%zu)", k.legend, n), std::move(k.points), k.style,
+                   ReasonName(k.reason));
+  }
   const std::size_t n_right = right.size(), n_wrong = wrong.size();
-  plot.AddSeries(in.ground_truth ? StrFormat("accepted loop closure, correct (%zu)", n_right)
-                                 : StrFormat("accepted loop closure (%zu)", n_right),
-                 std::move(right), Markers(kGreen, Marker::kCircle, 4.0, true));
-  if (in.ground_truth != nullptr) {
+  if (n_right > 0) {
+    plot.AddSeries(in.ground_truth ? StrFormat("accepted loop closure, correct (%zu)", n_right)
+                                   : StrFormat("accepted loop closure (%zu)", n_right),
+                   std::move(right), Markers(kGreen, Marker::kCircle, 4.0, true), accepted);
+  }
+  if (n_wrong > 0) {
     plot.AddSeries(StrFormat("accepted loop closure, wrong (%zu)", n_wrong), std::move(wrong),
-                   Markers(kRed, Marker::kCross, 5.0, true));
+                   Markers(kRed, Marker::kCross, 5.0, true), accepted);
   }
   SeriesStyle tau2 = Line(kOrange, 1.5);
   tau2.dash = "6 4";

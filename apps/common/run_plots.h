@@ -4,10 +4,13 @@
 //                         (evaluation.h SweepScore), this run's operating
 //                         point and the best recall at precision 1 marked
 //                         (thesis Fig. 4.10). Needs ground truth.
-//   score_trace.svg       per-frame beta_j - T (tau2_margin) of the frames that
-//                         passed step 1, the tau2 line, accepted closures
-//                         (right / wrong when ground truth is known) and the
-//                         ground-truth revisits shaded.
+//   score_trace.svg       per-frame beta_j - T (tau2_margin) of every scored
+//                         frame, one series (data-key: the CSV's reason) and
+//                         mark per way it ended - M_0 won, below tau1, a bad
+//                         image's raw query, rejected by tau2, rejected by
+//                         geometry, accepted (right / wrong when ground truth
+//                         is known) - the tau2 line and the ground-truth
+//                         revisits shaded.
 //   stored_pirfs.svg      accumulated number of stored PIRFs per frame, the
 //                         accepted loop closures shaded: the curve flattens
 //                         there because the closing model is discarded

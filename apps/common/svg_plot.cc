@@ -13,9 +13,10 @@ namespace {
 // The plot area inside the picture (px).
 constexpr double kLeft = SvgPlot::kPlotLeft, kRight = SvgPlot::kPlotRight;
 constexpr double kTop = SvgPlot::kPlotTop, kBottom = SvgPlot::kPlotBottom;
-constexpr double kLegendRow = 18, kCharWidth = 6.9;  // 12 px sans-serif
+constexpr double kLegendRow = 18, kLegendFont = 12;
+constexpr double kEmPerChar = 0.575;  // TextWidth
 
-// Characters (UTF-8 code points) of a label, to size the legend.
+// Characters (UTF-8 code points) of a text.
 int TextLength(const std::string& s) {
   int n = 0;
   for (unsigned char c : s) n += (c & 0xC0) != 0x80;
@@ -34,7 +35,9 @@ std::string StrokeAttributes(const SeriesStyle& s) {
   return a;
 }
 
-std::string MarkerElement(const SeriesStyle& s, double cx, double cy) {
+// attrs: written into the element (a data point's class and data-x; none
+// for a legend sample, which is not a data point).
+std::string MarkerElement(const SeriesStyle& s, double cx, double cy, const std::string& attrs) {
   const double r = s.marker_size;
   const std::string color = XmlEscape(s.color);
   const std::string paint =
@@ -42,19 +45,24 @@ std::string MarkerElement(const SeriesStyle& s, double cx, double cy) {
                       : StrFormat(" fill=\"white\" stroke=\"%s\" stroke-width=\"1.5\"", color.c_str());
   switch (s.marker) {
     case Marker::kCircle:
-      return StrFormat("<circle class=\"marker\" cx=\"%.2f\" cy=\"%.2f\" r=\"%.2f\"%s/>", cx, cy, r,
-                    paint.c_str());
+      return StrFormat("<circle%s cx=\"%.2f\" cy=\"%.2f\" r=\"%.2f\"%s/>", attrs.c_str(), cx, cy,
+                    r, paint.c_str());
     case Marker::kSquare:
-      return StrFormat("<rect class=\"marker\" x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\"%s/>",
-                    cx - r, cy - r, 2 * r, 2 * r, paint.c_str());
+      return StrFormat("<rect%s x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\"%s/>",
+                    attrs.c_str(), cx - r, cy - r, 2 * r, 2 * r, paint.c_str());
     case Marker::kDiamond:
-      return StrFormat("<path class=\"marker\" d=\"M%.2f,%.2f L%.2f,%.2f L%.2f,%.2f L%.2f,%.2f Z\"%s/>",
-                    cx, cy - 1.3 * r, cx + 1.3 * r, cy, cx, cy + 1.3 * r, cx - 1.3 * r, cy,
+      return StrFormat("<path%s d=\"M%.2f,%.2f L%.2f,%.2f L%.2f,%.2f L%.2f,%.2f Z\"%s/>",
+                    attrs.c_str(), cx, cy - 1.3 * r, cx + 1.3 * r, cy, cx, cy + 1.3 * r,
+                    cx - 1.3 * r, cy, paint.c_str());
+    case Marker::kTriangle:  // pointing up, its centroid at (cx, cy)
+      return StrFormat("<path%s d=\"M%.2f,%.2f L%.2f,%.2f L%.2f,%.2f Z\"%s/>", attrs.c_str(), cx,
+                    cy - 1.4 * r, cx + 1.2 * r, cy + 0.7 * r, cx - 1.2 * r, cy + 0.7 * r,
                     paint.c_str());
     case Marker::kCross:
-      return StrFormat("<path class=\"marker\" d=\"M%.2f,%.2f L%.2f,%.2f M%.2f,%.2f L%.2f,%.2f\" "
+      return StrFormat("<path%s d=\"M%.2f,%.2f L%.2f,%.2f M%.2f,%.2f L%.2f,%.2f\" "
                     "fill=\"none\" stroke=\"%s\" stroke-width=\"2\"/>",
-                    cx - r, cy - r, cx + r, cy + r, cx - r, cy + r, cx + r, cy - r, color.c_str());
+                    attrs.c_str(), cx - r, cy - r, cx + r, cy + r, cx - r, cy + r, cx + r, cy - r,
+                    color.c_str());
     case Marker::kNone:
       break;
   }
@@ -62,6 +70,32 @@ std::string MarkerElement(const SeriesStyle& s, double cx, double cy) {
 }
 
 }  // namespace
+
+double TextWidth(const std::string& text, double font_size) {
+  return TextLength(text) * kEmPerChar * font_size;
+}
+
+std::vector<std::string> WrapText(const std::string& text, double font_size, double max_width) {
+  std::vector<std::string> lines;
+  std::string line;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    std::size_t end = text.find(' ', at);
+    if (end == std::string::npos) end = text.size();
+    const std::string word = text.substr(at, end - at);
+    at = end + 1;
+    if (word.empty()) continue;
+    const std::string longer = line.empty() ? word : line + " " + word;
+    if (line.empty() || TextWidth(longer, font_size) <= max_width) {
+      line = longer;
+    } else {
+      lines.push_back(line);
+      line = word;
+    }
+  }
+  if (!line.empty()) lines.push_back(line);
+  return lines;
+}
 
 AxisTicks NiceAxis(double lo, double hi, int target, bool widen) {
   AxisTicks a;
@@ -112,8 +146,9 @@ void SvgPlot::SetYRange(double lo, double hi) {
   y_hi_ = hi;
 }
 
-void SvgPlot::AddSeries(std::string legend, std::vector<PlotPoint> points, SeriesStyle style) {
-  series_.push_back({std::move(legend), std::move(points), std::move(style)});
+void SvgPlot::AddSeries(std::string legend, std::vector<PlotPoint> points, SeriesStyle style,
+                        std::string key) {
+  series_.push_back({std::move(legend), std::move(points), std::move(style), std::move(key)});
   legend_order_.push_back({LegendKind::kSeries, series_.size() - 1});
 }
 
@@ -166,6 +201,21 @@ AxisTicks SvgPlot::Axis(bool x) const {
 AxisTicks SvgPlot::XAxis() const { return Axis(true); }
 AxisTicks SvgPlot::YAxis() const { return Axis(false); }
 
+std::vector<std::string> SvgPlot::SubtitleLines() const {
+  const double room = kTextRight - kTextLeft;
+  std::vector<std::string> lines = WrapText(subtitle_, kSubtitleSize, room);
+  if (lines.size() > static_cast<std::size_t>(kSubtitleLines)) {
+    lines.resize(kSubtitleLines);
+    std::string& last = lines.back();
+    while (!last.empty() && TextWidth(last + " …", kSubtitleSize) > room) {
+      const std::size_t space = last.rfind(' ');
+      last.resize(space == std::string::npos ? 0 : space);
+    }
+    last += last.empty() ? "…" : " …";
+  }
+  return lines;
+}
+
 std::string SvgPlot::Render() const {
   const AxisTicks xa = XAxis();
   const AxisTicks ya = YAxis();
@@ -184,11 +234,16 @@ std::string SvgPlot::Render() const {
   s += StrFormat("<defs><clipPath id=\"plot-area\"><rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" "
               "height=\"%.2f\"/></clipPath></defs>\n",
               kLeft - 8, kTop - 8, kRight - kLeft + 16, kBottom - kTop + 16);
-  s += StrFormat("<text class=\"title\" x=\"%.1f\" y=\"26\" text-anchor=\"middle\" font-size=\"17\" "
-              "font-weight=\"bold\">%s</text>\n", mid, XmlEscape(title_).c_str());
-  if (!subtitle_.empty()) {
-    s += StrFormat("<text class=\"subtitle\" x=\"%.1f\" y=\"46\" text-anchor=\"middle\" "
-                "font-size=\"12\" fill=\"#555555\">%s</text>\n", mid, XmlEscape(subtitle_).c_str());
+  s += StrFormat("<text class=\"title\" x=\"%.1f\" y=\"26\" text-anchor=\"middle\" "
+              "font-size=\"%g\" font-weight=\"bold\">%s</text>\n",
+              mid, kTitleSize, XmlEscape(title_).c_str());
+  // One line at 46, or two at 42 and 56 (above the frame at 66).
+  const std::vector<std::string> subtitle = SubtitleLines();
+  for (std::size_t i = 0; i < subtitle.size(); ++i) {
+    const double y = (subtitle.size() == 1 ? 46.0 : 42.0) + 14.0 * static_cast<double>(i);
+    s += StrFormat("<text class=\"subtitle\" x=\"%.1f\" y=\"%.0f\" text-anchor=\"middle\" "
+                "font-size=\"%g\" fill=\"#555555\">%s</text>\n", mid, y, kSubtitleSize,
+                XmlEscape(subtitle[i]).c_str());
   }
 
   // Bands under everything, clipped to the frame itself.
@@ -244,8 +299,9 @@ std::string SvgPlot::Render() const {
                 kLeft, py(h.y), kRight, py(h.y), StrokeAttributes(h.style).c_str());
   }
   for (const Series& ser : series_) {
-    s += "<g class=\"series\" data-legend=\"" + XmlEscape(ser.legend) +
-         "\" clip-path=\"url(#plot-area)\">\n";
+    s += "<g class=\"series\" data-legend=\"" + XmlEscape(ser.legend) + "\"";
+    if (!ser.key.empty()) s += " data-key=\"" + XmlEscape(ser.key) + "\"";
+    s += " clip-path=\"url(#plot-area)\">\n";
     if (ser.style.line_width > 0) {
       std::string points;
       int n = 0;
@@ -270,22 +326,25 @@ std::string SvgPlot::Render() const {
     if (ser.style.marker != Marker::kNone) {
       for (const PlotPoint& p : ser.points) {
         if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
-        s += MarkerElement(ser.style, px(p.x), py(p.y)) + "\n";
+        s += MarkerElement(ser.style, px(p.x), py(p.y),
+                           StrFormat(" class=\"marker\" data-x=\"%.10g\"", p.x)) +
+             "\n";
       }
     }
     s += "</g>\n";
   }
 
   // Legend: a box in the chosen corner of the frame.
-  int rows = 0, chars = 0;
+  int rows = 0;
+  double text_width = 0;
   for (const LegendEntry& e : legend_order_) {
     const std::string& text = LegendText(e);
     if (text.empty()) continue;
     ++rows;
-    chars = std::max(chars, TextLength(text));
+    text_width = std::max(text_width, TextWidth(text, kLegendFont));
   }
   if (rows > 0) {
-    const double w = 44 + chars * kCharWidth, h = rows * kLegendRow + 10;
+    const double w = 44 + text_width, h = rows * kLegendRow + 10;
     const auto box_at = [&](LegendCorner c, double* bx, double* by) {
       const bool right = c == LegendCorner::kTopRight || c == LegendCorner::kBottomRight;
       const bool top = c == LegendCorner::kTopLeft || c == LegendCorner::kTopRight;
@@ -317,7 +376,7 @@ std::string SvgPlot::Render() const {
     }
     double x, y;
     box_at(corner, &x, &y);
-    s += "<g class=\"legend\" font-size=\"12\">\n";
+    s += StrFormat("<g class=\"legend\" font-size=\"%g\">\n", kLegendFont);
     s += StrFormat("<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"white\" "
                 "fill-opacity=\"0.9\" stroke=\"#bbbbbb\"/>\n", x, y, w, h);
     int row = 0;
@@ -338,9 +397,7 @@ std::string SvgPlot::Render() const {
         }
         if (st.marker != Marker::kNone) {
           // The legend's sample is not a data point: no "marker" class.
-          std::string m = MarkerElement(st, (sx + ex) / 2, cy);
-          m.replace(m.find(" class=\"marker\""), 15, "");
-          s += m + "\n";
+          s += MarkerElement(st, (sx + ex) / 2, cy, "") + "\n";
         }
       }
       s += StrFormat("<text x=\"%.2f\" y=\"%.2f\">%s</text>\n", ex + 6, cy + 4, XmlEscape(text).c_str());

@@ -4,8 +4,10 @@
 // dependency, text that renders in any browser (or rsvg-convert to PNG).
 //
 // The elements carry classes that tests and scripts can count: a series is
-// <g class="series">, its markers class="marker", bands class="band",
-// tick labels class="tick-x"/"tick-y".
+// <g class="series"> (data-legend, and data-key when given), its markers
+// class="marker" (data-x: the point's x), bands class="band", tick labels
+// class="tick-x"/"tick-y", the title class="title" and each line of the
+// subtitle class="subtitle".
 // Offline tooling: allocates.
 #pragma once
 
@@ -28,7 +30,15 @@ struct AxisTicks {
 // range to the ticks around it (for ranges taken from data).
 AxisTicks NiceAxis(double lo, double hi, int target, bool widen);
 
-enum class Marker { kNone, kCircle, kSquare, kCross, kDiamond };
+enum class Marker { kNone, kCircle, kSquare, kCross, kDiamond, kTriangle };
+
+// The width a text is given in the picture at font_size px, an upper bound
+// for DejaVu Sans, Helvetica and Arial on ordinary text (0.575 em per
+// character: DejaVu Sans, the widest of the three, averages about 0.5 em).
+double TextWidth(const std::string& text, double font_size);
+// text broken at spaces into lines of at most max_width (TextWidth); a word
+// longer than that is a line of its own.
+std::vector<std::string> WrapText(const std::string& text, double font_size, double max_width);
 
 struct SeriesStyle {
   std::string color = "#1f77b4";
@@ -55,6 +65,12 @@ class SvgPlot {
   // The plot area (the frame around the data), px.
   static constexpr double kPlotLeft = 82, kPlotRight = kWidth - 24;
   static constexpr double kPlotTop = 66, kPlotBottom = kHeight - 58;
+  // Title and subtitle fit between these x (centred on the picture): 17 px
+  // bold title on one line, 12 px subtitle on at most kSubtitleLines (a
+  // longer one ends its last line with "…").
+  static constexpr double kTextLeft = 12, kTextRight = kWidth - 12;
+  static constexpr double kTitleSize = 17, kSubtitleSize = 12;
+  static constexpr int kSubtitleLines = 2;
 
   SvgPlot(std::string title, std::string x_label, std::string y_label);
 
@@ -69,8 +85,10 @@ class SvgPlot {
   void IncludeY(double v) { y_include_.push_back(v); }
 
   // Points joined in order (a NaN y breaks the line) and/or markers.
-  // An empty legend keeps the series out of the legend.
-  void AddSeries(std::string legend, std::vector<PlotPoint> points, SeriesStyle style);
+  // An empty legend keeps the series out of the legend; key, when given, is
+  // written as the group's data-key (what the series is, for scripts).
+  void AddSeries(std::string legend, std::vector<PlotPoint> points, SeriesStyle style,
+                 std::string key = "");
   // A horizontal line across the plot at y (e.g. a threshold).
   void AddHorizontalLine(std::string legend, double y, SeriesStyle style);
   // Shaded x intervals [first, second] over the full height.
@@ -81,6 +99,10 @@ class SvgPlot {
   AxisTicks XAxis() const;
   AxisTicks YAxis() const;
 
+  // The subtitle as drawn: wrapped to the text width, at most
+  // kSubtitleLines lines.
+  std::vector<std::string> SubtitleLines() const;
+
   std::string Render() const;
 
  private:
@@ -88,6 +110,7 @@ class SvgPlot {
     std::string legend;
     std::vector<PlotPoint> points;
     SeriesStyle style;
+    std::string key;
   };
   struct HLine {
     std::string legend;

@@ -130,6 +130,24 @@ TEST_CASE("--export-map and --plot on the generated sequence") {
   CHECK(pr->ByClass("series")[0]->ByClass("marker").size() >= 1);
   const auto trace = xml_mini::Parse(Slurp(dir + "/plots/score_trace.svg"));
   CHECK(trace->ByClass("marker").size() == static_cast<std::size_t>(scored));
+  // Each frame's mark is in the series of its CSV reason (data-key), once;
+  // the generated sequence has frames rejected by geometry among them.
+  std::map<std::string, int> marks_by_reason;
+  std::map<int, int> marks_of_frame;
+  for (const auto* series : trace->ByClass("series")) {
+    for (const auto* m : series->ByClass("marker")) {
+      const int frame = std::atoi(m->attr("data-x").c_str());
+      REQUIRE(by_frame.count(frame));
+      CAPTURE(frame);
+      CHECK(series->attr("data-key") == by_frame[frame]->at("reason"));
+      CHECK(Int(*by_frame[frame], "n_candidates") > 0);
+      ++marks_of_frame[frame];
+      ++marks_by_reason[series->attr("data-key")];
+    }
+  }
+  for (const auto& [frame, n] : marks_of_frame) CHECK(n == 1);
+  CHECK(marks_by_reason["rejected_by_geometry"] >= 1);
+  CHECK(marks_by_reason["accepted"] == closures);
   CHECK(trace->ByClass("band").size() >= 1);  // the second lap's revisits
   const auto pirfs = xml_mini::Parse(Slurp(dir + "/plots/stored_pirfs.svg"));
   REQUIRE(pirfs->ByClass("line").size() == 1);

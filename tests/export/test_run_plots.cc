@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -142,24 +144,58 @@ TEST_CASE("plots: precision-recall points of the sweep, the run and the best") {
   CHECK(TickTexts(*root, "tick-x").size() == 11);  // 0.0 .. 1.0
 }
 
+// The series of a score trace by data-key (the CSV reason), in order.
+std::vector<const xml_mini::Element*> SeriesWithKey(const xml_mini::Element& root,
+                                                    const std::string& key) {
+  std::vector<const xml_mini::Element*> out;
+  for (const auto* s : root.ByClass("series")) {
+    if (s->attr("data-key") == key) out.push_back(s);
+  }
+  return out;
+}
+// frame -> data-key of the series its marker is in; every marker once.
+std::map<int, std::string> MarkedFrames(const xml_mini::Element& root) {
+  std::map<int, std::string> out;
+  for (const auto* s : root.ByClass("series")) {
+    for (const auto* m : s->ByClass("marker")) {
+      const int frame = std::atoi(m->attr("data-x").c_str());
+      CHECK_MESSAGE(out.count(frame) == 0, "frame " << frame << " marked twice");
+      out[frame] = s->attr("data-key");
+    }
+  }
+  return out;
+}
+
 TEST_CASE("plots: the score trace marks every scored frame once, by kind") {
   Rig rig;
   const auto root = xml_mini::Parse(ScoreTraceSvg(rig.in));
   const auto series = root->ByClass("series");
-  // trace line, stopped, rejected, right, wrong
-  REQUIRE(series.size() == 5);
+  // trace line, M_0 won, below tau1, rejected by tau2, right, wrong (only
+  // what is drawn: no geometry or raw-query series here).
+  REQUIRE(series.size() == 6);
+  CHECK(series[0]->attr("data-key") == "trace");
   CHECK(series[0]->ByClass("marker").empty());
   // Frames 2..7 are consecutive and scored; 9 follows the unreadable 8,
   // alone: one polyline of 6 points.
   REQUIRE(series[0]->ByClass("line").size() == 1);
   CHECK(Points(*series[0]->ByClass("line")[0]).size() == 6);
-  CHECK(series[1]->ByClass("marker").size() == 2);  // frames 2, 3
-  CHECK(series[2]->ByClass("marker").size() == 2);  // frames 4, 9
-  CHECK(series[3]->ByClass("marker").size() == 2);  // frames 5, 7
-  CHECK(series[4]->ByClass("marker").size() == 1);  // frame 6
-  CHECK(series[3]->attr("data-legend") == "accepted loop closure, correct (2)");
-  CHECK(series[4]->attr("data-legend") == "accepted loop closure, wrong (1)");
+  CHECK(series[1]->attr("data-key") == "virtual_won");
+  CHECK(series[1]->ByClass("marker").size() == 1);  // frame 2
+  CHECK(series[2]->attr("data-key") == "below_tau1");
+  CHECK(series[2]->ByClass("marker").size() == 1);  // frame 3
+  CHECK(series[3]->attr("data-key") == "rejected_by_tau2");
+  CHECK(series[3]->ByClass("marker").size() == 2);  // frames 4, 9
+  CHECK(series[3]->attr("data-legend") == "past step 1, rejected (≤ τ2) (2)");
+  CHECK(series[4]->ByClass("marker").size() == 2);  // frames 5, 7
+  CHECK(series[5]->ByClass("marker").size() == 1);  // frame 6
+  CHECK(series[4]->attr("data-legend") == "accepted loop closure, correct (2)");
+  CHECK(series[5]->attr("data-legend") == "accepted loop closure, wrong (1)");
   CHECK(root->ByClass("marker").size() == 7);  // = scored frames
+  const std::map<int, std::string> marked = MarkedFrames(*root);
+  CHECK(marked == std::map<int, std::string>{{2, "virtual_won"}, {3, "below_tau1"},
+                                             {4, "rejected_by_tau2"}, {5, "accepted"},
+                                             {6, "accepted"}, {7, "accepted"},
+                                             {9, "rejected_by_tau2"}});
   // Ground-truth revisits among the processed frames: 4..7, one band.
   REQUIRE(root->ByClass("band").size() == 1);
   const double w = std::strtod(root->ByClass("band")[0]->attr("width").c_str(), nullptr);
@@ -173,14 +209,121 @@ TEST_CASE("plots: the score trace marks every scored frame once, by kind") {
   CHECK(TickTexts(*root, "tick-x").size() == 10);  // 0..9
 }
 
-TEST_CASE("plots: without ground truth the trace has one kind of closure") {
+// A run with geometric verification and raw queries of bad images
+// (bad_image_query): every reason a scored frame can have.
+//   0 bad image, no score           1 new place, no candidates (no score)
+//   2 M_0 won 0.5                   3 below tau1 0.8
+//   4 rejected by tau2 2.0          5, 6 rejected by geometry 12.0, 30.0 (past tau2)
+//   7 closure -> 1, 20.0            8 bad image, raw query not closed, 1.5
+//   9 bad image, raw query closed -> 2, 9.0 (a loop closure like 7)
+TEST_CASE("plots: frames rejected by geometry and raw queries have their own marks") {
+  std::vector<FrameResult> results = {
+      Frame(0, Decision::kBadImage, Reason::kNotEnoughPirfs, false, 0, 0),
+      Frame(1, Decision::kNewPlace, Reason::kNoCandidates, false, 0, 10),
+      Scored(2, Reason::kVirtualWon, 0.5, 0, 20),
+      Scored(3, Reason::kBelowTau1, 0.8, 0, 30),
+      Scored(4, Reason::kRejectedByTau2, 2.0, 1, 40),
+      Scored(5, Reason::kRejectedByGeometry, 12.0, 1, 50),
+      Scored(6, Reason::kRejectedByGeometry, 30.0, 2, 60),
+      Closed(7, 1, 20.0, 60),
+      Frame(8, Decision::kBadImage, Reason::kNotEnoughPirfs, true, 1.5, 60),
+      Frame(9, Decision::kLoopClosure, Reason::kAccepted, true, 9.0, 60),
+  };
+  for (int f : {5, 6, 7, 9}) results[f].verified = true;
+  results[8].raw_query = results[9].raw_query = true;
+  results[8].raw_query_reason = Reason::kBelowTau1;
+  results[9].matched_frame = 2;
+  GroundTruth gt;
+  gt.Add(7, 1);
+  gt.Add(9, 2);
+  RunPlotInput in;
+  in.results = &results;
+  in.ground_truth = &gt;
+  in.tau2 = 3.1;
+  const auto root = xml_mini::Parse(ScoreTraceSvg(in));
+
+  // Each frame's mark is its CSV reason (ReasonName), every scored frame once.
+  std::map<int, std::string> expected;
+  for (const FrameResult& r : results) {
+    if (r.has_score) expected[r.frame] = ReasonName(r.reason);
+  }
+  CHECK(MarkedFrames(*root) == expected);
+  REQUIRE(SeriesWithKey(*root, "rejected_by_geometry").size() == 1);
+  const auto* geometry = SeriesWithKey(*root, "rejected_by_geometry")[0];
+  CHECK(geometry->attr("data-legend") == "past τ2, rejected by geometric verification (2)");
+  REQUIRE(SeriesWithKey(*root, "not_enough_pirfs").size() == 1);
+  CHECK(SeriesWithKey(*root, "not_enough_pirfs")[0]->attr("data-legend") ==
+        "bad image, raw keypoints queried, not closed (1)");
+  CHECK(SeriesWithKey(*root, "accepted")[0]->attr("data-legend") ==
+        "accepted loop closure, correct (2)");
+
+  // Every series a mark of its own: element, colour, filled or not.
+  std::set<std::string> looks;
+  std::size_t marked_series = 0;
+  for (const auto* s : root->ByClass("series")) {
+    const auto markers = s->ByClass("marker");
+    if (markers.empty()) continue;
+    ++marked_series;
+    const auto* m = markers[0];
+    const std::string fill = m->attrs.count("fill") ? m->attr("fill") : "";
+    looks.insert(m->name + " " + m->attr("stroke") + " " + fill);
+  }
+  CHECK(marked_series == 6);  // M_0, tau1, raw query, tau2, geometry, accepted
+  CHECK(looks.size() == marked_series);
+  // And a legend row for each, the tau2 line and the revisit band: 8.
+  CHECK(root->ByClass("legend")[0]->ByName("text").size() == 8);
+}
+
+// Every title and subtitle line within the picture's text margins (at the
+// width SvgPlot gives a text, an upper bound of the fonts it names), none
+// cut short: on the rig and on a city-sized run with wide numbers.
+void CheckTextFits(const std::string& svg) {
+  const auto root = xml_mini::Parse(svg);
+  std::vector<const xml_mini::Element*> texts = root->ByClass("title");
+  const auto subtitles = root->ByClass("subtitle");
+  CHECK(subtitles.size() >= 1);
+  CHECK(subtitles.size() <= static_cast<std::size_t>(SvgPlot::kSubtitleLines));
+  texts.insert(texts.end(), subtitles.begin(), subtitles.end());
+  for (const auto* t : texts) {
+    CAPTURE(t->text);
+    const double size = std::strtod(t->attr("font-size").c_str(), nullptr);
+    const double x = std::strtod(t->attr("x").c_str(), nullptr);
+    CHECK(t->attr("text-anchor") == "middle");
+    const double half = TextWidth(t->text, size) / 2;
+    CHECK(x - half >= SvgPlot::kTextLeft);
+    CHECK(x + half <= SvgPlot::kTextRight);
+    CHECK(t->text.find("…") == std::string::npos);
+    CHECK(std::strtod(t->attr("y").c_str(), nullptr) + 3 < SvgPlot::kPlotTop);  // above the frame
+  }
+}
+
+TEST_CASE("plots: titles and subtitles fit the picture") {
   Rig rig;
-  rig.in.ground_truth = nullptr;
-  const auto root = xml_mini::Parse(ScoreTraceSvg(rig.in));
-  const auto series = root->ByClass("series");
-  REQUIRE(series.size() == 4);
-  CHECK(series[3]->attr("data-legend") == "accepted loop closure (3)");
-  CHECK(root->ByClass("band").empty());
+  CheckTextFits(PrecisionRecallSvg(rig.in));
+  CheckTextFits(ScoreTraceSvg(rig.in));
+  CheckTextFits(StoredPirfsSvg(rig.in));
+  // 1,500 frames, each scored and revisiting, distinct scores: 1,500
+  // thresholds, 1,500 revisits, tolerance 50, a store of 9 digits.
+  std::vector<FrameResult> results;
+  GroundTruth gt;
+  for (int f = 0; f < 1500; ++f) {
+    constexpr std::uint32_t kStored = 123456789u;
+    results.push_back(f % 3 == 0 ? Closed(f, f / 2, 10.0 + f, kStored)
+                                 : Scored(f, Reason::kRejectedByTau2, 0.001 * f, f / 2, kStored));
+    results.back().n_locations = 99999;
+    gt.Add(f, f / 2);
+  }
+  RunPlotInput in;
+  in.results = &results;
+  in.ground_truth = &gt;
+  in.tolerance = 50;
+  in.tau2 = 3.125;
+  in.pirf_capacity = 4000000000u;
+  const std::string pr = PrecisionRecallSvg(in);
+  CHECK(xml_mini::Parse(pr)->ByClass("subtitle")[0]->text.rfind("1500 thresholds", 0) == 0);
+  CheckTextFits(pr);
+  CheckTextFits(ScoreTraceSvg(in));
+  CheckTextFits(StoredPirfsSvg(in));
 }
 
 TEST_CASE("plots: stored PIRFs, one point per frame, closures shaded") {

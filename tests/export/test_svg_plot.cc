@@ -182,6 +182,75 @@ TEST_CASE("svg: the legend goes to the corner with the fewest points under it") 
   CHECK(Num(box, "y") < SvgPlot::kHeight / 2.0);
 }
 
+TEST_CASE("svg: text widths and wrapping") {
+  // 0.575 em per character: at 12 px, 6.9 px.
+  CHECK(TextWidth("abcd", 12) == doctest::Approx(27.6));
+  CHECK(TextWidth("β_j − T", 12) == doctest::Approx(7 * 6.9));  // code points, not bytes
+  // An upper bound of DejaVu Sans (the widest font the pictures name),
+  // measured from its advance widths at 12 px: the old precision-recall
+  // subtitle 962.4 px, a legend row 245.4 px.
+  CHECK(TextWidth("39 thresholds over the frames the score alone decides (verified inliers "
+                  "with geom_verify, else β_j − T past step 1) · 44 ground-truth revisits · "
+                  "tolerance 0 frames", 12) >= 962.4);
+  CHECK(TextWidth("stopped at step 1 (M_0 won or below τ1)", 12) >= 245.4);
+  // Wrapping at spaces: "aaaa bbbb cccc" at 6.9 px a character, 70 px wide
+  // (10 characters): "aaaa bbbb" (9), then "cccc".
+  CHECK(WrapText("aaaa bbbb cccc", 12, 70) == std::vector<std::string>{"aaaa bbbb", "cccc"});
+  CHECK(WrapText("  aaaa   bbbb ", 12, 1000) == std::vector<std::string>{"aaaa bbbb"});
+  CHECK(WrapText("aaaaaaaaaaaaaaa bb", 12, 70) ==
+        std::vector<std::string>{"aaaaaaaaaaaaaaa", "bb"});  // a long word alone
+  CHECK(WrapText("", 12, 70).empty());
+}
+
+TEST_CASE("svg: a long subtitle wraps onto two lines, a longer one is cut short") {
+  const double room = SvgPlot::kTextRight - SvgPlot::kTextLeft;
+  std::string words;
+  for (int i = 0; words.size() < 150; ++i) words += "word" + std::to_string(i) + " ";
+  SvgPlot plot("t", "x", "y");
+  plot.set_subtitle(words);
+  REQUIRE(TextWidth(words, 12) > room);
+  auto root = xml_mini::Parse(plot.Render());
+  auto lines = root->ByClass("subtitle");
+  REQUIRE(lines.size() == 2);
+  CHECK(lines[0]->text + " " + lines[1]->text + " " == words);
+  for (const auto* l : lines) CHECK(TextWidth(l->text, 12) <= room);
+  CHECK(Num(lines[1], "y") < SvgPlot::kPlotTop);
+
+  std::string more = words + words + words;
+  plot.set_subtitle(more);
+  root = xml_mini::Parse(plot.Render());
+  lines = root->ByClass("subtitle");
+  REQUIRE(lines.size() == 2);
+  const std::string& last = lines[1]->text;
+  CHECK(last.substr(last.size() - 4) == " …");
+  for (const auto* l : lines) CHECK(TextWidth(l->text, 12) <= room);
+  CHECK(more.rfind(lines[0]->text + " " + last.substr(0, last.size() - 4), 0) == 0);
+}
+
+TEST_CASE("svg: series keys and the x of each marker") {
+  SvgPlot plot("t", "x", "y");
+  SeriesStyle st;
+  st.line_width = 0;
+  st.marker = Marker::kTriangle;
+  plot.AddSeries("tri", {{1, 1}, {2.5, 2}}, st, "some_key");
+  plot.AddSeries("plain", {{3, 1}}, SeriesStyle());
+  const auto root = xml_mini::Parse(plot.Render());
+  const auto series = root->ByClass("series");
+  REQUIRE(series.size() == 2);
+  CHECK(series[0]->attr("data-key") == "some_key");
+  CHECK(series[1]->attrs.count("data-key") == 0);
+  const auto markers = series[0]->ByClass("marker");
+  REQUIRE(markers.size() == 2);
+  CHECK(markers[0]->name == "path");
+  CHECK(markers[0]->attr("data-x") == "1");
+  CHECK(markers[1]->attr("data-x") == "2.5");
+  // The legend's sample of the triangle carries neither class nor x.
+  const auto legend_paths = root->ByClass("legend")[0]->ByName("path");
+  REQUIRE(legend_paths.size() == 1);
+  CHECK(legend_paths[0]->attrs.count("class") == 0);
+  CHECK(legend_paths[0]->attrs.count("data-x") == 0);
+}
+
 TEST_CASE("svg: no data still gives a valid picture") {
   SvgPlot plot("empty", "x", "y");
   plot.AddSeries("nothing", {}, SeriesStyle());
