@@ -88,32 +88,46 @@ TEST_CASE("the counting hooks see malloc, operator new and aligned new") {
 
 // ------------------------------------------------------------- the core
 
-// A cyclic route of 320 positions; each frame sees 360 world features, the
-// view shifting by 85 features a frame, so a feature is seen in 5 frames:
-// from frame 4 on, the window grows 3 -> 4 -> 5 (190 and 105 chains exceed
-// n_pirf_max = 100), w = 5's 20 chains are under n_pirf_shrink (26), so it
-// steps back to w = 4: a frame's PIRFs are the 105 features [85p, 85p + 105)
-// of its position p (checked below). Lap 1 (frames 0..319) is new ground;
-// frames 320..383 revisit its first 64 positions. The defaults, but M_0
-// holds 500 (not 3000): a 105-PIRF model gives 5 samples, so M_0 fills by
-// frame ~104 and new locations replace samples; it is rebuilt at frame 300
-// (from 299 locations: 1 each + 201 extra, back to 500) and the locations
-// added after the first rebuild (frames 301..319) replace samples again.
-// Sequential matching of 360 x 360 descriptors runs full 160 x 256 search
-// blocks. (Under qemu-aarch64 this case takes about 9 minutes.)
-TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisits") {
+// A cyclic route of `positions` positions; each frame sees 360 world
+// features, the view shifting by 85 features a frame, so a feature is seen
+// in 5 frames: from frame 4 on, the window grows 3 -> 4 -> 5 (190 and 105
+// chains exceed n_pirf_max = 100), w = 5's 20 chains are under n_pirf_shrink
+// (26), so it steps back to w = 4: a frame's PIRFs are the 105 features
+// [85p, 85p + 105) of its position p (checked below). Lap 1 is new ground;
+// the `revisits` frames after it revisit its first positions. The defaults,
+// but M_0 holds 500 (not 3000): a 105-PIRF model gives 5 samples, so M_0
+// fills by frame ~104 and new locations replace samples; it is rebuilt at
+// frame `rebuild_period` (from the locations so far: 1 each + the rest
+// extra, back to 500) and the locations added after the rebuild replace
+// samples again (checked). Sequential matching of 360 x 360 descriptors
+// runs full 160 x 256 search blocks. Every size a frame's calls see is the
+// same in both cases below; the long lap only has more locations to score.
+struct Lap {
+  int positions;
+  int revisits;
+  int rebuild_period;
+};
+
+void CheckLapMakesNoAllocation(const Lap& lap) {
   Config config;  // the defaults but for:
   config.virtual_capacity = 500;
+  config.virtual_rebuild_period = lap.rebuild_period;
   // Bad images are queried with their raw keypoints too (geometry on both
   // paths).
   config.bad_image_query = true;
   REQUIRE(Validate(config).ok());
-  constexpr int kPositions = 320, kPerFrame = 360, kShift = 85;
-  constexpr int kPool = kPositions * kShift;  // 27200 world features
-  constexpr int kFrames = kPositions + 64;
+  const int positions = lap.positions;
+  constexpr int kPerFrame = 360, kShift = 85;
+  const int pool = positions * kShift;  // world features
+  const int frames = positions + lap.revisits;
+  // M_0 is full before the rebuild, which is inside lap 1 with new
+  // locations after it, and there is one rebuild only.
+  REQUIRE(lap.rebuild_period > 110);
+  REQUIRE(lap.rebuild_period + 10 < positions);
+  REQUIRE(frames < 2 * lap.rebuild_period);
 
-  std::vector<Descriptor> world(kPool);
-  for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
+  std::vector<Descriptor> world(pool);
+  for (int f = 0; f < pool; ++f) world[f] = test::WorldFeature(7000000u + f);
   std::vector<Descriptor> frame(kPerFrame);
   std::vector<ImagePoint> points(kPerFrame);
 
@@ -130,14 +144,14 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisi
   long in_use_changes = 0;
   int accepted = 0, rejected = 0, bad = 0, verified = 0;
   int stepped_back = 0;  // frames whose model is w = 4's 105 PIRFs
-  std::uint64_t max_replacements = 0;
-  for (int t = 0; t < kFrames; ++t) {
-    const int pos = t % kPositions;
+  std::uint64_t max_replacements = 0, replacements_at_rebuild = 0;
+  for (int t = 0; t < frames; ++t) {
+    const int pos = t % positions;
     Rng noise(900000u + static_cast<std::uint64_t>(t));
     for (int i = 0; i < kPerFrame; ++i) {
-      frame[i] = test::Observe(world[(pos * kShift + i) % kPool], 0.02f, &noise);
+      frame[i] = test::Observe(world[(pos * kShift + i) % pool], 0.02f, &noise);
     }
-    test::WallPoints(kPerFrame, pos * kShift, kPool, 1.7f, &noise, points.data());
+    test::WallPoints(kPerFrame, pos * kShift, pool, 1.7f, &noise, points.data());
     FrameResult r;
     const Snapshot a = Take();
     const Status s = nav.ProcessFrame(t, frame.data(), points.data(), kPerFrame, &r);
@@ -154,26 +168,43 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisi
     verified += r.verified;
     stepped_back += r.window == 4 && r.n_pirf == 105;
     max_replacements = std::max(max_replacements, nav.virtual_location().replacements());
+    if (t + 1 == lap.rebuild_period) replacements_at_rebuild = max_replacements;
   }
-  MESSAGE("frames " << kFrames << ": accepted " << accepted << ", rejected " << rejected
+  MESSAGE("frames " << frames << ": accepted " << accepted << ", rejected " << rejected
                     << ", bad " << bad << ", locations " << nav.map().size()
                     << ", M_0 rebuilds " << nav.virtual_location().rebuilds()
-                    << ", M_0 replacements " << max_replacements
-                    << ", verified " << verified << ", w=4 models " << stepped_back);
+                    << ", M_0 replacements " << replacements_at_rebuild << " before the rebuild, "
+                    << max_replacements << " in all, verified " << verified
+                    << ", w=4 models " << stepped_back);
   // The scenario exercised what it claims.
-  CHECK(stepped_back >= kFrames - 8);
+  CHECK(stepped_back >= frames - 8);
   CHECK(accepted > 0);
   CHECK(verified > 0);
   CHECK(rejected > 0);
   CHECK(bad >= 1);  // frame 0
-  CHECK(nav.virtual_location().rebuilds() == 1);  // frame 300
-  CHECK(max_replacements > 0);
+  CHECK(nav.virtual_location().rebuilds() == 1);  // frame rebuild_period
+  CHECK(replacements_at_rebuild > 0);
+  CHECK(max_replacements > replacements_at_rebuild);
   CHECK(nav.virtual_location().size() == config.virtual_capacity);
   // The claim.
   CHECK(allocating_calls == 0);
   CHECK(total_mallocs == 0);
   CHECK(total_news == 0);
   CHECK(in_use_changes == 0);
+}
+
+// 320 positions and 64 revisits at the default rebuild period (frame 300):
+// about 8 s natively. Not run under qemu-aarch64 (.ci/cross-arm64 leaves it
+// out by name: 9 minutes there), where the short lap below covers it.
+TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisits") {
+  CheckLapMakesNoAllocation({320, 64, 300});
+}
+
+// The same states on 140 positions and 32 revisits, M_0 rebuilt at frame
+// 120: a fifth of the step-1 work (it grows with the locations scored).
+// This is the emulated run's (about 2 minutes under qemu-aarch64).
+TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a short lap across an M_0 rebuild") {
+  CheckLapMakesNoAllocation({140, 32, 120});
 }
 
 // ------------------------------------------------- place recognition (ch. 3)
