@@ -36,6 +36,15 @@ function(pirfnav_counting_allocator target)
   endif()
 endfunction()
 
+# Compile options for the test code alone (every target below; the
+# libraries it tests keep the build's flags). The sanitizer build gives -O1
+# (.ci/sanitize): the test bodies are mostly assertion macros, whose
+# instrumented -O2 code was most of that build's time, while the time its
+# tests take is the libraries' (still -O2).
+set(PIRFNAV_TEST_COMPILE_OPTIONS "" CACHE STRING
+    "Extra compile options for the test code only (;-separated, e.g. -O1)")
+add_compile_options(${PIRFNAV_TEST_COMPILE_OPTIONS})
+
 # doctest's main, compiled once for every test executable (link
 # pirfnav_test_main instead of doctest::doctest; it carries doctest along).
 add_library(pirfnav_test_main OBJECT test_main.cc)

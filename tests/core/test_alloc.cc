@@ -200,11 +200,13 @@ TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a lap and 64 revisi
   CheckLapMakesNoAllocation({320, 64, 300});
 }
 
-// The same states on 140 positions and 32 revisits, M_0 rebuilt at frame
-// 120: a fifth of the step-1 work (it grows with the locations scored).
-// This is the emulated run's (about 2 minutes under qemu-aarch64).
+// The same states on 124 positions and 16 revisits, M_0 rebuilt at frame
+// 112 (M_0 is full by frame ~104, and the rebuild needs new locations after
+// it inside lap 1): about a fifth of the step-1 work (it grows with the
+// locations scored). This is the emulated run's (about 1.5 minutes under
+// qemu-aarch64).
 TEST_CASE("PirfNav::ProcessFrame makes zero allocations over a short lap across an M_0 rebuild") {
-  CheckLapMakesNoAllocation({140, 32, 120});
+  CheckLapMakesNoAllocation({124, 16, 112});
 }
 
 // ------------------------------------------------- place recognition (ch. 3)
@@ -317,38 +319,44 @@ TEST_CASE("PlaceRecogniser: zero allocations after Init (recognise, score, reduc
   CHECK(total == 0);
 }
 
-// The same kind of route: two laps of a 40-position loop (lap 2 revisits:
-// scores, hits, merges), then 140 positions of new ground, with a store for
-// about 90 places and every forgetting policy (and model update): from about
-// the 50th new position every new place needs room (90 frames of it, each
-// policy forgetting several times, 2 and 3 whole locations too - 3 only
-// from about the 135th), forgetting events compact the store and
-// M_0 in place, and nothing touches the heap. (Sizes per frame are those of
-// the defaults; more frames would repeat the same calls - what this case
-// costs under qemu-aarch64, where it runs six times 220 frames.)
-TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations") {
-  constexpr int kLoop = 40, kNew = 140, kPerFrame = 360, kShift = 85;
-  constexpr int kPool = (kLoop + kNew) * kShift + kPerFrame;
-  constexpr int kFrames = 2 * kLoop + kNew;
-  auto position = [](int t) { return t < 2 * kLoop ? t % kLoop : t - kLoop; };
-  std::vector<Descriptor> world(kPool);
-  for (int f = 0; f < kPool; ++f) world[f] = test::WorldFeature(7000000u + f);
+// The same kind of route: two laps of a `loop`-position loop (lap 2
+// revisits: scores, hits, merges), then `fresh` positions of new ground,
+// with a store for about `store_pirfs` / 20 places and every forgetting
+// policy (and model update): once the new ground has filled the store,
+// every new place needs room, each policy forgets several times (whole
+// locations too, but policy 1), forgetting events compact the store and
+// M_0 in place, and nothing touches the heap. Sizes per frame are those of
+// the defaults; more frames would repeat the same calls.
+struct ForgettingRoute {
+  int loop;
+  int fresh;
+  int store_pirfs;
+};
+
+void CheckForgettingMakesNoAllocation(const ForgettingRoute& route) {
+  constexpr int kPerFrame = 360, kShift = 85;
+  const int loop = route.loop;
+  const int pool = (route.loop + route.fresh) * kShift + kPerFrame;
+  const int n_frames = 2 * route.loop + route.fresh;
+  auto position = [&](int t) { return t < 2 * loop ? t % loop : t - loop; };
+  std::vector<Descriptor> world(static_cast<std::size_t>(pool));
+  for (int f = 0; f < pool; ++f) world[f] = test::WorldFeature(7000000u + f);
   // The frames (the same for every configuration) are made once: their
   // noise (cos and log per descriptor element) cost as much as the core
   // itself, several times more under qemu-aarch64.
-  std::vector<Descriptor> frames(static_cast<std::size_t>(kFrames) * kPerFrame);
+  std::vector<Descriptor> frames(static_cast<std::size_t>(n_frames) * kPerFrame);
   std::vector<ImagePoint> frame_points(frames.size());
-  for (int t = 0; t < kFrames; ++t) {
+  for (int t = 0; t < n_frames; ++t) {
     const int pos = position(t);
     Rng noise(900000u + static_cast<std::uint64_t>(t));
     Descriptor* frame = &frames[static_cast<std::size_t>(t) * kPerFrame];
     for (int i = 0; i < kPerFrame; ++i) {
       // The loop closes on itself (features wrap within it).
-      const int f = t < 2 * kLoop ? (pos * kShift + i) % (kLoop * kShift) : pos * kShift + i;
+      const int f = t < 2 * loop ? (pos * kShift + i) % (loop * kShift) : pos * kShift + i;
       frame[i] = test::Observe(world[f], 0.02f, &noise);
     }
-    const int first = t < 2 * kLoop ? (pos * kShift) % (kLoop * kShift) : pos * kShift;
-    test::WallPoints(kPerFrame, first, t < 2 * kLoop ? kLoop * kShift : kPool, 1.7f, &noise,
+    const int first = t < 2 * loop ? (pos * kShift) % (loop * kShift) : pos * kShift;
+    test::WallPoints(kPerFrame, first, t < 2 * loop ? loop * kShift : pool, 1.7f, &noise,
                      &frame_points[static_cast<std::size_t>(t) * kPerFrame]);
   }
   for (int policy = 1; policy <= 3; ++policy) {
@@ -358,7 +366,7 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
       Config config;
       config.forget_policy = policy;
       config.max_locations = 400;
-      config.max_stored_pirfs = 1800;  // ~90 locations of 20 PIRFs
+      config.max_stored_pirfs = route.store_pirfs;  // locations of 20 PIRFs
       // Sized for the thesis's window rule (20 PIRFs a location at w = 3);
       // n_pirf_shrink would take w = 2, with more PIRFs a location, and the
       // store would forget lap 1 before lap 2 could close on it.
@@ -377,7 +385,7 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
       REQUIRE(nav.Init(config).ok());
       long allocating_calls = 0, in_use_changes = 0;
       int accepted = 0, full = 0, merged = 0;
-      for (int t = 0; t < kFrames; ++t) {
+      for (int t = 0; t < n_frames; ++t) {
         const std::size_t at = static_cast<std::size_t>(t) * kPerFrame;
         FrameResult r;
         const Snapshot a = Take();
@@ -395,14 +403,35 @@ TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations")
                         << nav.forgetting().forgotten_locations() << ", PIRFs removed "
                         << nav.forgetting().removed_pirfs() << ", accepted " << accepted
                         << ", merged " << merged);
+      // The route crossed what it claims: several forgetting events, whole
+      // locations forgotten (policy 1 thins PIRFs only), closures on lap 2,
+      // and never a full store.
       CHECK(nav.forgetting().events() >= 3);
       if (policy != 1) CHECK(nav.forgetting().forgotten_locations() > 0);
       CHECK(accepted > 0);
       CHECK(full == 0);
+      // The claim.
       CHECK(allocating_calls == 0);
       CHECK(in_use_changes == 0);
     }
   }
+}
+
+// 40 positions, 140 of new ground, a store of about 90 places: from about
+// the 50th new position every new place needs room (90 frames of it; policy
+// 3 forgets 3 whole locations at once from about the 135th). About 3 s
+// natively; not run under qemu-aarch64 (.ci/cross-arm64 leaves it out by
+// name: 2.5 minutes there), where the short route below covers it.
+TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations") {
+  CheckForgettingMakesNoAllocation({40, 140, 1800});
+}
+
+// The same states, and more of them, on a store of about 50 places and 80
+// positions of new ground: every new place needs room from about the 10th,
+// policy 3 forgets whole locations 10-23 times and model update merges
+// PIRFs (the emulated run's: 160 frames, a smaller map to score).
+TEST_CASE("PirfNav::ProcessFrame with forgetting active makes zero allocations on a short route") {
+  CheckForgettingMakesNoAllocation({40, 80, 1000});
 }
 
 // --------------------------------------------------------- the SIFT edge

@@ -663,9 +663,17 @@ TEST_CASE("map file: a corrupted INDX (checksums fixed up) is refused by the tre
   std::fill(free_byte.begin() + static_cast<long>(x.at + 36),
             free_byte.begin() + static_cast<long>(x.at + 44), 1);
   int tried = 0, accepted = 0;
+  // One copy of the file, each flip made and undone in place (a copy per
+  // flip, thousands of multi-megabyte buffers, was most of this case's time
+  // under ASan).
+  std::vector<std::uint8_t> bad = fx.map;
   for (std::size_t at = x.at; at < x.end; ++at) {
     if (free_byte[at]) continue;
-    const Status s = fx.Load(corrupt(at, static_cast<std::uint8_t>(1u << (at % 8))));
+    const auto mask = static_cast<std::uint8_t>(1u << (at % 8));
+    bad[at] ^= mask;
+    FixSectionCrcs(&bad, indx);
+    const Status s = fx.Load(bad);
+    bad[at] ^= mask;
     ++tried;
     if (s.ok()) {
       if (++accepted <= 5) MESSAGE("accepted a flip at INDX byte " << at - x.at);

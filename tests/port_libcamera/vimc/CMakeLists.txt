@@ -27,8 +27,8 @@ add_test(NAME port_libcamera.vimc
           $<TARGET_FILE:pirfnav-vimc-capture> ${CMAKE_CURRENT_BINARY_DIR}/cache ${app})
 # 77: qemu, busybox-static, libcamera-ipa or the module build's tools
 # missing. The first run fetches ~225 MB of kernel packages and builds the
-# module (88 s in all here); later runs boot only (~35 s, ~25 s of it the
-# app's 8 frames).
+# module (~90 s in all here); later runs boot only (~25 s, ~15 s of it the
+# app's 4 frames).
 # no-sanitizer: an ASan/UBSan build of the capture program passes in the
 # guest with no finding, but exits 1 on LeakSanitizer's report of the
 # loader's dlopen lists, which the suppressions (by function name,

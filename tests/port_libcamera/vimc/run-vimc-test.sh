@@ -4,7 +4,7 @@
 # virtual media-controller camera (built by build-vimc.sh) and runs the
 # capture test (vimc_capture.cc), with its libraries and libcamera's vimc
 # IPA, as the guest's /init program (make-initramfs.sh); then, if given,
-# pirfnav-onboard on the same camera for APP_FRAMES frames (default 8;
+# pirfnav-onboard on the same camera for APP_FRAMES frames (default 4;
 # ~2.7 s a frame in the emulated guest): it must exit 0 after reporting a
 # libcamera source with mapped camera buffers and processing every frame.
 #
@@ -21,7 +21,7 @@ fi
 binary=$1
 cache=$2
 app=${3:-}
-app_frames=${4:-8}
+app_frames=${4:-4}
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/../../qemu_guest.sh"
 
