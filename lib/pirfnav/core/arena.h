@@ -55,9 +55,16 @@ class Arena {
   void* TakeBytes(std::size_t bytes, std::size_t align);
   void Release();
 
+  // An owned block of 2 MiB or more starts on a 2 MiB boundary and asks
+  // Linux for transparent huge pages (madvise): the stores are scanned
+  // whole every frame, and 4 KiB pages cost one fault each at Init and TLB
+  // misses after.
+  static constexpr std::size_t kHugePage = std::size_t{2} << 20;
+
   std::uint8_t* base_ = nullptr;
   std::size_t capacity_ = 0;
   std::size_t used_ = 0;
+  std::size_t align_ = 64;  // of the owned block
   bool owned_ = false;
   bool sizing_ = false;
 };
