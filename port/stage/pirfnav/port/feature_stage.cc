@@ -1,7 +1,10 @@
 #include "pirfnav/port/feature_stage.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <ctime>
 #include <cstring>
@@ -121,6 +124,15 @@ Status FeatureStage::Start(FrameSource* source, int first, int last) {
 
 void* FeatureStage::WorkerMain(void* worker) {
   Worker* w = static_cast<Worker*>(worker);
+  // Downstream first: a worker yields to the core's thread when both want
+  // a core (nice + kWorkerNice, this thread only; Linux threads have their
+  // own nice value). The frames already read then reach their decision
+  // sooner (latency), while the workers still take every cycle the core
+  // leaves (throughput).
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  errno = 0;
+  const int nice = ::getpriority(PRIO_PROCESS, tid);
+  if (errno == 0) ::setpriority(PRIO_PROCESS, tid, nice + kWorkerNice);
   w->stage->Work(w);
   return nullptr;
 }

@@ -23,6 +23,11 @@
 // camera then drops frames itself, oldest first, as without the stage (the
 // paced source, the camera ports' newest-frame handoff).
 //
+// Priority: the workers run at nice + kWorkerNice (each thread its own,
+// Linux), so the caller's thread, downstream, gets a core first when both
+// want one: frames already described reach their decision sooner, and the
+// workers still take every cycle it leaves (docs/speed.md, "All cores").
+//
 // Memory: the slots (descriptors and positions of max_keypoints keypoints
 // each) are taken in Init(); each worker keeps a copy of the frame it
 // describes (the source's buffer is only valid until its next read), grown
@@ -93,6 +98,7 @@ class FrameDescriber {
 class FeatureStage {
  public:
   static constexpr int kMaxWorkers = 16;
+  static constexpr int kWorkerNice = 5;  // workers' nice above the caller's
   static constexpr int kMaxSlots = 2 * kMaxWorkers + 2;
 
   FeatureStage() = default;
