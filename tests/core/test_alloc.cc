@@ -336,8 +336,8 @@ struct ForgettingRoute {
 void CheckForgettingMakesNoAllocation(const ForgettingRoute& route) {
   constexpr int kPerFrame = 360, kShift = 85;
   const int loop = route.loop;
-  const int pool = (route.loop + route.fresh) * kShift + kPerFrame;
-  const int n_frames = 2 * route.loop + route.fresh;
+  const int pool = (loop + route.fresh) * kShift + kPerFrame;
+  const int n_frames = 2 * loop + route.fresh;
   auto position = [&](int t) { return t < 2 * loop ? t % loop : t - loop; };
   std::vector<Descriptor> world(static_cast<std::size_t>(pool));
   for (int f = 0; f < pool; ++f) world[f] = test::WorldFeature(7000000u + f);

@@ -10,9 +10,8 @@ namespace pirfnav {
 
 Status Arena::Allocate(std::size_t bytes) {
   Release();
-  align_ = bytes >= kHugePage ? kHugePage : 64;
   base_ = static_cast<std::uint8_t*>(
-      ::operator new(bytes, std::align_val_t{align_}, std::nothrow));
+      ::operator new(bytes, std::align_val_t{BlockAlign(bytes)}, std::nothrow));
   if (base_ == nullptr) {
     return Status::Error(StatusCode::kResourceExhausted,
                          "cannot allocate %zu bytes for the pirfnav stores",
@@ -21,7 +20,7 @@ Status Arena::Allocate(std::size_t bytes) {
   capacity_ = bytes;
   owned_ = true;
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-  if (align_ == kHugePage) ::madvise(base_, bytes, MADV_HUGEPAGE);
+  if (BlockAlign(bytes) == kHugePage) ::madvise(base_, bytes, MADV_HUGEPAGE);
 #endif
   return Status::Ok();
 }
@@ -55,7 +54,7 @@ void* Arena::TakeBytes(std::size_t bytes, std::size_t align) {
 
 void Arena::Release() {
   if (owned_ && base_ != nullptr) {
-    ::operator delete(base_, std::align_val_t{align_});
+    ::operator delete(base_, std::align_val_t{BlockAlign(capacity_)});
   }
   base_ = nullptr;
   capacity_ = 0;

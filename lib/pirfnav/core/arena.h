@@ -60,11 +60,13 @@ class Arena {
   // whole every frame, and 4 KiB pages cost one fault each at Init and TLB
   // misses after.
   static constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  static constexpr std::size_t BlockAlign(std::size_t bytes) {
+    return bytes >= kHugePage ? kHugePage : 64;
+  }
 
   std::uint8_t* base_ = nullptr;
   std::size_t capacity_ = 0;
   std::size_t used_ = 0;
-  std::size_t align_ = 64;  // of the owned block
   bool owned_ = false;
   bool sizing_ = false;
 };

@@ -1,7 +1,6 @@
 #include "pirfnav/port/feature_stage.h"
 
 #include <sys/resource.h>
-#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -129,7 +128,7 @@ void* FeatureStage::WorkerMain(void* worker) {
   // own nice value). The frames already read then reach their decision
   // sooner (latency), while the workers still take every cycle the core
   // leaves (throughput).
-  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  const auto tid = static_cast<id_t>(::gettid());
   errno = 0;
   const int nice = ::getpriority(PRIO_PROCESS, tid);
   if (errno == 0) ::setpriority(PRIO_PROCESS, tid, nice + kWorkerNice);
