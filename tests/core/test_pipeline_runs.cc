@@ -187,8 +187,17 @@ Config RouteConfig() {
 // positions 2, 22 and 42) knows the position of only its first kTrackTrue
 // features (the rest NaN, which verification drops): too few inliers for
 // the full test, enough for a continuation of the track.
-enum class Positions { kNone, kRoute, kScrambled, kTrack, kTurned };
+enum class Positions { kNone, kRoute, kScrambled, kTrack, kTurned, kFaded };
 constexpr int kTrackTrue = 10;
+// kFaded: as kRoute, but on lap 2 every frame other than an anchor (lap-2
+// positions 0-2 of every 20, so the anchor's chains are clean too) sees its
+// features with kFadedSigma of noise (lap 1: Route::sigma). With a strict
+// step-1 ratio (match_theta 0.16, set by the test) the faded PIRFs match
+// nothing in step 1 while the anchors' do; the keypoint matching's looser
+// Lowe ratio (geom_keypoint_ratio 0.8) still pairs the frame's own
+// keypoints with the location's set: what a revisit past trees and parked
+// cars looks like to the two.
+constexpr float kFadedSigma = 0.045f;
 // kTurned: lap 2 sees each feature this far right of where lap 1 saw it
 // (of a 640 px frame): the same facade from a camera turned so that what
 // both views share has moved nearly half across the frame.
@@ -204,7 +213,11 @@ RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
   std::vector<ImagePoint> p(route.per_frame);
   Rng scramble(77);
   for (int t = first_frame; t < first_frame + frames; ++t) {
-    route.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
+    const bool faded = positions == Positions::kFaded && t >= route.length() &&
+                       (t - route.length()) % 20 > 2;
+    test::Route view = route;
+    if (faded) view.sigma = kFadedSigma;
+    view.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
     route.Points(t % route.length(), 1000u + static_cast<std::uint64_t>(t), p.data());
     if (positions == Positions::kScrambled) {
       // Same features, but where they lie is unrelated from frame to frame:
@@ -670,6 +683,136 @@ TEST_CASE("PirfNav run with geometry: the track carries a revisit past frames to
     CHECK(r.decision != Decision::kLoopClosure);
     CHECK_FALSE(r.geom_on_track);
   }
+}
+
+TEST_CASE("PirfNav run with verification sets: the track verifies continuations that steps 1-4 reject") {
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  c.match_theta = 0.16;  // see kFaded
+  REQUIRE(c.geom_track_verify);
+  REQUIRE(c.geom_track_ordinals > 0);
+  auto run = [](const Config& config) {
+    PirfNav nav;
+    REQUIRE(nav.Init(config).ok());
+    return RunRoute(&nav, 120, 0, Positions::kFaded);
+  };
+  const RunLog on = run(c);
+  Config off_config = c;
+  off_config.geom_track_verify = false;
+  const RunLog off = run(off_config);
+  int rescued = 0, accepted_off = 0;
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    const FrameResult& r = on.results[static_cast<std::size_t>(t)];
+    const FrameResult& q = off.results[static_cast<std::size_t>(t)];
+    // Without it, steps 1-4 have the last word but where they accept.
+    if (q.steps_reason != Reason::kAccepted) {
+      CHECK(q.decision != Decision::kLoopClosure);
+      CHECK_FALSE(q.verified);
+    }
+    accepted_off += q.decision == Decision::kLoopClosure;
+    if (r.decision != Decision::kLoopClosure || r.steps_reason == Reason::kAccepted) continue;
+    // Closed on geometry alone: only as a continuation of the previous
+    // frame's closure, on one of the next few locations, at the right place.
+    ++rescued;
+    CHECK(r.reason == Reason::kAccepted);
+    CHECK(r.verified);
+    CHECK(r.geom_on_track);
+    CHECK(r.geom_keypoints);
+    CHECK(r.score >= 1.0);
+    CHECK(r.geom_inliers >= c.geom_keypoint_track_min_inliers);
+    const FrameResult& before = on.results[static_cast<std::size_t>(t - 1)];
+    REQUIRE(before.decision == Decision::kLoopClosure);
+    CHECK(r.matched_location >= before.matched_location);
+    CHECK(r.matched_location - before.matched_location <= c.geom_track_ordinals);
+    const int d = std::abs(r.matched_frame - t % 60);
+    CHECK(std::min(d, 60 - d) < 8);
+  }
+  MESSAGE("lap 2: " << rescued << " continuations closed on geometry alone, "
+                    << accepted_off << " closures without the track's own verification");
+  CHECK(rescued >= 30);
+  // A track still starts only at a closure that steps 1-4 and the full test
+  // accepted: with a full-test bar no anchor reaches (more inliers than a
+  // frame has keypoints), nothing is accepted.
+  Config never = c;
+  never.geom_keypoint_min_inliers = 61;  // above a whole frame: no anchor passes
+  const RunLog none = run(never);
+  for (const FrameResult& r : none.results) {
+    CAPTURE(r.frame);
+    CHECK(r.decision != Decision::kLoopClosure);
+  }
+}
+
+TEST_CASE("PirfNav run with verification sets: a track that stops keeping up stops vouching") {
+  // Lap 2 runs along lap 1 to position 20, then the camera stands there:
+  // one clean frame (a closure by the full test: the track's head), then
+  // faded ones (kFaded's noise) that, once their PIRFs' chains hold faded
+  // frames only (w = 3), only the track can close. Lap 1 made a location a
+  // frame, so the head's span is 1 frame and the track vouches for it up
+  // to 4 frames after it was reached.
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  c.match_theta = 0.16;  // see kFaded
+  REQUIRE(c.geom_track_max_stay > 0.0);
+  constexpr int kStand = 20, kClean = 1, kFadedFrames = 10;
+  auto run = [&](const Config& config) {
+    PirfNav nav;
+    REQUIRE(nav.Init(config).ok());
+    test::Route route;
+    std::vector<Descriptor> d(route.per_frame);
+    std::vector<ImagePoint> p(route.per_frame);
+    std::vector<FrameResult> out;
+    const int n = route.length() + kStand + kClean + kFadedFrames;
+    for (int t = 0; t < n; ++t) {
+      const int pos = t < route.length() + kStand ? t % route.length() : kStand;
+      test::Route view = route;
+      if (t >= route.length() + kStand + kClean) view.sigma = kFadedSigma;
+      const auto seed = 1000u + static_cast<std::uint64_t>(t);
+      view.Frame(pos, seed, d.data());
+      route.Points(pos, seed, p.data());
+      FrameResult r;
+      REQUIRE(nav.ProcessFrame(t, d.data(), p.data(), route.per_frame, 640.f, &r).ok());
+      out.push_back(r);
+    }
+    return out;
+  };
+  const std::vector<FrameResult> limited = run(c);
+  Config unlimited_config = c;
+  unlimited_config.geom_track_max_stay = 0.0;
+  const std::vector<FrameResult> unlimited = run(unlimited_config);
+  const int head = 60 + kStand;  // the first frame standing at the place
+  REQUIRE(limited[head].decision == Decision::kLoopClosure);
+  const int place = limited[head].matched_location;
+  int kept = 0, rescued = 0, stopped = 0, kept_unlimited = 0;
+  for (int t = head + kClean; t < head + kClean + kFadedFrames; ++t) {
+    CAPTURE(t);
+    const FrameResult& r = limited[static_cast<std::size_t>(t)];
+    const FrameResult& u = unlimited[static_cast<std::size_t>(t)];
+    const bool all_faded = t - head >= c.window_initial;
+    if (all_faded) CHECK(r.steps_reason != Reason::kAccepted);  // only the track closes these
+    if (u.decision == Decision::kLoopClosure) {
+      ++kept_unlimited;
+      CHECK(u.matched_location == place);
+    }
+    const bool within = t - head < c.geom_track_max_stay * 1;
+    if (r.decision == Decision::kLoopClosure) {
+      ++kept;
+      rescued += r.steps_reason != Reason::kAccepted;
+      CHECK(within);
+      CHECK(r.matched_location == place);
+      CHECK(r.geom_on_track);
+    } else {
+      ++stopped;
+      CHECK_FALSE(within);
+      CHECK_FALSE(r.geom_on_track);
+    }
+  }
+  MESSAGE("standing: " << kept << " faded frames closed (" << rescued << " by the track alone), "
+                       << stopped << " after the stay limit; " << kept_unlimited
+                       << " without the limit");
+  CHECK(rescued >= 1);
+  CHECK(stopped >= kFadedFrames - 3);
+  CHECK(kept_unlimited == kFadedFrames);
 }
 
 TEST_CASE("PirfNav run with geometry: matching features in unrelated places are rejected_by_geometry") {

@@ -40,7 +40,7 @@ TEST_CASE("Load (file and memory), refused loads and Save do not allocate") {
     // A tree the INDX check refuses (its CRCs made right): a leaf's first id.
     std::vector<std::uint8_t> bad_tree = bytes;
     const std::vector<SectionAt> sections = Sections(bytes);
-    REQUIRE(sections.back().tag == (indexed ? "INDX" : "FGST"));
+    REQUIRE(sections.back().tag == (indexed ? "INDX" : "TRCK"));
     if (indexed) {
       const SectionAt& indx = sections.back();
       const std::uint8_t* p = bytes.data() + indx.payload;

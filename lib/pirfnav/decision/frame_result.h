@@ -85,8 +85,16 @@ struct FrameResult {
   // past steps 1-4 (verified) with it.
   bool in_sweep = false;
   double tau2_margin = 0.0;   // beta_j - T of step 3 (eq. 4.5-4.6)
+  // What steps 1-4 decided: kAccepted, or the test that rejected the frame
+  // (kNoCandidates, kVirtualWon, kBelowTau1, kRejectedByTau2). `reason` is
+  // the frame's final word: it differs where geometry had the last one
+  // (kRejectedByGeometry after kAccepted here, or kAccepted after a
+  // rejection here: a continuation of the track verified on its own,
+  // Config::geom_track_verify).
+  Reason steps_reason = Reason::kNotEnoughPirfs;
   // Geometric verification (geom_verify; zeros when it did not run).
-  bool verified = false;      // steps 1-4 accepted, so verification ran
+  bool verified = false;      // verification ran: steps 1-4 accepted, or
+                              // the frame is on the track (geom_track_verify)
   int geom_locations = 0;     // locations verified (j' and its neighbours)
   int geom_correspondences = 0;  // of candidate_location
   int geom_inliers = 0;          // of candidate_location's model

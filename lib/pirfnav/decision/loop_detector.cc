@@ -1,6 +1,7 @@
 #include "pirfnav/decision/loop_detector.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -643,8 +644,7 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, const FitInput& input,
   // test first. Only forward: a pass the other way sees other facades.
   // The view limits stay: a track must not follow the camera down the
   // street while it keeps closing on the location it has left behind.
-  if (track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 && ordinal >= track_ordinal_ &&
-      ordinal - track_ordinal_ <= config_.geom_track_ordinals) {
+  if (OnTrack(ordinal)) {
     j->on_track = true;
     double track_view = view_margin;
     if (input.keypoints && config_.geom_keypoint_track_max_zoom > 1.0 && zoom_off > 0.0) {
@@ -663,6 +663,7 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, const FitInput& input,
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
                                        const ImagePoint* query_points, int n_query,
                                        int frame, FrameResult* result) {
+  frame_ = frame;  // Overstayed()
   GeometryParams params;
   params.max_error_px = config_.geom_max_error_px;
   params.max_iterations = config_.geom_max_iterations;
@@ -732,25 +733,45 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       best_keypoints = input.keypoints;
     }
   };
+  // The track's locations are tried whatever step 1 matched in them: the
+  // previous frame's closure vouched for them, and a revisit past trees or
+  // parked cars shares few PIRFs with its place while its keypoints agree.
+  // At most geom_track_ordinals + 1 fits more.
+  const bool track_verify = config_.geom_track_verify;
+  auto near_j = [&](int k) {
+    return j >= 0 && std::abs(k - j) <= reach && Gap(ordinal, k, j) <= reach;
+  };
   // j first, then outwards, so that a tie keeps the nearer location.
-  for (int d = 0; d <= reach; ++d) {
+  for (int d = 0; j >= 0 && d <= reach; ++d) {
     for (int side = 0; side < (d == 0 ? 1 : 2); ++side) {
       const int k = side == 0 ? j + d : j - d;
       if (k < 0 || k >= n) continue;
       if (Gap(ordinal, k, j) > reach) continue;
-      if (k != j && match_count_[k] < gate) continue;
+      if (k != j && match_count_[k] < gate && !(track_verify && OnTrack(ordinal[k]))) continue;
       verify(k);
     }
   }
+  // Then the track's locations beyond that neighbourhood (all of them when
+  // steps 1-4 rejected the frame). Creation ordinals increase along the
+  // map, so they are one run of indices.
+  if (track_verify && track_ordinal_ >= 0) {
+    const std::uint32_t* first =
+        std::lower_bound(ordinal, ordinal + n, static_cast<std::uint32_t>(track_ordinal_));
+    for (int k = static_cast<int>(first - ordinal); k < n && OnTrack(ordinal[k]); ++k) {
+      if (!near_j(k)) verify(k);
+    }
+  }
+  if (best < 0) return false;  // j < 0 and no track location to fit
   // The locations with the most step-1 matches anywhere in the map: the
   // same place is often stored more than once (earlier passes), and the
   // time smoothing of steps 2-4 can settle on a pass whose view agrees
   // less than another's. They join unless already verified above.
   int top[kMaxTopMatches];
   int n_top = 0;
-  for (int k = 0; k < n; ++k) {
+  for (int k = 0; j >= 0 && k < n; ++k) {
     if (match_count_[k] < gate) continue;
     if (Gap(ordinal, k, j) <= reach) continue;
+    if (track_verify && OnTrack(ordinal[k])) continue;  // tried above
     int at = n_top < config_.geom_top_matches ? n_top++ : n_top;
     while (at > 0 && match_count_[top[at - 1]] < match_count_[k]) {
       if (at < config_.geom_top_matches) top[at] = top[at - 1];
@@ -779,22 +800,60 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   return result->score >= 1.0;
 }
 
+namespace {
+// Frames the map's location i was the newest for: to the next location's
+// source frame (at least 1; 1 for the newest).
+int SpanOf(const LocationMap& map, int i) {
+  if (i + 1 >= map.size()) return 1;
+  return std::max(1, map.location(i + 1).source_frame - map.location(i).source_frame);
+}
+}  // namespace
+
 void LoopDetector::EndFrame(const FrameResult& result, const LocationMap& map) {
-  track_ordinal_ = result.decision == Decision::kLoopClosure && result.matched_location >= 0
-                       ? static_cast<std::int64_t>(map.ordinals()[result.matched_location])
-                       : -1;
+  if (!(result.decision == Decision::kLoopClosure && result.matched_location >= 0)) {
+    ClearTrack();
+    return;
+  }
+  const std::int64_t ordinal = map.ordinals()[result.matched_location];
+  if (track_ordinal_ < 0 || ordinal > head_ordinal_) {
+    head_ordinal_ = ordinal;
+    head_frame_ = result.frame;
+    head_span_ = SpanOf(map, result.matched_location);
+  }
+  track_ordinal_ = ordinal;
 }
 
 void LoopDetector::RestoreTrack(const LocationMap& map, int last_frame) {
-  track_ordinal_ = -1;
+  ClearTrack();
   if (last_frame < 0) return;
   for (int i = 0; i < map.size(); ++i) {
     const Location& loc = map.location(i);
     if (loc.last_seen == last_frame && loc.source_frame != last_frame) {
       track_ordinal_ = map.ordinals()[i];
+      head_ordinal_ = track_ordinal_;
+      head_frame_ = last_frame;
+      head_span_ = SpanOf(map, i);
       return;
     }
   }
+}
+
+void LoopDetector::RejectUnlessTrackVerifies(Reason why, int n, const LocationMap& map,
+                                             const ImagePoint* query_points, int frame,
+                                             FrameResult* result) {
+  result->reason = why;
+  result->steps_reason = why;
+  if (!(config_.geom_verify && config_.geom_track_verify && track_ordinal_ >= 0)) return;
+  const auto start = std::chrono::steady_clock::now();
+  const bool confirmed = VerifyNeighbourhood(-1, n, map, query_points, n_query_, frame, result);
+  result->time.geometry_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+          .count();
+  if (!confirmed) return;  // the fit stays reported (score < 1), the reason is why
+  result->decision = Decision::kLoopClosure;
+  result->reason = Reason::kAccepted;
+  result->matched_location = result->candidate_location;
+  result->matched_frame = result->candidate_frame;
 }
 
 void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
@@ -808,7 +867,8 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
   const int n = step1.n_candidates;
   if (n == 0) {
     result->reason = Reason::kNoCandidates;
-    return;
+    result->steps_reason = Reason::kNoCandidates;
+    return;  // no location to verify either
   }
 
   // Steps 2-4 always run, for the reported candidate and score.
@@ -827,18 +887,19 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
                                 ? static_cast<double>(step1.best_matches)
                                 : step1.best_score;
   if (step1.virtual_score >= step1.best_score) {
-    result->reason = Reason::kVirtualWon;
+    RejectUnlessTrackVerifies(Reason::kVirtualWon, n, map, query_points, frame, result);
     return;
   }
   if (tau1_value < config_.tau1) {
-    result->reason = Reason::kBelowTau1;
+    RejectUnlessTrackVerifies(Reason::kBelowTau1, n, map, query_points, frame, result);
     return;
   }
   result->in_sweep = !config_.geom_verify;
   if (!(result->tau2_margin > config_.tau2)) {
-    result->reason = Reason::kRejectedByTau2;
+    RejectUnlessTrackVerifies(Reason::kRejectedByTau2, n, map, query_points, frame, result);
     return;
   }
+  result->steps_reason = Reason::kAccepted;
   if (config_.geom_verify) {
     const auto start = std::chrono::steady_clock::now();
     const bool confirmed =

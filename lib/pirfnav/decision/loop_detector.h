@@ -61,7 +61,14 @@
 // creation ordinals on from it) a count of geom_track_min_inliers (PIRF
 // fits) or of geom_keypoint_track_min_inliers within a zoom of
 // geom_keypoint_track_max_zoom (keypoint fits) is enough, without share or
-// coverage. Otherwise the frame is rejected_by_geometry. The count says
+// coverage. On the track its locations are verified whatever step 1's
+// matches (no gate), and even when steps 1-4 rejected the frame (tau1,
+// tau2, M_0; geom_track_verify): a continuation that passes closes the loop
+// on geometry alone (`steps_reason` keeps what steps 1-4 said); a trees-lined
+// revisit often shares too few PIRFs with its place for step 1's tests while
+// the frame's own keypoints verify it. A track still starts only at a
+// closure that steps 1-4 and the full test accepted.
+// Otherwise the frame is rejected_by_geometry. The count says
 // the fit is more than chance (F fits any 8 pairs, H any 4); the share
 // says the motion explains the view, not one object in it: a door or
 // shopfront repeated in another street gives a consistent but small set
@@ -180,11 +187,29 @@ class LoopDetector {
   // The track (geom_track_ordinals): after every frame, whether it closed a
   // loop and on which location; the next frame's verification reads it.
   void EndFrame(const FrameResult& result, const LocationMap& map);
-  void ClearTrack() { track_ordinal_ = -1; }
+  void ClearTrack() {
+    track_ordinal_ = -1;
+    head_ordinal_ = -1;
+  }
   // After loading a map whose last frame was last_frame: a loop closure
   // there marked its location seen at that frame (LocationMap::MarkSeen),
   // and only then is a location last seen after the frame it was made at.
   void RestoreTrack(const LocationMap& map, int last_frame);
+  // The track's head (geom_track_max_stay), which RestoreTrack cannot find
+  // again from the map: saved with it (persist, section TRCK).
+  struct TrackHead {
+    std::int64_t ordinal = -1;  // -1: no track
+    int frame = -1;
+    int span = 1;
+  };
+  TrackHead track_head() const { return {head_ordinal_, head_frame_, head_span_}; }
+  // After RestoreTrack; ignored without a track.
+  void RestoreTrackHead(const TrackHead& head) {
+    if (track_ordinal_ < 0) return;
+    head_ordinal_ = head.ordinal;
+    head_frame_ = head.frame;
+    head_span_ = head.span;
+  }
 
   // Per-candidate scores of the last frame (valid up to n_candidates).
   const double* step1_scores() const { return s_; }
@@ -269,8 +294,11 @@ class LoopDetector {
   // Marks PIRF q of M_t as matched in candidate g / in M_0.
   void RecordMatch(int g, int q, int store_id);
   // Geometric verification of the neighbourhood of j (see the class
-  // comment); fills the geometry fields and candidate of `result`.
-  // Returns whether the closure is confirmed.
+  // comment) and of the track's locations; j < 0: steps 1-4 rejected the
+  // frame, only the track's locations are tried. Fills the geometry fields
+  // and candidate of `result` when it fitted anything (j < 0 and no track
+  // location among the n candidates: nothing, false). Returns whether the
+  // closure is confirmed.
   bool VerifyNeighbourhood(int j, int n, const LocationMap& map,
                            const ImagePoint* query_points, int n_query,
                            int frame, FrameResult* result);
@@ -295,6 +323,25 @@ class LoopDetector {
   // shift from the verifier's inlier mask into *j.
   double JudgeFit(const GeometryResult& fit, const FitInput& input, std::int64_t ordinal,
                   Judgement* j);
+  // Whether a location of this creation ordinal continues the last frame's
+  // loop closure (geom_track_ordinals on from its location).
+  bool OnTrack(std::int64_t ordinal) const {
+    return track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 && ordinal >= track_ordinal_ &&
+           ordinal - track_ordinal_ <= config_.geom_track_ordinals && !Overstayed(ordinal);
+  }
+  // A track that keeps closing on its furthest location (or behind it)
+  // longer than geom_track_max_stay times the frames the earlier pass spent
+  // there has stopped keeping up with that pass: the camera has gone on
+  // (down the street, still seeing the place it left) or stopped.
+  bool Overstayed(std::int64_t ordinal) const {
+    return config_.geom_track_max_stay > 0.0 && ordinal <= head_ordinal_ &&
+           frame_ - head_frame_ >= config_.geom_track_max_stay * head_span_;
+  }
+  // Steps 1-4 rejected the frame for `why`: on the track its locations are
+  // still verified (geom_track_verify), and one that passes closes the loop.
+  void RejectUnlessTrackVerifies(Reason why, int n, const LocationMap& map,
+                                 const ImagePoint* query_points, int frame,
+                                 FrameResult* result);
   void RecordVirtualMatch(int q);
   // Step 1's two exhaustive searches, once for both stores: the n
   // candidates (a group per location) and M_0 (one group over its samples,
@@ -349,6 +396,14 @@ class LoopDetector {
   // Creation ordinal of the location the previous frame closed on (EndFrame,
   // RestoreTrack); -1: none.
   std::int64_t track_ordinal_ = -1;
+  // The track's head: the furthest location (creation ordinal) this run of
+  // closures has reached, the frame it first closed there, and how many
+  // frames the earlier pass spent there (to the next location's source
+  // frame; at least 1). frame_: the frame being verified.
+  std::int64_t head_ordinal_ = -1;
+  int head_frame_ = -1;
+  int head_span_ = 1;
+  int frame_ = -1;
   float view_width_ = 0.f;  // SetViewWidth
   TwoViewVerifier verifier_;
   KeypointMatcher keypoints_;            // verification sets only

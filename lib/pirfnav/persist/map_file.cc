@@ -36,8 +36,10 @@ constexpr std::uint32_t Tag(const char (&s)[5]) {
 // of an existing payload a new version of its section.
 enum Section {
   kConf, kStat, kLocs, kLsta, kPirf, kPscr, kPpos, kVset, kVloc, kVsid, kWind, kFgst,
-  kIndx, kSectionCount
+  kTrck, kIndx, kSectionCount
 };
+// TRCK (the track's head, geom_track_max_stay) is optional: without it
+// (older files) the head is the last frame's location, reached then.
 // Forgetting (map/forgetting.h) added LSTA, PSCR, VSID (needed to resume
 // exactly: required) and FGST (counters for reports only: optional).
 // INDX (the PIRF index's tree, written when pirf_index is on) is optional:
@@ -62,7 +64,7 @@ constexpr SectionSpec kSections[kSectionCount] = {
     {Tag("PPOS"), 1, 0, "PPOS"}, {Tag("VSET"), 1, 0, "VSET"},
     {Tag("VLOC"), 1, 0, "VLOC"}, {Tag("VSID"), 1, 0, "VSID"},
     {Tag("WIND"), 1, 0, "WIND"}, {Tag("FGST"), 1, kSectionOptional, "FGST"},
-    {Tag("INDX"), 1, kSectionOptional, "INDX"},
+    {Tag("TRCK"), 1, kSectionOptional, "TRCK"}, {Tag("INDX"), 1, kSectionOptional, "INDX"},
 };
 
 // ---- the config, field by field ----
@@ -186,6 +188,9 @@ struct Loader {
   // The optional FGST, applied by the caller after a commit.
   bool have_counters = false;
   std::uint64_t counters[3] = {};
+  // The optional TRCK, applied by the caller after a commit.
+  bool have_track_head = false;
+  LoopDetector::TrackHead track_head;
 
   Status Scan();
   Status Parse();
@@ -204,6 +209,7 @@ struct Loader {
   Status ParseVsid(RangeReader* r);
   Status ParseWind(RangeReader* r);
   Status ParseFgst(RangeReader* r);
+  Status ParseTrck(RangeReader* r);
   Status ParseIndx(RangeReader* r);
   // n floats into dst when committing, else through the scratch buffer;
   // *in_range stays true while all are within [-bound, bound].
@@ -389,6 +395,7 @@ Status Loader::ParseSection(int s, RangeReader* r) {
     case kVsid: return ParseVsid(r);
     case kWind: return ParseWind(r);
     case kFgst: return ParseFgst(r);
+    case kTrck: return ParseTrck(r);
     case kIndx: return ParseIndx(r);
     default: return Bad(s, "no parser");
   }
@@ -728,6 +735,23 @@ Status Loader::ParseFgst(RangeReader* r) {
   return Status::Ok();
 }
 
+Status Loader::ParseTrck(RangeReader* r) {
+  std::uint64_t ordinal = 0;
+  std::int32_t frame = 0, span = 0;
+  if (!r->U64(&ordinal) || !r->I32(&frame) || !r->I32(&span)) return Short(kTrck, *r);
+  // Any head is accepted that the detector could have made: an ordinal of
+  // a location made so far (or none), a frame not after the last, a span
+  // of at least one frame.
+  const auto head = static_cast<std::int64_t>(ordinal);
+  if (head < -1 || frame > last_frame || span < 1) {
+    return Bad(kTrck, "head ordinal %lld, frame %d, span %d (last frame %d)",
+               static_cast<long long>(head), frame, span, last_frame);
+  }
+  track_head = {head, frame, span};
+  have_track_head = true;
+  return Status::Ok();
+}
+
 Status Loader::ParseIndx(RangeReader* r) {
   PirfIndex* index = map->mutable_index();
   if (index == nullptr) return Bad(kIndx, "an index, but this map has none (pirf_index off)");
@@ -992,6 +1016,13 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   w.U64(nav.forgetting_.removed_pirfs());
   w.EndSection();
 
+  const LoopDetector::TrackHead head = nav.detector_.track_head();
+  w.BeginSection(kSections[kTrck].tag, kSections[kTrck].version, kSectionOptional);
+  w.U64(static_cast<std::uint64_t>(head.ordinal));
+  w.I32(head.frame);
+  w.I32(head.span);
+  w.EndSection();
+
   std::uint32_t sections = kSectionCount - 1;
   const PirfIndex* index = map.index();
   if (index != nullptr && persist::IndexSection::Fits(*index)) {
@@ -1085,6 +1116,7 @@ Status MapFile::LoadFrom(const ByteSource& source, PirfNav* nav) {
   }
   nav->detector_.InvalidateVirtualCache();
   nav->detector_.RestoreTrack(nav->map_, nav->last_frame_);
+  if (loader.have_track_head) nav->detector_.RestoreTrackHead(loader.track_head);
   nav->compact_matcher_.Reset();
   stats_.bytes = source.size();
   stats_.locations = nav->map_.size();
