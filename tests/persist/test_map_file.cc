@@ -94,7 +94,7 @@ TEST_CASE("map file: header, sections in order, little-endian fields") {
   CHECK(LoadLe64(f.data() + 24) == f.size());
   std::string tags;
   for (const SectionAt& s : Sections(f)) tags += s.tag + " ";
-  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VSET VLOC VSID WIND FGST ");
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VSET VLOC VSID WIND FGST TRCK ");
   // STAT: last frame 79, 80 frames processed.
   const SectionAt stat = Sections(f)[1];
   CHECK(static_cast<std::int32_t>(LoadLe32(f.data() + stat.payload)) == 79);
@@ -235,7 +235,7 @@ TEST_CASE("map file: saved with another config") {
 TEST_CASE("map file: consistent checksums, inconsistent content") {
   Fixture fx;
   const std::vector<SectionAt> sec = Sections(fx.map);
-  REQUIRE(sec.size() == 12);
+  REQUIRE(sec.size() == 13);
   CHECK(sec[kPpos].tag == "PPOS");
   CHECK(sec[kVset].tag == "VSET");
   CHECK(sec[kWind].tag == "WIND");
@@ -259,6 +259,8 @@ TEST_CASE("map file: consistent checksums, inconsistent content") {
   fx.Refused(patched(8, 0, 61), MapError::kMalformed);          // VLOC: above capacity
   fx.Refused(patched(9, 4, 1u << 31), MapError::kMalformed);    // VSID: id past the store
   fx.Refused(patched(10, 4, 9), MapError::kMalformed);          // WIND: more than window_max
+  fx.Refused(patched(12, 8, 5000), MapError::kMalformed);       // TRCK: head after the last frame
+  fx.Refused(patched(12, 12, 0), MapError::kMalformed);         // TRCK: a span of no frame
   {
     // WIND: the newest frame's first link points past the frame before it.
     const std::vector<std::uint8_t>& f = fx.map;
@@ -615,7 +617,7 @@ TEST_CASE("map file: INDX holds the index tree, a map without it rebuilds the in
   const std::vector<SectionAt> sections = Sections(fx.map);
   std::string tags;
   for (const SectionAt& s : sections) tags += s.tag + " ";
-  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VSET VLOC VSID WIND FGST INDX ");
+  CHECK(tags == "CONF STAT LOCS LSTA PIRF PSCR PPOS VSET VLOC VSID WIND FGST TRCK INDX ");
   const SectionAt indx = sections.back();
   const IndxLayout x = WalkIndx(fx.map, indx);
   CHECK(x.end == indx.payload + indx.bytes);  // the layout FORMAT.md gives

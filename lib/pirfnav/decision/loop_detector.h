@@ -190,6 +190,8 @@ class LoopDetector {
   void ClearTrack() {
     track_ordinal_ = -1;
     head_ordinal_ = -1;
+    head_frame_ = -1;
+    head_span_ = 1;
   }
   // After loading a map whose last frame was last_frame: a loop closure
   // there marked its location seen at that frame (LocationMap::MarkSeen),
