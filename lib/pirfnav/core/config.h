@@ -151,7 +151,7 @@ inline constexpr int kMaxGeomKeypoints = 1000;
   X(double, geom_keypoint_track_max_zoom, 1.15, 0.0, 10.0, "geometry",       \
     "keypoint fits on the track: the zoom limit of their (lower) inlier bar; <= 1 = geom_max_zoom") \
   X(double, geom_track_max_stay, 4.0, 0.0, 100.0, "geometry",                   \
-    "the track vouches for its furthest location for at most this many times the frames the earlier pass spent there; 0 = no limit") \
+    "the track stops vouching for its furthest location (and closes no frame steps 1-4 reject) once it has not moved on for this many times the frames the earlier pass spent there; 0 = no limit") \
   X(bool, geom_track_verify, true, 0, 1, "geometry",                          \
     "on the track, its locations are verified whatever steps 1-4 said (tau1, tau2, M_0 only rank them): a continuation may close on geometry alone") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \

@@ -753,7 +753,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   }
   // Then the track's locations beyond that neighbourhood (all of them when
   // steps 1-4 rejected the frame). Creation ordinals increase along the
-  // map, so they are one run of indices.
+  // map, so the track's window is one run of indices.
   if (track_verify && track_ordinal_ >= 0) {
     const std::uint32_t* first =
         std::lower_bound(ordinal, ordinal + n, static_cast<std::uint32_t>(track_ordinal_));
@@ -844,6 +844,8 @@ void LoopDetector::RejectUnlessTrackVerifies(Reason why, int n, const LocationMa
   result->reason = why;
   result->steps_reason = why;
   if (!(config_.geom_verify && config_.geom_track_verify && track_ordinal_ >= 0)) return;
+  frame_ = frame;
+  if (Overstayed()) return;  // a track that stopped keeping up closes nothing on its own
   const auto start = std::chrono::steady_clock::now();
   const bool confirmed = VerifyNeighbourhood(-1, n, map, query_points, n_query_, frame, result);
   result->time.geometry_ms =

@@ -329,14 +329,18 @@ class LoopDetector {
   // loop closure (geom_track_ordinals on from its location).
   bool OnTrack(std::int64_t ordinal) const {
     return track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 && ordinal >= track_ordinal_ &&
-           ordinal - track_ordinal_ <= config_.geom_track_ordinals && !Overstayed(ordinal);
+           ordinal - track_ordinal_ <= config_.geom_track_ordinals &&
+           !(ordinal <= head_ordinal_ && Overstayed());
   }
-  // A track that keeps closing on its furthest location (or behind it)
-  // longer than geom_track_max_stay times the frames the earlier pass spent
-  // there has stopped keeping up with that pass: the camera has gone on
-  // (down the street, still seeing the place it left) or stopped.
-  bool Overstayed(std::int64_t ordinal) const {
-    return config_.geom_track_max_stay > 0.0 && ordinal <= head_ordinal_ &&
+  // A track whose furthest location (its head) has not moved on for longer
+  // than geom_track_max_stay times the frames the earlier pass spent there
+  // has stopped keeping up with that pass: the camera has gone on (down the
+  // street, still seeing the place it left) or stopped. It vouches no more
+  // for its head or what lies behind it, and it closes no frame that steps
+  // 1-4 rejected; a location beyond the head, verified as a neighbour of a
+  // frame steps 1-4 accepted, is still on it (the track has moved on).
+  bool Overstayed() const {
+    return config_.geom_track_max_stay > 0.0 && head_ordinal_ >= 0 &&
            frame_ - head_frame_ >= config_.geom_track_max_stay * head_span_;
   }
   // Steps 1-4 rejected the frame for `why`: on the track its locations are
