@@ -753,7 +753,9 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   }
   // Then the track's locations beyond that neighbourhood (all of them when
   // steps 1-4 rejected the frame). Creation ordinals increase along the
-  // map, so the track's window is one run of indices.
+  // map, so the track's window is one run of indices, walked from the
+  // previous closure's location while the track vouches (an overstayed
+  // track does not for that one, so it adds none here).
   if (track_verify && track_ordinal_ >= 0) {
     const std::uint32_t* first =
         std::lower_bound(ordinal, ordinal + n, static_cast<std::uint32_t>(track_ordinal_));
