@@ -246,6 +246,13 @@ RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
   return log;
 }
 
+// Both laps of the route in a PirfNav of its own.
+RunLog RunTwoLaps(const Config& config, Positions positions) {
+  PirfNav nav;
+  REQUIRE(nav.Init(config).ok());
+  return RunRoute(&nav, 120, 0, positions);
+}
+
 TEST_CASE("PirfNav run: bad image, no candidates, rejections added, revisits accepted") {
   PirfNav nav;
   REQUIRE(nav.Init(RouteConfig()).ok());
@@ -627,11 +634,7 @@ TEST_CASE("PirfNav run with geometry: the track carries a revisit past frames to
   REQUIRE(c.geom_track_ordinals > 0);
   REQUIRE(c.geom_track_min_inliers < kTrackTrue);
   REQUIRE(kTrackTrue < c.geom_min_inliers);
-  auto run = [](const Config& config) {
-    PirfNav nav;
-    REQUIRE(nav.Init(config).ok());
-    return RunRoute(&nav, 120, 0, Positions::kTrack);
-  };
+  auto run = [](const Config& config) { return RunTwoLaps(config, Positions::kTrack); };
   const RunLog on = run(c);
   Config off_config = c;
   off_config.geom_track_ordinals = 0;
@@ -691,11 +694,7 @@ TEST_CASE("PirfNav run with verification sets: the track verifies continuations 
   c.match_theta = 0.16;  // see kFaded
   REQUIRE(c.geom_track_verify);
   REQUIRE(c.geom_track_ordinals > 0);
-  auto run = [](const Config& config) {
-    PirfNav nav;
-    REQUIRE(nav.Init(config).ok());
-    return RunRoute(&nav, 120, 0, Positions::kFaded);
-  };
+  auto run = [](const Config& config) { return RunTwoLaps(config, Positions::kFaded); };
   const RunLog on = run(c);
   Config off_config = c;
   off_config.geom_track_verify = false;

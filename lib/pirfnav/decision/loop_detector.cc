@@ -817,10 +817,8 @@ void LoopDetector::EndFrame(const FrameResult& result, const LocationMap& map) {
     return;
   }
   const std::int64_t ordinal = map.ordinals()[result.matched_location];
-  if (track_ordinal_ < 0 || ordinal > head_ordinal_) {
-    head_ordinal_ = ordinal;
-    head_frame_ = result.frame;
-    head_span_ = SpanOf(map, result.matched_location);
+  if (track_ordinal_ < 0 || ordinal > head_.ordinal) {
+    head_ = {ordinal, result.frame, SpanOf(map, result.matched_location)};
   }
   track_ordinal_ = ordinal;
 }
@@ -832,9 +830,7 @@ void LoopDetector::RestoreTrack(const LocationMap& map, int last_frame) {
     const Location& loc = map.location(i);
     if (loc.last_seen == last_frame && loc.source_frame != last_frame) {
       track_ordinal_ = map.ordinals()[i];
-      head_ordinal_ = track_ordinal_;
-      head_frame_ = last_frame;
-      head_span_ = SpanOf(map, i);
+      head_ = {track_ordinal_, last_frame, SpanOf(map, i)};
       return;
     }
   }
@@ -848,12 +844,21 @@ void LoopDetector::RejectUnlessTrackVerifies(Reason why, int n, const LocationMa
   if (!(config_.geom_verify && config_.geom_track_verify && track_ordinal_ >= 0)) return;
   frame_ = frame;
   if (Overstayed()) return;  // a track that stopped keeping up closes nothing on its own
+  // A fit that fails stays reported (score < 1); the reason stays `why`.
+  if (VerifyTimed(-1, n, map, query_points, frame, result)) AcceptCandidate(result);
+}
+
+bool LoopDetector::VerifyTimed(int j, int n, const LocationMap& map,
+                               const ImagePoint* query_points, int frame, FrameResult* result) {
   const auto start = std::chrono::steady_clock::now();
-  const bool confirmed = VerifyNeighbourhood(-1, n, map, query_points, n_query_, frame, result);
+  const bool confirmed = VerifyNeighbourhood(j, n, map, query_points, n_query_, frame, result);
   result->time.geometry_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
           .count();
-  if (!confirmed) return;  // the fit stays reported (score < 1), the reason is why
+  return confirmed;
+}
+
+void LoopDetector::AcceptCandidate(FrameResult* result) {
   result->decision = Decision::kLoopClosure;
   result->reason = Reason::kAccepted;
   result->matched_location = result->candidate_location;
@@ -904,22 +909,11 @@ void LoopDetector::Steps24(const Step1Result& step1, const LocationMap& map,
     return;
   }
   result->steps_reason = Reason::kAccepted;
-  if (config_.geom_verify) {
-    const auto start = std::chrono::steady_clock::now();
-    const bool confirmed =
-        VerifyNeighbourhood(j, n, map, query_points, n_query_, frame, result);
-    result->time.geometry_ms = std::chrono::duration<double, std::milli>(
-                                   std::chrono::steady_clock::now() - start)
-                                   .count();
-    if (!confirmed) {
-      result->reason = Reason::kRejectedByGeometry;
-      return;
-    }
+  if (config_.geom_verify && !VerifyTimed(j, n, map, query_points, frame, result)) {
+    result->reason = Reason::kRejectedByGeometry;
+    return;
   }
-  result->decision = Decision::kLoopClosure;
-  result->reason = Reason::kAccepted;
-  result->matched_location = result->candidate_location;
-  result->matched_frame = result->candidate_frame;
+  AcceptCandidate(result);
 }
 
 }  // namespace pirfnav

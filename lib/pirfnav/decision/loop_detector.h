@@ -189,9 +189,7 @@ class LoopDetector {
   void EndFrame(const FrameResult& result, const LocationMap& map);
   void ClearTrack() {
     track_ordinal_ = -1;
-    head_ordinal_ = -1;
-    head_frame_ = -1;
-    head_span_ = 1;
+    head_ = TrackHead{};
   }
   // After loading a map whose last frame was last_frame: a loop closure
   // there marked its location seen at that frame (LocationMap::MarkSeen),
@@ -204,13 +202,11 @@ class LoopDetector {
     int frame = -1;
     int span = 1;
   };
-  TrackHead track_head() const { return {head_ordinal_, head_frame_, head_span_}; }
+  TrackHead track_head() const { return head_; }
   // After RestoreTrack; ignored without a track.
   void RestoreTrackHead(const TrackHead& head) {
     if (track_ordinal_ < 0) return;
-    head_ordinal_ = head.ordinal;
-    head_frame_ = head.frame;
-    head_span_ = head.span;
+    head_ = head;
   }
 
   // Per-candidate scores of the last frame (valid up to n_candidates).
@@ -330,7 +326,7 @@ class LoopDetector {
   bool OnTrack(std::int64_t ordinal) const {
     return track_ordinal_ >= 0 && config_.geom_track_ordinals > 0 && ordinal >= track_ordinal_ &&
            ordinal - track_ordinal_ <= config_.geom_track_ordinals &&
-           !(ordinal <= head_ordinal_ && Overstayed());
+           !(ordinal <= head_.ordinal && Overstayed());
   }
   // A track whose furthest location (its head) has not moved on for longer
   // than geom_track_max_stay times the frames the earlier pass spent there
@@ -340,14 +336,19 @@ class LoopDetector {
   // 1-4 rejected; a location beyond the head, verified as a neighbour of a
   // frame steps 1-4 accepted, is still on it (the track has moved on).
   bool Overstayed() const {
-    return config_.geom_track_max_stay > 0.0 && head_ordinal_ >= 0 &&
-           frame_ - head_frame_ >= config_.geom_track_max_stay * head_span_;
+    return config_.geom_track_max_stay > 0.0 && head_.ordinal >= 0 &&
+           frame_ - head_.frame >= config_.geom_track_max_stay * head_.span;
   }
   // Steps 1-4 rejected the frame for `why`: on the track its locations are
   // still verified (geom_track_verify), and one that passes closes the loop.
   void RejectUnlessTrackVerifies(Reason why, int n, const LocationMap& map,
                                  const ImagePoint* query_points, int frame,
                                  FrameResult* result);
+  // VerifyNeighbourhood, timed into result->time.geometry_ms.
+  bool VerifyTimed(int j, int n, const LocationMap& map, const ImagePoint* query_points,
+                   int frame, FrameResult* result);
+  // The frame closes the loop on its candidate.
+  static void AcceptCandidate(FrameResult* result);
   void RecordVirtualMatch(int q);
   // Step 1's two exhaustive searches, once for both stores: the n
   // candidates (a group per location) and M_0 (one group over its samples,
@@ -406,9 +407,7 @@ class LoopDetector {
   // closures has reached, the frame it first closed there, and how many
   // frames the earlier pass spent there (to the next location's source
   // frame; at least 1). frame_: the frame being verified.
-  std::int64_t head_ordinal_ = -1;
-  int head_frame_ = -1;
-  int head_span_ = 1;
+  TrackHead head_;
   int frame_ = -1;
   float view_width_ = 0.f;  // SetViewWidth
   TwoViewVerifier verifier_;
