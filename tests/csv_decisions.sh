@@ -10,7 +10,8 @@ PIRFNAV_COMPARED_COLUMNS="frame match candidate score decision reason store matc
   n_stored_pirfs s_best s_virtual m_best tau2_margin verified geom_locations correspondences
   inliers model geom_reason share raw_query zoom zoom_spread on_track shift fit_keypoints
   set_keypoints model_00 model_01 model_02 model_10 model_11 model_12 model_20 model_21
-  model_22 coverage steps_reason"
+  model_22 coverage steps_reason model_frame held_keypoints
+  zoom_bracket"
 
 decisions() {
   awk -F, -v timing="$PIRFNAV_TIMING_COLUMNS" -v compared="$PIRFNAV_COMPARED_COLUMNS" '

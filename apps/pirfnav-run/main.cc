@@ -239,7 +239,8 @@ void WriteCsvHeader(std::FILE* f) {
       "tau2_margin,verified,geom_locations,correspondences,inliers,model,"
       "geom_reason,geometry_ms,share,raw_query,zoom,zoom_spread,on_track,shift,"
       "fit_keypoints,set_keypoints,model_00,model_01,model_02,model_10,model_11,"
-      "model_12,model_20,model_21,model_22,coverage,steps_reason\n",
+      "model_12,model_20,model_21,model_22,coverage,steps_reason,model_frame,"
+      "held_keypoints,zoom_bracket\n",
       f);
 }
 
@@ -247,7 +248,7 @@ void WriteCsvRow(std::FILE* f, const FrameResult& r) {
   std::fprintf(f,
                "%d,%d,%d,%.4f,%s,%s,%s,%d,%d,%d,%d,%d,%d,%d,%d,%u,%.4f,%.4f,%d,"
                "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%d,%d,%d,%d,%s,%s,%.3f,%.4f,%d,%.3f,%.3f,%d,%.3f,"
-               "%d,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3f,%s\n",
+               "%d,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.3f,%s,%d,%d,%d\n",
                r.frame,
                r.decision == Decision::kLoopClosure ? r.matched_frame : -1,
                r.candidate_frame, r.has_score ? r.score : 0.0,
@@ -267,14 +268,15 @@ void WriteCsvRow(std::FILE* f, const FrameResult& r) {
                r.geom_keypoints ? 1 : 0, r.set_keypoints, r.geom_matrix[0], r.geom_matrix[1],
                r.geom_matrix[2], r.geom_matrix[3], r.geom_matrix[4], r.geom_matrix[5],
                r.geom_matrix[6], r.geom_matrix[7], r.geom_matrix[8], r.geom_coverage,
-               ReasonName(r.steps_reason));
+               ReasonName(r.steps_reason), r.geom_model_frame, r.held_keypoints,
+               r.geom_zoom_bracket ? 1 : 0);
 }
 
 void WriteSkippedRow(std::FILE* f, int frame, double decode_ms) {
   std::fprintf(f,
                "%d,-1,-1,0.0000,skipped,decode_error,not_stored,-1,-1,0,0,0,0,"
                "0,0,0,0,0,0,%.3f,0,0,0,0,0,0.0000,0,0,0,0,none,-,0,0,0,0,0,0,0,"
-               "0,0,0,0,0,0,0,0,0,0,0,0,decode_error\n",
+               "0,0,0,0,0,0,0,0,0,0,0,0,decode_error,-1,0,0\n",
                frame, decode_ms);
 }
 

@@ -47,13 +47,15 @@ int main(int argc, char** argv) {
     std::printf("frame %d: loop closure with frame %d (score %.2f)\n", r.frame, r.matched_frame, r.score);
     // What a SLAM back end takes: the verified model between the two views
     // (F: x_stored^T F x_query = 0; H: x_stored ~ H x_query; input pixels),
-    // with its inliers out of the correspondences it was fitted on.
+    // with its inliers out of the correspondences it was fitted on, and the
+    // frame whose pixels x_stored are (the location's own, or the bad image
+    // before it that is its second view).
     const double* m = r.geom_matrix;
-    std::printf("  %s on %s matches: %d inliers of %d\n"
+    std::printf("  %s to frame %d on %s matches: %d inliers of %d\n"
                 "  [%.6g %.6g %.6g; %.6g %.6g %.6g; %.6g %.6g %.6g]\n",
-                GeometryModelName(r.geom_model), r.geom_keypoints ? "keypoint" : "PIRF",
-                r.geom_inliers, r.geom_correspondences, m[0], m[1], m[2], m[3], m[4], m[5],
-                m[6], m[7], m[8]);
+                GeometryModelName(r.geom_model), r.geom_model_frame,
+                r.geom_keypoints ? "keypoint" : "PIRF", r.geom_inliers, r.geom_correspondences,
+                m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]);
   };
   // 2a. Frames from files: the port owns its decode buffers (set up in Open).
   FileSource files;

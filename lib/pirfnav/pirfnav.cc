@@ -69,6 +69,7 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   store.index = config_.pirf_index;
   if (UsesVerificationSets(config_)) {
     store.keypoint_capacity = static_cast<std::uint32_t>(config_.geom_keypoint_store);
+    if (config_.geom_bad_image_views) store.view_keypoints = config_.geom_keypoints;
   }
   ok = map_.Init(arena, config_.max_locations, config_.max_stored_pirfs, store) && ok;
   part(&budget->pirf_store);
@@ -232,7 +233,9 @@ bool PirfNav::StoreModel(int source_frame, const Descriptor* pirfs,
     return false;
   }
   result->store = StoreOutcome::kAdded;
-  if (keypoints != nullptr && keypoint_points != nullptr) {
+  if (keypoints == nullptr || keypoint_points == nullptr) {
+    map_.DropHeldView();  // a held view belongs to this location or to none
+  } else {
     // The strongest of the frame's keypoints; when the pool is full the
     // sets of the least useful places go first, a forgetting slice at a
     // time (their PIRFs stay: they fall back to PIRF verification).
@@ -394,6 +397,7 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     start = std::chrono::steady_clock::now();
     detector_.Steps24(step1, map_, model_points, frame_index, result);
     if (result->decision == Decision::kLoopClosure) {
+      map_.DropHeldView();
       OnLoopClosure(frame_index, result->matched_location, pirfs.n_pirf, result);
     } else {
       const bool sets = UsesVerificationSets(config_) && have_points_;
@@ -409,6 +413,17 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     if (config_.bad_image_query && config_.geom_verify && have_points_ &&
         current.count >= config_.geom_min_inliers) {
       QueryBadImage(frame_index, current, result);
+    }
+    // Not a place of its own, but a view of one: held for the location
+    // the next frame makes (VerificationSets, "Two views"), when it has
+    // enough keypoints to pass the lowest bar of a keypoint fit.
+    map_.DropHeldView();
+    if (result->decision == Decision::kBadImage && have_points_ &&
+        current.count >= std::min(config_.geom_keypoint_min_inliers,
+                                  config_.geom_keypoint_track_min_inliers)) {
+      result->held_keypoints = map_.HoldView(current.descriptors, points_,
+                                             std::min(current.count, config_.geom_keypoints),
+                                             frame_index);
     }
   }
 

@@ -80,9 +80,10 @@ TEST_CASE("LocationMap: Add keeps models contiguous with group_begin") {
 struct SetRig {
   Arena arena;
   LocationMap map;
-  SetRig(int max_locations, int max_pirfs, std::uint32_t capacity) {
+  SetRig(int max_locations, int max_pirfs, std::uint32_t capacity, int hold = 0) {
     MapStoreOptions options;
     options.keypoint_capacity = capacity;
+    options.view_keypoints = hold;
     REQUIRE(test::CarveExact(&arena, [&](Arena* a) {
       return map.Init(a, max_locations, max_pirfs, options);
     }));
@@ -100,6 +101,16 @@ struct SetRig {
       p.push_back(ImagePoint{static_cast<float>(f), static_cast<float>(k)});
     }
     return map.StoreKeypoints(d.data(), p.data(), n, slice, hit_frames);
+  }
+  // A bad image f with n keypoints tagged as Add's, held for the next set.
+  int Hold(int f, int n) {
+    std::vector<Descriptor> d;
+    std::vector<ImagePoint> p;
+    for (int k = 0; k < n; ++k) {
+      d.push_back(Tagged(f, k));
+      p.push_back(ImagePoint{static_cast<float>(f), static_cast<float>(k)});
+    }
+    return map.HoldView(d.data(), p.data(), n, f);
   }
   // The source frame and keypoint index each keypoint of location i's set
   // was made from (from its position).
@@ -165,6 +176,71 @@ TEST_CASE("Verification sets: one per location, compacted with the map, full poo
   r.map.Clear();
   CHECK(r.map.sets().size() == 0);
   CHECK(r.map.sets().stored() == 0u);
+}
+
+TEST_CASE("Verification sets: a bad image's keypoints become the next location's second view") {
+  SetRig r(8, 100, 40, 6);
+  // Held: at most the hold capacity, the strongest (first) ones.
+  CHECK(r.Hold(9, 8) == 6);
+  CHECK(r.map.sets().held_count() == 6);
+  CHECK(r.map.sets().held_frame() == 9);
+  // The next location takes them as the tail of its set.
+  CHECK(r.Add(10, 4) == 10);
+  const VerificationSets& s = r.map.sets();
+  CHECK(s.held_count() == 0);
+  CHECK(s.own_count(0) == 4);
+  CHECK(s.second_count(0) == 6);
+  CHECK(s.second_frame(0) == 9);
+  CHECK(r.Set(0) == std::vector<std::pair<int, int>>{{10, 0}, {10, 1}, {10, 2}, {10, 3}, {9, 0},
+                                                     {9, 1}, {9, 2}, {9, 3}, {9, 4}, {9, 5}});
+  // Without a held view a set has one view.
+  CHECK(r.Add(20, 3) == 3);
+  CHECK(s.second_count(1) == 0);
+  CHECK(s.second_frame(1) == -1);
+  // A held view that is dropped (the frame after it closed a loop) goes
+  // to no location; one that is replaced leaves the newer.
+  CHECK(r.Hold(25, 2) == 2);
+  r.map.DropHeldView();
+  CHECK(r.Hold(27, 3) == 3);
+  CHECK(r.Hold(28, 2) == 2);
+  CHECK(r.Add(30, 5) == 7);
+  CHECK(s.second_frame(2) == 28);
+  CHECK(s.second_count(2) == 2);
+  // The views move with their set when the map is compacted.
+  std::vector<std::uint8_t> drop(8, 0);
+  drop[1] = 1;
+  std::vector<std::uint32_t> ids(100);
+  r.map.Compact(nullptr, drop.data(), ids.data());
+  REQUIRE(r.map.size() == 2);
+  CHECK(s.own_count(0) == 4);
+  CHECK(s.second_frame(0) == 9);
+  CHECK(s.own_count(1) == 5);
+  CHECK(s.second_count(1) == 2);
+  CHECK(s.second_frame(1) == 28);
+  CHECK(r.Set(1).back() == std::pair<int, int>{28, 1});
+  // A view that would not fit whole is not kept (its location keeps its
+  // own); emptying a set for room drops its second view too.
+  CHECK(s.stored() == 17u);
+  CHECK(r.Hold(35, 6) == 6);
+  CHECK(r.Add(40, 20) == 26);  // 17 + 26 > 40: location 0 (10 keypoints, least useful) emptied
+  CHECK(s.count(0) == 0);
+  CHECK(s.second_count(0) == 0);
+  CHECK(s.second_frame(0) == -1);
+  CHECK(s.second_count(2) == 6);
+  CHECK(r.Hold(45, 6) == 6);
+  SetRig tight(4, 100, 5, 6);
+  CHECK(tight.Hold(1, 6) == 6);
+  CHECK(tight.Add(2, 3) == 3);  // 3 of its own; the 6 held do not fit the 2 left
+  CHECK(tight.map.sets().second_count(0) == 0);
+  CHECK(tight.map.sets().held_count() == 0);
+  // No hold capacity (geom_bad_image_views off): nothing is held.
+  SetRig off(4, 100, 20);
+  CHECK(off.Hold(1, 6) == 0);
+  CHECK(off.Add(2, 3) == 3);
+  CHECK(off.map.sets().second_count(0) == 0);
+  // Clear drops a held view.
+  r.map.Clear();
+  CHECK(s.held_count() == 0);
 }
 
 TEST_CASE("LocationMap: CandidateCount excludes the last E frames") {

@@ -75,11 +75,13 @@ TEST_CASE("Budget: hand-computed byte counts") {
   CHECK(b.value().forgetting == 515264u);
   // Verification sets (geom_keypoint_store 150000 keypoints): offsets 4001
   //   x 4 + 64 = 16068, codes 150000 x 128 + 64 = 19200064, positions
-  //   150000 x 4 + 64 = 600064, MakeRoom's order 4000 x 4 + 64 = 16064 ->
-  //   19832260.
-  CHECK(b.value().verification_sets == 19832260u);
+  //   150000 x 4 + 64 = 600064, MakeRoom's order 4000 x 4 + 64 = 16064,
+  //   second views' counts 4000 x 2 + 64 = 8064 and frames 4000 x 4 + 64 =
+  //   16064, the held view (150 keypoints) 150 x 128 + 64 = 19264 and
+  //   150 x 4 + 64 = 664 -> 19876316.
+  CHECK(b.value().verification_sets == 19876316u);
   CHECK(b.value().total ==
-        window + 62256388u + 19832260u + 1563256u + 515264u + 905896u);
+        window + 62256388u + 19876316u + 1563256u + 515264u + 905896u);
   c.forget_policy = 0;
   Result<MemoryBudget> none = PirfNav::Budget(c);
   REQUIRE(none.ok());
@@ -187,7 +189,7 @@ Config RouteConfig() {
 // positions 2, 22 and 42) knows the position of only its first kTrackTrue
 // features (the rest NaN, which verification drops): too few inliers for
 // the full test, enough for a continuation of the track.
-enum class Positions { kNone, kRoute, kScrambled, kTrack, kTurned, kFaded };
+enum class Positions { kNone, kRoute, kScrambled, kTrack, kTurned, kFaded, kBetween, kBeyond };
 constexpr int kTrackTrue = 10;
 // kFaded: as kRoute, but on lap 2 every frame other than an anchor (lap-2
 // positions 0-2 of every 20, so the anchor's chains are clean too) sees its
@@ -202,6 +204,18 @@ constexpr float kFadedSigma = 0.045f;
 // (of a 640 px frame): the same facade from a camera turned so that what
 // both views share has moved nearly half across the frame.
 constexpr float kTurnedPx = 295.f;
+// kBetween: lap 1 sees the wall alternately from two distances (odd
+// frames at half the scale of even ones, about the view's centre: a step
+// that zooms by 2), lap 2 from half-way between them (scale 1/sqrt 2): a
+// lap-2 frame sees its odd neighbour's picture larger and its even one's
+// smaller, each by sqrt 2, beyond the zoom limit (1.25) of both.
+// kBeyond: lap 2 at 1 / (2 sqrt 2), smaller than both by sqrt 2 or more.
+float ZoomOf(Positions positions, int t, int lap) {
+  if (positions != Positions::kBetween && positions != Positions::kBeyond) return 1.f;
+  if (t < lap) return t % 2 == 1 ? 0.5f : 1.f;
+  const float between = 0.70710678f;
+  return positions == Positions::kBetween ? between : 0.5f * between;
+}
 
 // image_width: what ProcessFrame is told (0: the core takes the span of the
 // frame's keypoints, 590 px on the route).
@@ -235,6 +249,8 @@ RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
     if (positions == Positions::kTurned && t >= route.length()) {
       for (ImagePoint& q : p) q.x += kTurnedPx;
     }
+    const float zoom = ZoomOf(positions, t, route.length());
+    for (ImagePoint& q : p) q = ImagePoint{320.f + zoom * (q.x - 320.f), 240.f + zoom * (q.y - 240.f)};
     FrameResult r;
     // The route's camera is 640 px wide (WallPoints spans 590 of it).
     REQUIRE(nav->ProcessFrame(t, d.data(),
@@ -498,16 +514,24 @@ TEST_CASE("PirfNav run with verification sets: revisits fitted on the frame's ow
   REQUIRE(nav.Init(c).ok());
   const RunLog log = RunRoute(&nav, 120, 0, Positions::kRoute);
   const auto& r = log.results;
-  // Every location made on lap 1 (frames with positions) has its set.
+  // Every location made on lap 1 (frames with positions) has its set; the
+  // one made right after a bad image (frame 0: no window yet) also has
+  // that frame's keypoints, as its second view.
   int with_set = 0;
   for (int t = 0; t < 60; ++t) {
+    CAPTURE(t);
+    if (r[t].decision == Decision::kBadImage) CHECK(r[t].held_keypoints == 60);
     if (r[t].store != StoreOutcome::kAdded) continue;
-    CHECK(r[t].set_keypoints == 60);
+    const int held = t > 0 && r[t - 1].decision == Decision::kBadImage ? 60 : 0;
+    CHECK(r[t].set_keypoints == 60 + held);
     ++with_set;
   }
+  REQUIRE(r[0].decision == Decision::kBadImage);
+  CHECK(nav.map().sets().second_frame(0) == 0);
   CHECK(with_set >= 40);
   CHECK(nav.map().sets().size() == nav.map().size());
   int accepted = 0;
+  int second_views = 0;
   for (int t = 60; t < 120; ++t) {
     CAPTURE(t);
     if (r[t].decision != Decision::kLoopClosure) continue;
@@ -520,8 +544,16 @@ TEST_CASE("PirfNav run with verification sets: revisits fitted on the frame's ow
     // frame between the query and the location's frame, which the
     // reported homography maps query -> stored.
     REQUIRE(r[t].geom_model == GeometryModel::kHomography);
+    // The model is of the view that fitted: the location's own frame, or
+    // (frame 0's place) the bad image before it.
     const double* h = r[t].geom_matrix;
-    const int d = t % 60 - r[t].matched_frame % 60;
+    const int view = r[t].geom_model_frame;
+    CHECK((view == r[t].matched_frame || view == nav.map().sets().second_frame(
+                                                     r[t].matched_location)));
+    if (view != r[t].matched_frame) ++second_views;
+    int d = t % 60 - view % 60;
+    if (d > 30) d -= 60;  // the route is a loop: frame 59 is beside frame 0
+    if (d < -30) d += 60;
     CHECK(h[0] == doctest::Approx(1.0).epsilon(0.01));
     CHECK(h[4] == doctest::Approx(1.0).epsilon(0.01));
     CHECK(h[8] == 1.0);
@@ -529,6 +561,7 @@ TEST_CASE("PirfNav run with verification sets: revisits fitted on the frame's ow
     CHECK(std::fabs(h[5]) < 2.0);
   }
   CHECK(accepted >= 55);
+  CHECK(second_views >= 1);  // frame 0's view is the better fit near it
   // geom_keypoints 0: the same run verifies step 1's PIRF matches again.
   Config pirfs = c;
   pirfs.geom_keypoints = 0;
@@ -539,6 +572,72 @@ TEST_CASE("PirfNav run with verification sets: revisits fitted on the frame's ow
   for (int t = 60; t < 120; ++t) {
     CHECK_FALSE(log0.results[t].geom_keypoints);
     CHECK(log0.results[t].set_keypoints == 0);
+  }
+  // geom_bad_image_views off: no view is held, every set has one.
+  Config one = c;
+  one.geom_bad_image_views = false;
+  PirfNav nav1;
+  REQUIRE(nav1.Init(one).ok());
+  CHECK(nav1.budget().verification_sets < nav.budget().verification_sets);
+  const RunLog log1 = RunRoute(&nav1, 120, 0, Positions::kRoute);
+  CHECK(log1.results[0].held_keypoints == 0);
+  for (int t = 0; t < 120; ++t) {
+    const FrameResult& x = log1.results[t];
+    if (x.store == StoreOutcome::kAdded) CHECK(x.set_keypoints == 60);
+    if (x.decision == Decision::kLoopClosure) CHECK(x.geom_model_frame == x.matched_frame);
+  }
+  CHECK(nav1.map().sets().second_count(0) == 0);
+}
+
+TEST_CASE("PirfNav run with verification sets: a revisit between two views beyond the zoom limit") {
+  // The default geometry (verification sets). Lap 1's step zooms by 2, so
+  // a revisit half-way between two of its frames is sqrt 2 off both: the
+  // zoom limit rejects every lap-2 frame, and the zoom bracket (the view
+  // before seen larger, the next one smaller) accepts them.
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  REQUIRE(std::sqrt(2.0) > c.geom_max_zoom);
+  REQUIRE(c.geom_zoom_bracket);
+  const RunLog between = RunTwoLaps(c, Positions::kBetween);
+  int accepted = 0;
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    const FrameResult& x = between.results[t];
+    if (x.decision != Decision::kLoopClosure) continue;
+    ++accepted;
+    CHECK(x.geom_zoom_bracket);
+    CHECK(x.score >= 1.0);
+    // Seen sqrt 2 off either way; the report is one of the two views.
+    CHECK(std::fabs(std::fabs(std::log(x.geom_zoom)) - 0.5 * std::log(2.0)) < 0.05);
+    // Zoom places the query between two successive views; along the wall
+    // (60 px a frame) the pair may be one further on, which the shift limit
+    // bounds: 0.35 x 640 px is 3 frames of wall.
+    int d = t % 60 - x.geom_model_frame % 60;
+    if (d > 30) d -= 60;
+    if (d < -30) d += 60;
+    CHECK(std::abs(d) <= static_cast<int>(c.geom_max_shift * 640.0 / 60.0));
+  }
+  CHECK(accepted >= 50);
+  // Without the bracket: the zoom limit turns every one of them away.
+  Config off = c;
+  off.geom_zoom_bracket = false;
+  const RunLog limited = RunTwoLaps(off, Positions::kBetween);
+  // (Lap 2's rejected frames become places of lap 2's own scale, which its
+  // last frames, beside its first on the loop, revisit at zoom 1.)
+  auto to_lap1 = [](const FrameResult& x) {
+    return x.decision == Decision::kLoopClosure && x.matched_frame < 60;
+  };
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    CHECK_FALSE(to_lap1(limited.results[t]));
+    CHECK_FALSE(limited.results[t].geom_zoom_bracket);
+  }
+  // Beyond both views (smaller than either): no bracket, nothing accepted.
+  const RunLog beyond = RunTwoLaps(c, Positions::kBeyond);
+  for (int t = 60; t < 120; ++t) {
+    CAPTURE(t);
+    CHECK_FALSE(to_lap1(beyond.results[t]));
+    CHECK_FALSE(beyond.results[t].geom_zoom_bracket);
   }
 }
 

@@ -174,7 +174,7 @@ TEST_CASE("map file: wrong magic, foreign versions, wrong endianness") {
   for (const SectionAt& s : Sections(fx.map)) {
     CAPTURE(s.tag);
     std::vector<std::uint8_t> bad = fx.map;
-    StoreLe16(bad.data() + s.header + 4, 2);  // a section version from the future
+    StoreLe16(bad.data() + s.header + 4, 9);  // a section version from the future
     FixSectionCrcs(&bad, s);
     fx.Refused(bad, MapError::kVersion);
   }
@@ -517,6 +517,11 @@ TEST_CASE("map file: verification sets (VSET) load bit-identical, and a version-
   CHECK(sets.size() == static_cast<int>(n));
   CHECK(sets.stored() == total);
   CHECK(StateBytes(fx.target, fx.dir) == fx.map);
+  // The fixture's first frame was a bad image (no window yet): its
+  // keypoints are location 0's second view.
+  CHECK(sets.second_frame(0) == 0);
+  CHECK(sets.second_count(0) > 0);
+  CHECK(sets.own_count(0) > 0);
   // ... and a version-2 file (written before the sets) loads with every set
   // empty: its locations are verified on their PIRFs, as when it was written.
   StoreLe32(v2.data() + 8, 2);
@@ -526,6 +531,62 @@ TEST_CASE("map file: verification sets (VSET) load bit-identical, and a version-
   CHECK(fx.target.map().size() == static_cast<int>(n));
   CHECK(fx.target.map().sets().size() == static_cast<int>(n));
   CHECK(fx.target.map().sets().stored() == 0u);
+}
+
+TEST_CASE("map file: VSET keeps second views and the held view, and a version-1 VSET loads without them") {
+  Fixture fx;
+  const SectionAt vset = Sections(fx.map)[kVset];
+  REQUIRE(vset.tag == "VSET");
+  REQUIRE(LoadLe16(fx.map.data() + vset.header + 4) == 2);
+  const std::uint8_t* p = fx.map.data() + vset.payload;
+  const std::uint32_t n = LoadLe32(p);
+  const std::uint32_t total = LoadLe32(p + 4);
+  const std::size_t records = 8, codes = records + 8 * n, points = codes + 128 * total,
+                    held = points + 4 * total;
+  REQUIRE(LoadLe16(p + records + 2) > 0);  // location 0: frame 0's view (above)
+  const std::vector<std::uint8_t> payload(p, p + vset.bytes);
+  auto refused = [&](std::vector<std::uint8_t> bad, const char* what) {
+    CAPTURE(what);
+    fx.Refused(WithPayload(fx.map, vset, bad), MapError::kMalformed);
+    CHECK(fx.message.find("VSET") != std::string::npos);
+  };
+  {
+    // A second view as large as its set (no own view), or from a frame
+    // after the last one, is refused.
+    std::vector<std::uint8_t> bad = payload;
+    StoreLe16(bad.data() + records + 2, LoadLe16(bad.data() + records));
+    refused(bad, "no own view");
+    bad = payload;
+    StoreLe32(bad.data() + records + 4, 1000000);
+    refused(bad, "second view from the future");
+  }
+  {
+    // A held view larger than this config holds.
+    REQUIRE(held + 6 <= payload.size());
+    std::vector<std::uint8_t> bad = payload;
+    StoreLe16(bad.data() + held, static_cast<std::uint16_t>(fx.config.geom_keypoints + 1));
+    refused(bad, "held view too large");
+  }
+  // A version-1 VSET (u16 counts only, no held view) loads, each set one
+  // view of the keypoints it lists.
+  std::vector<std::uint8_t> v1(p, p + records);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    v1.push_back(p[records + 8 * i]);
+    v1.push_back(p[records + 8 * i + 1]);
+  }
+  v1.insert(v1.end(), p + codes, p + held);
+  std::vector<std::uint8_t> old = WithPayload(fx.map, vset, v1);
+  const SectionAt at = Sections(old)[kVset];
+  StoreLe16(old.data() + at.header + 4, 1);
+  FixSectionCrcs(&old, at);
+  const Status s = fx.Load(old);
+  REQUIRE_MESSAGE(s.ok(), s.message());
+  const VerificationSets& sets = fx.target.map().sets();
+  CHECK(sets.size() == static_cast<int>(n));
+  CHECK(sets.stored() == total);
+  CHECK(sets.second_count(0) == 0);
+  CHECK(sets.second_frame(0) == -1);
+  CHECK(sets.held_count() == 0);
 }
 
 TEST_CASE("map file: a PPOS count other than the PIRF count, or no PPOS, is refused") {

@@ -265,7 +265,7 @@ TEST_CASE("resume: real sample rtabmap-samples (SIFT once, default config)") {
   SetFeatureThreads(1);
   REQUIRE(ExtractSequence(&source, Config{}, &seq).ok());
   REQUIRE(seq.size() == 84);
-  CheckResume(Config{}, seq, {10, 41, 42, 70});
+  CheckResume(Config{}, seq, {10, 19, 41, 42, 70});  // 19: a bad image's view held
   Config compact;
   compact.compact_store = true;
   CheckResume(compact, seq, {41});

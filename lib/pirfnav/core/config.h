@@ -156,6 +156,10 @@ inline constexpr int kMaxGeomKeypoints = 1000;
     "on the track, its locations are verified whatever steps 1-4 said (tau1, tau2, M_0 only rank them): a continuation may close on geometry alone") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
+  X(bool, geom_zoom_bracket, true, 0, 1, "geometry",                          \
+    "beyond the zoom limit, accept a query two successive views of the earlier pass (frames at most 2 apart) bracket: the one before seen larger, the next smaller; both pass every other test") \
+  X(bool, geom_bad_image_views, true, 0, 1, "geometry",                       \
+    "a bad image's keypoints become a second view of the location the next frame makes (fitted on their own)") \
   /* ---- step 1 at scale (lib/pirfnav/index) ---- */                          \
   X(bool, compact_store, false, 0, 1, "search",                                 \
     "store PIRFs (map and M_0) as uint8 = 512 v and search with int kernels")  \

@@ -107,14 +107,21 @@ struct FrameResult {
   // The verified location continues the previous frame's loop closure
   // (geom_track_ordinals): judged by geom_track_min_inliers as well.
   bool geom_on_track = false;
+  // Accepted by the zoom bracket (Config::geom_zoom_bracket): beyond the
+  // zoom limit of every location, but between two successive views.
+  bool geom_zoom_bracket = false;
   // The fit was made on keypoint matches with candidate_location's
   // verification set (geom_keypoints), not on step 1's PIRF matches.
   bool geom_keypoints = false;
   GeometryModel geom_model = GeometryModel::kNone;
   // The verified model of candidate_location (F or H, row-major; zeros
-  // when none): it maps the query frame to the location's source frame in
-  // input pixels: x_stored^T F x_query = 0, or x_stored ~ H x_query.
+  // when none): it maps the query frame to geom_model_frame in input
+  // pixels: x_stored^T F x_query = 0, or x_stored ~ H x_query.
   double geom_matrix[9] = {};
+  // The frame whose keypoints the model was fitted to: the location's
+  // source frame, or the bad image before it when its second view fitted
+  // better (map/verification_sets.h, "Two views"); -1 when none.
+  int geom_model_frame = -1;
   GeometryReason geom_reason = GeometryReason::kTooFewCorrespondences;
   // A bad image queried with its raw keypoints (Config::bad_image_query):
   // decision kLoopClosure if verified, else kBadImage with the reason the
@@ -140,8 +147,11 @@ struct FrameResult {
   std::uint32_t removed_pirfs = 0;
   int merged_pirfs = 0;
   // Keypoints kept in the new location's verification set (store kAdded
-  // with geom_keypoints; 0 otherwise).
+  // with geom_keypoints; both views; 0 otherwise).
   int set_keypoints = 0;
+  // A bad image's keypoints held for the next location's second view
+  // (geom_bad_image_views; 0 otherwise).
+  int held_keypoints = 0;
   StageTimes time;
 };
 

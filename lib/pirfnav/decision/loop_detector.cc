@@ -633,6 +633,7 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, const FitInput& input,
   // Zoom and shift: whether the views were taken from the same place,
   // which every closure must pass, on the track too.
   const double view_margin = std::min(zoom_margin, shift_margin);
+  j->zoomless = std::min(margin, shift_margin);
   margin = std::min(margin, view_margin);
   // The track: a revisit runs along the earlier pass, so after a verified
   // loop closure the next frames close on the same location or the next
@@ -656,14 +657,54 @@ double LoopDetector::JudgeFit(const GeometryResult& fit, const FitInput& input,
     }
     margin = std::max(margin, std::min(static_cast<double>(fit.inliers) / track_min_inliers,
                                        track_view));
+    j->zoomless = std::max(j->zoomless, std::min(static_cast<double>(fit.inliers) /
+                                                     track_min_inliers,
+                                                 shift_margin));
   }
   return margin;
+}
+
+int LoopDetector::FindZoomBracket(const std::uint32_t* ordinal, double* margin) const {
+  // The zoom limit turns away a view taken further along (or short of) the
+  // line of sight, which fits F or H as well as a revisit. Where the
+  // earlier pass moved far between two frames relative to the scene's
+  // depth (a corridor whose walls are near: one step zooms by 1.5-2), a
+  // query between those two frames is beyond the limit of both. Two fits
+  // then say where it is: the earlier view seen larger (the query is past
+  // it) and the next one smaller (the query is short of it) place it
+  // between two successive frames of the earlier pass, which a view
+  // further on cannot do (it sees both larger). Successive: the two views
+  // of one location, or views of successive locations, from frames at
+  // most kBracketFrames apart (a frame without features may lie between).
+  // Both must pass all but the zoom limit; the nearer one is reported.
+  constexpr int kBracketFrames = 2;
+  *margin = 0.0;
+  int best = -1;
+  for (int a = 0; a < n_zoomed_; ++a) {
+    for (int b = 0; b < n_zoomed_; ++b) {
+      const ZoomedFit& before = zoomed_[a];
+      const ZoomedFit& after = zoomed_[b];
+      const int frames = after.view_frame - before.view_frame;
+      if (frames < 1 || frames > kBracketFrames) continue;
+      const std::int64_t gap = static_cast<std::int64_t>(ordinal[after.location]) -
+                               static_cast<std::int64_t>(ordinal[before.location]);
+      if (gap != 0 && gap != 1) continue;
+      const double za = std::log(before.judged.zoom), zb = std::log(after.judged.zoom);
+      if (!(za > 0.0 && zb < 0.0)) continue;
+      const double m = std::min(before.judged.zoomless, after.judged.zoomless);
+      if (m < 1.0 || m <= *margin) continue;
+      *margin = m;
+      best = za < -zb ? a : b;
+    }
+  }
+  return best;
 }
 
 bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
                                        const ImagePoint* query_points, int n_query,
                                        int frame, FrameResult* result) {
   frame_ = frame;  // Overstayed()
+  n_zoomed_ = 0;
   GeometryParams params;
   params.max_error_px = config_.geom_max_error_px;
   params.max_iterations = config_.geom_max_iterations;
@@ -676,6 +717,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   Judgement best_view;
   double best_score = 0.0;
   bool best_keypoints = false;
+  int best_frame = -1;
   // Which neighbours and top matches are worth a fit: with PIRF matches
   // only, one that could pass (geom_min_inliers of them); with sets, the
   // frame's own keypoints decide and the step-1 matches only bound the
@@ -694,14 +736,20 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   // pairs would take (unrelated views give a median of 7).
   const int least = std::min(config_.geom_keypoint_min_inliers,
                              config_.geom_keypoint_track_min_inliers);
-  auto verify = [&](int k) {
+  // One fit: location k on its PIRF matches (view < 0) or on one view of
+  // its set (0 its source frame's, 1 the bad image before it).
+  auto fit_view = [&](int k, int view) {
     FitInput input;
-    if (use_sets_ && sets.count(k) > 0 && keypoints_.query_count() > 0) {
+    int view_frame = map.location(k).source_frame;
+    if (view >= 0) {
+      const int own = sets.own_count(k);
+      const int count = view == 0 ? own : sets.second_count(k);
+      const std::uint32_t at = sets.begin(k) + static_cast<std::uint32_t>(view == 0 ? 0 : own);
+      if (view == 1) view_frame = sets.second_frame(k);
       input.keypoints = true;
-      input.pairs = keypoints_.Match(sets.descriptors() + sets.begin(k),
-                                     sets.points() + sets.begin(k), sets.count(k),
+      input.pairs = keypoints_.Match(sets.descriptors() + at, sets.points() + at, count,
                                      config_.geom_keypoint_ratio, pairs_);
-      input.share_base = std::min(keypoints_.query_count(), sets.count(k));
+      input.share_base = std::min(keypoints_.query_count(), count);
       input.query = keypoints_.query_points();
       input.n_query = keypoints_.query_count();
     } else {
@@ -712,26 +760,39 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     }
     const int n_pairs = input.pairs;
     // Same input, same answer: the seed depends on the frame and the
-    // location only, never on what ran before (resume stays exact).
+    // view's frame only, never on what ran before (resume stays exact).
     params.seed = static_cast<std::uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
                   (static_cast<std::uint64_t>(frame) << 20) ^
-                  static_cast<std::uint64_t>(map.location(k).source_frame);
+                  static_cast<std::uint64_t>(view_frame);
     GeometryResult fit;
     fit.correspondences = n_pairs;
     if (!input.keypoints || n_pairs >= least) fit = verifier_.Verify(pairs_, n_pairs, params);
-    ++result->geom_locations;
-    Judgement view;
-    const double score = JudgeFit(fit, input, ordinal[k], &view);
-    // Ties go to more inliers, then to the location tried first: j', its
-    // neighbours outwards, then the top matches.
+    Judgement judged;
+    const double score = JudgeFit(fit, input, ordinal[k], &judged);
+    if (config_.geom_zoom_bracket && score < 1.0 && judged.zoomless >= 1.0 &&
+        judged.zoom > 0.0 && n_zoomed_ < kMaxZoomedFits) {
+      zoomed_[n_zoomed_++] = ZoomedFit{k, view_frame, input.keypoints, fit, judged};
+    }
+    // Ties go to more inliers, then to the location (and view) tried
+    // first: j', its neighbours outwards, then the top matches.
     if (best < 0 || score > best_score ||
         (score == best_score && fit.inliers > best_fit.inliers)) {
       best = k;
       best_fit = fit;
-      best_view = view;
+      best_view = judged;
       best_score = score;
       best_keypoints = input.keypoints;
+      best_frame = view_frame;
     }
+  };
+  auto verify = [&](int k) {
+    ++result->geom_locations;
+    if (!(use_sets_ && sets.count(k) > 0 && keypoints_.query_count() > 0)) {
+      fit_view(k, -1);
+      return;
+    }
+    if (sets.own_count(k) > 0) fit_view(k, 0);
+    if (sets.second_count(k) > 0) fit_view(k, 1);
   };
   // The track's locations are tried whatever step 1 matched in them: the
   // previous frame's closure vouched for them, and a revisit past trees or
@@ -782,6 +843,20 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     if (at < config_.geom_top_matches) top[at] = k;
   }
   for (int t = 0; t < n_top; ++t) verify(top[t]);
+  if (best_score < 1.0) {
+    double margin = 0.0;
+    const int z = FindZoomBracket(ordinal, &margin);
+    if (z >= 0) {
+      const ZoomedFit& f = zoomed_[z];
+      best = f.location;
+      best_fit = f.fit;
+      best_view = f.judged;
+      best_score = margin;
+      best_keypoints = f.keypoints;
+      best_frame = f.view_frame;
+      result->geom_zoom_bracket = true;
+    }
+  }
   result->verified = true;
   result->in_sweep = true;
   result->candidate_location = best;
@@ -798,6 +873,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   result->geom_keypoints = best_keypoints;
   result->geom_coverage = best_view.coverage;
   for (int e = 0; e < 9; ++e) result->geom_matrix[e] = best_fit.matrix[e];
+  result->geom_model_frame = best_fit.model != GeometryModel::kNone ? best_frame : -1;
   result->score = best_score;
   return result->score >= 1.0;
 }

@@ -304,7 +304,25 @@ class LoopDetector {
   struct Judgement {
     double zoom = 0.0, spread = 0.0, shift = 0.0, share = 0.0, coverage = 0.0;
     bool on_track = false;
+    // The margin with the zoom limits left out (the zoom bracket).
+    double zoomless = 0.0;
   };
+  // A fit that passed all but the zoom limit, kept for the zoom bracket:
+  // two such fits of successive views of the earlier pass, one seeing the
+  // scene larger and one smaller, place the query between them.
+  struct ZoomedFit {
+    int location = -1;
+    int view_frame = -1;
+    bool keypoints = false;
+    GeometryResult fit;
+    Judgement judged;
+  };
+  static constexpr int kMaxZoomedFits = 8;  // the first 8 of a frame's fits
+  // Among zoomed_[0, n_zoomed_): the bracket's nearer fit and its margin
+  // (-1 and 0 when no two fits bracket the query).
+  int FindZoomBracket(const std::uint32_t* ordinal, double* margin) const;
+  ZoomedFit zoomed_[kMaxZoomedFits];
+  int n_zoomed_ = 0;
   // What one location's fit was made from: its PIRF matches, or keypoint
   // matches with its verification set (the floors differ: a fit on a few
   // hundred keypoints reaches more inliers by chance than one on M_t).

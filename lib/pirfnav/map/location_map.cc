@@ -39,7 +39,8 @@ bool LocationMap::Init(Arena* arena, int max_locations, int max_stored_pirfs,
     store = pirfs_ != nullptr;
   }
   const std::size_t before_sets = arena->used();
-  const bool sets = sets_.Init(arena, max_locations, options.keypoint_capacity);
+  const bool sets =
+      sets_.Init(arena, max_locations, options.keypoint_capacity, options.view_keypoints);
   sets_bytes_ = arena->used() - before_sets;
   size_ = 0;
   next_ordinal_ = 0;
@@ -161,8 +162,12 @@ void LocationMap::RestoreLocation(int source_frame, int n_pirf) {
 
 int LocationMap::StoreKeypoints(const Descriptor* descriptors, const ImagePoint* points,
                                 int n, std::uint32_t slice, int hit_frames) {
-  if (size_ == 0 || n <= 0 || sets_.capacity() == 0) return 0;
-  sets_.MakeRoom(static_cast<std::uint32_t>(n), slice, locations_, hit_frames);  // if full
+  if (size_ == 0 || n <= 0 || sets_.capacity() == 0) {
+    sets_.DropHeld();
+    return 0;
+  }
+  const auto need = static_cast<std::uint32_t>(n + sets_.held_count());
+  sets_.MakeRoom(need, slice, locations_, hit_frames);  // if full
   return sets_.Fill(descriptors, points, n);
 }
 

@@ -56,6 +56,9 @@ struct MapStoreOptions {
   // Keypoints of all verification sets together (Config::geom_keypoint_store;
   // 0: none, verification uses the PIRFs alone).
   std::uint32_t keypoint_capacity = 0;
+  // Keypoints of a bad image held for the next location's second view
+  // (Config::geom_keypoints with geom_bad_image_views; 0: no second views).
+  int view_keypoints = 0;
 };
 
 class LocationMap {
@@ -93,11 +96,18 @@ class LocationMap {
   // the new location an empty one, Compact keeps a survivor's with it.
   const VerificationSets& sets() const { return sets_; }
   // Fills the newest location's set with n keypoints of its source frame,
-  // strongest first; when the pool is full, the sets of the least useful
-  // older locations are emptied first (VerificationSets::MakeRoom, at
-  // least `slice` keypoints at a time). Returns the keypoints kept.
+  // strongest first, and the held view as its second; when the pool is
+  // full, the sets of the least useful older locations are emptied first
+  // (VerificationSets::MakeRoom, at least `slice` keypoints at a time).
+  // Returns the keypoints kept (both views).
   int StoreKeypoints(const Descriptor* descriptors, const ImagePoint* points, int n,
                      std::uint32_t slice, int hit_frames);
+  // A bad image's keypoints, held for the next location (VerificationSets::
+  // Hold); dropped by anything but that location.
+  int HoldView(const Descriptor* descriptors, const ImagePoint* points, int n, int frame) {
+    return sets_.Hold(descriptors, points, n, frame);
+  }
+  void DropHeldView() { sets_.DropHeld(); }
   VerificationSets& mutable_sets() { return sets_; }
 
   // Usefulness score of each stored PIRF (stored_pirfs() entries).

@@ -7,7 +7,8 @@
 
 namespace pirfnav {
 
-bool VerificationSets::Init(Arena* arena, int max_locations, std::uint32_t capacity) {
+bool VerificationSets::Init(Arena* arena, int max_locations, std::uint32_t capacity,
+                            int hold_cap) {
   max_locations_ = max_locations;
   capacity_ = capacity;
   const auto n_loc = static_cast<std::size_t>(max_locations);
@@ -15,23 +16,43 @@ bool VerificationSets::Init(Arena* arena, int max_locations, std::uint32_t capac
   descriptors_ = nullptr;
   points_ = nullptr;
   order_ = nullptr;
+  second_ = nullptr;
+  second_frame_ = nullptr;
+  held_codes_ = nullptr;
+  held_points_ = nullptr;
+  hold_cap_ = 0;
   size_ = 0;
+  DropHeld();
   if (capacity == 0) return true;
   begin_ = arena->Take<std::uint32_t>(n_loc + 1);
   descriptors_ = arena->Take<CompactDescriptor>(capacity);
   points_ = arena->Take<StoredPoint>(capacity);
   order_ = arena->Take<int>(n_loc);
+  second_ = arena->Take<std::uint16_t>(n_loc);
+  second_frame_ = arena->Take<std::int32_t>(n_loc);
+  bool held = true;
+  if (hold_cap > 0) {
+    hold_cap_ = hold_cap;
+    held_codes_ = arena->Take<CompactDescriptor>(static_cast<std::size_t>(hold_cap));
+    held_points_ = arena->Take<StoredPoint>(static_cast<std::size_t>(hold_cap));
+    held = held_codes_ && held_points_;
+  }
   if (begin_ != nullptr) begin_[0] = 0;
-  return begin_ && descriptors_ && points_ && order_;
+  return begin_ && descriptors_ && points_ && order_ && second_ && second_frame_ && held;
 }
 
 void VerificationSets::Clear() {
   size_ = 0;
   if (begin_ != nullptr) begin_[0] = 0;
+  DropHeld();
 }
 
 void VerificationSets::AppendEmpty() {
-  if (begin_ != nullptr) begin_[size_ + 1] = begin_[size_];
+  if (begin_ != nullptr) {
+    begin_[size_ + 1] = begin_[size_];
+    second_[size_] = 0;
+    second_frame_[size_] = -1;
+  }
   ++size_;
 }
 
@@ -52,8 +73,32 @@ int VerificationSets::Fill(const Descriptor* descriptors, const ImagePoint* poin
   const std::uint32_t at = begin_[size_ - 1];
   const int kept = EncodeSet(descriptors, points, n, static_cast<int>(capacity_ - at),
                              descriptors_ + at, points_ + at);
-  begin_[size_] = at + static_cast<std::uint32_t>(kept);
-  return kept;
+  std::uint32_t end = at + static_cast<std::uint32_t>(kept);
+  // The held view follows, whole or not at all (a cut view would be the
+  // weakest part of the frame). Without an own view it is dropped too: a
+  // set is first its location's frame.
+  int second = 0;
+  if (kept > 0 && held_count_ > 0 && capacity_ - end >= static_cast<std::uint32_t>(held_count_)) {
+    second = held_count_;
+    std::memcpy(static_cast<void*>(descriptors_ + end), held_codes_,
+                static_cast<std::size_t>(second) * sizeof(CompactDescriptor));
+    std::memcpy(points_ + end, held_points_, static_cast<std::size_t>(second) * sizeof(StoredPoint));
+    second_[size_ - 1] = static_cast<std::uint16_t>(second);
+    second_frame_[size_ - 1] = held_frame_;
+    end += static_cast<std::uint32_t>(second);
+  }
+  DropHeld();
+  begin_[size_] = end;
+  return kept + second;
+}
+
+int VerificationSets::Hold(const Descriptor* descriptors, const ImagePoint* points, int n,
+                           int frame) {
+  DropHeld();
+  if (hold_cap_ == 0 || descriptors == nullptr || points == nullptr) return 0;
+  held_count_ = EncodeSet(descriptors, points, n, hold_cap_, held_codes_, held_points_);
+  held_frame_ = held_count_ > 0 ? frame : -1;
+  return held_count_;
 }
 
 int VerificationSets::MakeRoom(std::uint32_t need, std::uint32_t slice,
@@ -90,6 +135,7 @@ int VerificationSets::MakeRoom(std::uint32_t need, std::uint32_t slice,
     begin_[i] = write;
     if (next < emptied && order_[next] == i) {
       ++next;
+      second_[i] = 0;
       continue;
     }
     MoveKeypoints(write, b, e - b);
@@ -112,6 +158,8 @@ void VerificationSets::MoveSet(int from, int to) {
   const std::uint32_t b = begin_[from];
   const std::uint32_t n = begin_[from + 1] - b;
   begin_[to] = write_;
+  second_[to] = second_[from];
+  second_frame_[to] = second_frame_[from];
   MoveKeypoints(write_, b, n);
   write_ += n;
 }
@@ -123,9 +171,13 @@ void VerificationSets::Truncate(int n) {
   begin_[n] = write_;
 }
 
-void VerificationSets::RestoreSet(int n) {
+void VerificationSets::RestoreSet(int n, int second, int second_frame) {
   // The loader has checked n against capacity() (0 without sets).
-  if (begin_ != nullptr) begin_[size_ + 1] = begin_[size_] + static_cast<std::uint32_t>(n);
+  if (begin_ != nullptr) {
+    begin_[size_ + 1] = begin_[size_] + static_cast<std::uint32_t>(n);
+    second_[size_] = static_cast<std::uint16_t>(second);
+    second_frame_[size_] = second > 0 ? second_frame : -1;
+  }
   ++size_;
 }
 

@@ -50,7 +50,9 @@ enum Section {
 // Format version 3 added VSET (each location's verification set, for
 // verification on the frame's own keypoints): required in version 3;
 // version-2 files load with every set empty (their locations are verified
-// on their PIRFs, as when they were written).
+// on their PIRFs, as when they were written). VSET version 2 added each
+// set's second view (a bad image's keypoints) and the held view; version-1
+// sections load with neither.
 struct SectionSpec {
   std::uint32_t tag;
   std::uint16_t version;  // the version this build writes and the highest it reads
@@ -61,7 +63,7 @@ constexpr SectionSpec kSections[kSectionCount] = {
     {Tag("CONF"), 1, 0, "CONF"}, {Tag("STAT"), 1, 0, "STAT"},
     {Tag("LOCS"), 1, 0, "LOCS"}, {Tag("LSTA"), 1, 0, "LSTA"},
     {Tag("PIRF"), 1, 0, "PIRF"}, {Tag("PSCR"), 1, 0, "PSCR"},
-    {Tag("PPOS"), 1, 0, "PPOS"}, {Tag("VSET"), 1, 0, "VSET"},
+    {Tag("PPOS"), 1, 0, "PPOS"}, {Tag("VSET"), 2, 0, "VSET"},
     {Tag("VLOC"), 1, 0, "VLOC"}, {Tag("VSID"), 1, 0, "VSID"},
     {Tag("WIND"), 1, 0, "WIND"}, {Tag("FGST"), 1, kSectionOptional, "FGST"},
     {Tag("TRCK"), 1, kSectionOptional, "TRCK"}, {Tag("INDX"), 1, kSectionOptional, "INDX"},
@@ -176,6 +178,7 @@ struct Loader {
     std::uint64_t payload_at = 0;
     std::uint64_t bytes = 0;
     bool present = false;
+    std::uint16_t version = 0;
   } found[kSectionCount];
   std::uint64_t file_bytes = 0;
   std::uint32_t file_version = 0;
@@ -335,7 +338,7 @@ Status Loader::Scan() {
         return Fail(error, MapError::kMalformed, "section %s repeated or out of order", name);
       }
       last_known = known;
-      found[known] = Found{pos, bytes, true};
+      found[known] = Found{pos, bytes, true, sversion};
     }
     // The payload's CRC, in buffer-sized pieces.
     std::uint32_t c = 0;
@@ -652,21 +655,33 @@ Status Loader::ParseVset(RangeReader* r) {
   }
   VerificationSets* sets = commit ? &map->mutable_sets() : nullptr;
   if (sets) sets->Clear();
+  // Version 1: u16 count per set. Version 2: u16 count, u16 of them the
+  // second view, i32 its frame.
+  const bool views = found[kVset].version >= 2;
+  const std::size_t record = views ? 8 : 2;
   std::uint64_t sum = 0;
   std::uint8_t* bytes = scratch;
-  const std::size_t chunk = scratch_capacity / 2;
+  const std::size_t chunk = scratch_capacity / record;
   for (std::uint32_t done = 0; done < n;) {
     const std::uint32_t k = static_cast<std::uint32_t>(n - done < chunk ? n - done : chunk);
-    if (!r->Read(bytes, static_cast<std::size_t>(k) * 2)) return Status::Ok();
+    if (!r->Read(bytes, static_cast<std::size_t>(k) * record)) return Status::Ok();
     for (std::uint32_t i = 0; i < k; ++i) {
-      const std::uint16_t count = LoadLe16(bytes + 2 * i);
-      if (count > kMaxGeomKeypoints) {
-        return Bad(kVset, "set %u of %u keypoints (at most %d)", done + i, count,
+      const std::uint8_t* at = bytes + record * i;
+      const std::uint16_t count = LoadLe16(at);
+      const std::uint16_t second = views ? LoadLe16(at + 2) : 0;
+      const auto second_frame = views ? static_cast<std::int32_t>(LoadLe32(at + 4)) : -1;
+      if (second > 0 && (second >= count || second > kMaxGeomKeypoints || second_frame < 0 ||
+                         second_frame > last_frame)) {
+        return Bad(kVset, "set %u: second view of %u keypoints (of %u) from frame %d", done + i,
+                   second, count, second_frame);
+      }
+      if (count - second > kMaxGeomKeypoints) {
+        return Bad(kVset, "set %u of %u keypoints (at most %d)", done + i, count - second,
                    kMaxGeomKeypoints);
       }
       sum += count;
       if (sum > total) return Bad(kVset, "set sizes add up to more than %u", total);
-      if (sets) sets->RestoreSet(count);
+      if (sets) sets->RestoreSet(count, second, second_frame);
     }
     done += k;
   }
@@ -681,6 +696,23 @@ Status Loader::ParseVset(RangeReader* r) {
     return Status::Ok();
   }
   Points(r, commit ? sets->mutable_points() : nullptr, total);
+  if (!views) return Status::Ok();
+  // The held view: u16 n, i32 frame, n codes, n positions.
+  std::uint16_t held = 0;
+  std::int32_t held_frame = -1;
+  if (!r->U16(&held) || !r->I32(&held_frame)) return Status::Ok();
+  if (held > map->sets().hold_capacity() ||
+      (held > 0 && (held_frame < 0 || held_frame > last_frame))) {
+    return Bad(kVset, "held view of %u keypoints (this config holds %d) from frame %d", held,
+               map->sets().hold_capacity(), held_frame);
+  }
+  if (held > 0 &&
+      !Bytes(r, commit ? static_cast<void*>(sets->mutable_held_descriptors()) : nullptr,
+             static_cast<std::size_t>(held) * sizeof(CompactDescriptor))) {
+    return Status::Ok();
+  }
+  Points(r, commit ? sets->mutable_held_points() : nullptr, held);
+  if (sets) sets->RestoreHeld(held, held_frame);
   return Status::Ok();
 }
 
@@ -972,11 +1004,22 @@ Status MapFile::SaveToFd(const PirfNav& nav, int fd) {
   w.BeginSection(kSections[kVset].tag, kSections[kVset].version, 0);
   w.U32(static_cast<std::uint32_t>(map.size()));
   w.U32(sets.stored());
-  for (int i = 0; i < map.size(); ++i) w.U16(static_cast<std::uint16_t>(sets.count(i)));
+  for (int i = 0; i < map.size(); ++i) {
+    w.U16(static_cast<std::uint16_t>(sets.count(i)));
+    w.U16(static_cast<std::uint16_t>(sets.second_count(i)));
+    w.I32(sets.second_frame(i));
+  }
   if (sets.stored() > 0) {
     w.Put(sets.descriptors(), static_cast<std::size_t>(sets.stored()) * sizeof(CompactDescriptor));
   }
   PutPoints(&w, sets.points(), sets.stored());
+  const auto held = static_cast<std::uint16_t>(sets.held_count());
+  w.U16(held);
+  w.I32(sets.held_frame());
+  if (held > 0) {
+    w.Put(sets.held_descriptors(), static_cast<std::size_t>(held) * sizeof(CompactDescriptor));
+  }
+  PutPoints(&w, sets.held_points(), held);
   w.EndSection();
 
   const VirtualLocation& v = nav.virtual_;
