@@ -6,6 +6,7 @@
 // Own executable: it replaces the allocation functions.
 #include <doctest/doctest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <thread>
@@ -87,20 +88,44 @@ TEST_CASE("paced: producer thread, handoff and Run(): zero allocations after Sta
   CHECK(after - before == 0);
 }
 
+// NoFeatures whose first call on each thread waits (up to 5 s) until two
+// threads have made one: both workers then take their frame copy on the
+// first two frames, however the scheduler runs them (with a describer this
+// quick and a loaded machine, one worker could otherwise read hundreds of
+// frames alone and the other copy its first inside the count).
+class BothWorkersFirst final : public FrameDescriber {
+ public:
+  Result<int> Describe(const GrayImageView&, Descriptor*, ImagePoint*) const override {
+    thread_local bool seen = false;
+    if (!seen) {
+      seen = true;
+      arrived_.fetch_add(1);
+      for (int spin = 0; arrived_.load() < 2 && spin < 5000; ++spin) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    }
+    return 0;
+  }
+  int arrived() const { return arrived_.load(); }
+
+ private:
+  mutable std::atomic<int> arrived_{0};
+};
+
 TEST_CASE("feature stage with 2 workers: zero allocations per frame once each worker has its frame copy") {
   GeneratedSource gen;
   REQUIRE(gen.Open(Small(10)).ok());  // 1,210 frames
-  static NoFeatures none;
+  static BothWorkersFirst describer;
   FeatureStage stage;
   Config config;
   config.max_keypoints = 16;
-  REQUIRE(stage.Init(config, 2, &none).ok());
+  REQUIRE(stage.Init(config, 2, &describer).ok());
   REQUIRE(stage.Start(&gen).ok());
   // The first frames: the threads' own first steps and each worker's copy
-  // of a frame (taken once, at the first frame that worker describes: with
-  // a describer this quick one worker can read the first dozens alone).
+  // of a frame (taken once, at the first frame that worker describes).
   const FeatureSlot* slot = nullptr;
   for (int i = 0; i < 200; ++i) REQUIRE(stage.Next(&slot).ok());
+  REQUIRE(describer.arrived() == 2);
   const long before = pirfnav_test::Allocations();
   int frames = 200;
   while (stage.Next(&slot).ok()) {
