@@ -67,11 +67,12 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   keypoints against sets of 150): widened queries 500 x 256 + 64 =
   //   128064, a block of dots 16 x 500 x 4 + 64 = 32064, per query three
   //   ints 3 x (2000 + 64) = 6192, per set keypoint two 2 x (600 + 64) =
-  //   1328 -> 167648. Total 905896 without forgetting (forget_policy 0). Forgetting
+  //   1328 -> 167648; the zoom bracket's fits 8 x 176 + 64 = 1472. Total
+  //   907368 without forgetting (forget_policy 0). Forgetting
   //   (policy 3, the default): PIRF marks 120000 bits = 1876 words x 8 =
   //   15008 + 64, location marks 4000 + 64, id map 120000 x 4 = 480000 + 64,
   //   location order 4000 x 4 = 16000 + 64 = 515264, reported apart.
-  CHECK(b.value().scratch == 905896u);
+  CHECK(b.value().scratch == 907368u);
   CHECK(b.value().forgetting == 515264u);
   // Verification sets (geom_keypoint_store 150000 keypoints): offsets 4001
   //   x 4 + 64 = 16068, codes 150000 x 128 + 64 = 19200064, positions
@@ -81,12 +82,12 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   150 x 4 + 64 = 664 -> 19876316.
   CHECK(b.value().verification_sets == 19876316u);
   CHECK(b.value().total ==
-        window + 62256388u + 19876316u + 1563256u + 515264u + 905896u);
+        window + 62256388u + 19876316u + 1563256u + 515264u + 907368u);
   c.forget_policy = 0;
   Result<MemoryBudget> none = PirfNav::Budget(c);
   REQUIRE(none.ok());
   CHECK(none.value().forgetting == 0u);
-  CHECK(none.value().scratch == 905896u);
+  CHECK(none.value().scratch == 907368u);
   CHECK(none.value().total == b.value().total - 515264u);
   CHECK(b.value().window + b.value().locations + b.value().pirf_store +
             b.value().verification_sets + b.value().virtual_location +

@@ -28,6 +28,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   const auto pair_cap = static_cast<std::size_t>(max_pairs_);
   pairs_ = arena->Take<PointPair>(pair_cap);
   zoom_logs_ = arena->Take<float>(pair_cap * kZoomPartners);
+  zoomed_ = arena->Take<ZoomedFit>(kMaxZoomedFits);
   bool geometry_ok = verifier_.Init(arena, max_pairs_);
   if (use_sets_) {
     geometry_ok = keypoints_.Init(arena, config.geom_query_keypoints, config.geom_keypoints) &&
@@ -93,7 +94,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   }
   InvalidateVirtualCache();
   return scratch_.Init(arena) && matched_ && match_count_ && match_ids_ &&
-         match_query_ && pairs_ && geometry_ok && s_ && beta_ && c_ && c_prime_ && ok;
+         match_query_ && pairs_ && zoomed_ && geometry_ok && s_ && beta_ && c_ && c_prime_ && ok;
 }
 
 void LoopDetector::InvalidateVirtualCache() {

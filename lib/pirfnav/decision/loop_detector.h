@@ -317,11 +317,11 @@ class LoopDetector {
     GeometryResult fit;
     Judgement judged;
   };
-  static constexpr int kMaxZoomedFits = 8;  // the first 8 of a frame's fits
+  static constexpr int kMaxZoomedFits = 8;  // the first 8 of a frame's fits (taken at Init)
   // Among zoomed_[0, n_zoomed_): the bracket's nearer fit and its margin
   // (-1 and 0 when no two fits bracket the query).
   int FindZoomBracket(const std::uint32_t* ordinal, double* margin) const;
-  ZoomedFit zoomed_[kMaxZoomedFits];
+  ZoomedFit* zoomed_ = nullptr;  // kMaxZoomedFits
   int n_zoomed_ = 0;
   // What one location's fit was made from: its PIRF matches, or keypoint
   // matches with its verification set (the floors differ: a fit on a few
