@@ -230,6 +230,7 @@ bool PirfNav::StoreModel(int source_frame, const Descriptor* pirfs,
   }
   if (!map_.Add(source_frame, pirfs, stored, n).ok()) {
     result->store = StoreOutcome::kStoreFull;
+    map_.DropHeldView();  // no location was made: the view goes to none
     return false;
   }
   result->store = StoreOutcome::kAdded;

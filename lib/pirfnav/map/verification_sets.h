@@ -25,8 +25,10 @@
 // a revisit of what only that frame saw had nothing to verify against.
 // Such a frame's keypoints are held (Hold) until the next frame: if that
 // one makes a location, they become the location's second view, the tail
-// of its set; any other outcome drops them. The two views are two camera
-// poses, so each is fitted on its own (one F cannot explain both).
+// of its set; any other outcome drops them (a featureless frame that
+// skip_featureless_frames keeps out of the window is no outcome: it
+// leaves them held). The two views are two camera poses, so each is
+// fitted on its own (one F cannot explain both).
 #pragma once
 
 #include <cstdint>
