@@ -89,28 +89,31 @@ struct SetRig {
     }));
     map.Clear();
   }
-  // Location of source frame f with a set of n keypoints tagged (f, k),
-  // keypoint k at (f, k) px; returns the keypoints kept.
+  // Frame f's n keypoints: tagged (f, k), keypoint k at (f, k) px.
+  struct Keypoints {
+    std::vector<Descriptor> d;
+    std::vector<ImagePoint> p;
+  };
+  static Keypoints FrameKeypoints(int f, int n) {
+    Keypoints out;
+    for (int k = 0; k < n; ++k) {
+      out.d.push_back(Tagged(f, k));
+      out.p.push_back(ImagePoint{static_cast<float>(f), static_cast<float>(k)});
+    }
+    return out;
+  }
+  // Location of source frame f with a set of its n keypoints; returns the
+  // keypoints kept.
   int Add(int f, int n, std::uint32_t slice = 1, int hit_frames = 0) {
     const auto pirfs = Model(f, 2);
     REQUIRE(map.Add(f, pirfs.data(), 2).ok());
-    std::vector<Descriptor> d;
-    std::vector<ImagePoint> p;
-    for (int k = 0; k < n; ++k) {
-      d.push_back(Tagged(f, k));
-      p.push_back(ImagePoint{static_cast<float>(f), static_cast<float>(k)});
-    }
-    return map.StoreKeypoints(d.data(), p.data(), n, slice, hit_frames);
+    const Keypoints k = FrameKeypoints(f, n);
+    return map.StoreKeypoints(k.d.data(), k.p.data(), n, slice, hit_frames);
   }
-  // A bad image f with n keypoints tagged as Add's, held for the next set.
+  // A bad image f's n keypoints, held for the next set.
   int Hold(int f, int n) {
-    std::vector<Descriptor> d;
-    std::vector<ImagePoint> p;
-    for (int k = 0; k < n; ++k) {
-      d.push_back(Tagged(f, k));
-      p.push_back(ImagePoint{static_cast<float>(f), static_cast<float>(k)});
-    }
-    return map.HoldView(d.data(), p.data(), n, f);
+    const Keypoints k = FrameKeypoints(f, n);
+    return map.HoldView(k.d.data(), k.p.data(), n, f);
   }
   // The source frame and keypoint index each keypoint of location i's set
   // was made from (from its position).

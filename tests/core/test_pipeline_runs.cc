@@ -263,6 +263,15 @@ RunLog RunRoute(PirfNav* nav, int frames, int first_frame = 0,
   return log;
 }
 
+// Route positions from frame b to frame a, on the 60-frame loop (frame 59
+// is beside frame 0): in [-30, 30].
+int RouteOffset(int a, int b) {
+  int d = a % 60 - b % 60;
+  if (d > 30) d -= 60;
+  if (d < -30) d += 60;
+  return d;
+}
+
 // Both laps of the route in a PirfNav of its own.
 RunLog RunTwoLaps(const Config& config, Positions positions) {
   PirfNav nav;
@@ -552,9 +561,7 @@ TEST_CASE("PirfNav run with verification sets: revisits fitted on the frame's ow
     CHECK((view == r[t].matched_frame || view == nav.map().sets().second_frame(
                                                      r[t].matched_location)));
     if (view != r[t].matched_frame) ++second_views;
-    int d = t % 60 - view % 60;
-    if (d > 30) d -= 60;  // the route is a loop: frame 59 is beside frame 0
-    if (d < -30) d += 60;
+    const int d = RouteOffset(t, view);
     CHECK(h[0] == doctest::Approx(1.0).epsilon(0.01));
     CHECK(h[4] == doctest::Approx(1.0).epsilon(0.01));
     CHECK(h[8] == 1.0);
@@ -613,9 +620,7 @@ TEST_CASE("PirfNav run with verification sets: a revisit between two views beyon
     // Zoom places the query between two successive views; along the wall
     // (60 px a frame) the pair may be one further on, which the shift limit
     // bounds: 0.35 x 640 px is 3 frames of wall.
-    int d = t % 60 - x.geom_model_frame % 60;
-    if (d > 30) d -= 60;
-    if (d < -30) d += 60;
+    const int d = RouteOffset(t, x.geom_model_frame);
     CHECK(std::abs(d) <= static_cast<int>(c.geom_max_shift * 640.0 / 60.0));
   }
   CHECK(accepted >= 50);

@@ -28,7 +28,7 @@ bool LoopDetector::Init(Arena* arena, const Config& config) {
   const auto pair_cap = static_cast<std::size_t>(max_pairs_);
   pairs_ = arena->Take<PointPair>(pair_cap);
   zoom_logs_ = arena->Take<float>(pair_cap * kZoomPartners);
-  zoomed_ = arena->Take<ZoomedFit>(kMaxZoomedFits);
+  zoomed_ = arena->Take<ViewFit>(kMaxZoomedFits);
   bool geometry_ok = verifier_.Init(arena, max_pairs_);
   if (use_sets_) {
     geometry_ok = keypoints_.Init(arena, config.geom_query_keypoints, config.geom_keypoints) &&
@@ -683,8 +683,8 @@ int LoopDetector::FindZoomBracket(const std::uint32_t* ordinal, double* margin) 
   int best = -1;
   for (int a = 0; a < n_zoomed_; ++a) {
     for (int b = 0; b < n_zoomed_; ++b) {
-      const ZoomedFit& before = zoomed_[a];
-      const ZoomedFit& after = zoomed_[b];
+      const ViewFit& before = zoomed_[a];
+      const ViewFit& after = zoomed_[b];
       const int frames = after.view_frame - before.view_frame;
       if (frames < 1 || frames > kBracketFrames) continue;
       const std::int64_t gap = static_cast<std::int64_t>(ordinal[after.location]) -
@@ -713,12 +713,8 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
   params.homography_ratio = config_.geom_homography_ratio;
   const std::uint32_t* ordinal = map.ordinals();
   const int reach = config_.geom_neighbours;
-  int best = -1;
-  GeometryResult best_fit;
-  Judgement best_view;
+  ViewFit best;  // location -1: none yet
   double best_score = 0.0;
-  bool best_keypoints = false;
-  int best_frame = -1;
   // Which neighbours and top matches are worth a fit: with PIRF matches
   // only, one that could pass (geom_min_inliers of them); with sets, the
   // frame's own keypoints decide and the step-1 matches only bound the
@@ -768,22 +764,18 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     GeometryResult fit;
     fit.correspondences = n_pairs;
     if (!input.keypoints || n_pairs >= least) fit = verifier_.Verify(pairs_, n_pairs, params);
-    Judgement judged;
-    const double score = JudgeFit(fit, input, ordinal[k], &judged);
-    if (config_.geom_zoom_bracket && score < 1.0 && judged.zoomless >= 1.0 &&
-        judged.zoom > 0.0 && n_zoomed_ < kMaxZoomedFits) {
-      zoomed_[n_zoomed_++] = ZoomedFit{k, view_frame, input.keypoints, fit, judged};
+    ViewFit made{k, view_frame, input.keypoints, fit, Judgement{}};
+    const double score = JudgeFit(fit, input, ordinal[k], &made.judged);
+    if (config_.geom_zoom_bracket && score < 1.0 && made.judged.zoomless >= 1.0 &&
+        made.judged.zoom > 0.0 && n_zoomed_ < kMaxZoomedFits) {
+      zoomed_[n_zoomed_++] = made;
     }
     // Ties go to more inliers, then to the location (and view) tried
     // first: j', its neighbours outwards, then the top matches.
-    if (best < 0 || score > best_score ||
-        (score == best_score && fit.inliers > best_fit.inliers)) {
-      best = k;
-      best_fit = fit;
-      best_view = judged;
+    if (best.location < 0 || score > best_score ||
+        (score == best_score && fit.inliers > best.fit.inliers)) {
+      best = made;
       best_score = score;
-      best_keypoints = input.keypoints;
-      best_frame = view_frame;
     }
   };
   auto verify = [&](int k) {
@@ -792,7 +784,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       fit_view(k, -1);
       return;
     }
-    if (sets.own_count(k) > 0) fit_view(k, 0);
+    fit_view(k, 0);  // a set is first its source frame's (never empty)
     if (sets.second_count(k) > 0) fit_view(k, 1);
   };
   // The track's locations are tried whatever step 1 matched in them: the
@@ -825,7 +817,7 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
       if (!near_j(k)) verify(k);
     }
   }
-  if (best < 0) return false;  // j < 0 and no track location to fit
+  if (best.location < 0) return false;  // j < 0 and no track location to fit
   // The locations with the most step-1 matches anywhere in the map: the
   // same place is often stored more than once (earlier passes), and the
   // time smoothing of steps 2-4 can settle on a pass whose view agrees
@@ -848,33 +840,28 @@ bool LoopDetector::VerifyNeighbourhood(int j, int n, const LocationMap& map,
     double margin = 0.0;
     const int z = FindZoomBracket(ordinal, &margin);
     if (z >= 0) {
-      const ZoomedFit& f = zoomed_[z];
-      best = f.location;
-      best_fit = f.fit;
-      best_view = f.judged;
+      best = zoomed_[z];
       best_score = margin;
-      best_keypoints = f.keypoints;
-      best_frame = f.view_frame;
       result->geom_zoom_bracket = true;
     }
   }
   result->verified = true;
   result->in_sweep = true;
-  result->candidate_location = best;
-  result->candidate_frame = map.location(best).source_frame;
-  result->geom_correspondences = best_fit.correspondences;
-  result->geom_inliers = best_fit.inliers;
-  result->geom_model = best_fit.model;
-  result->geom_reason = best_fit.reason;
-  result->geom_share = best_view.share;
-  result->geom_zoom = best_view.zoom;
-  result->geom_zoom_spread = best_view.spread;
-  result->geom_shift = best_view.shift;
-  result->geom_on_track = best_view.on_track;
-  result->geom_keypoints = best_keypoints;
-  result->geom_coverage = best_view.coverage;
-  for (int e = 0; e < 9; ++e) result->geom_matrix[e] = best_fit.matrix[e];
-  result->geom_model_frame = best_fit.model != GeometryModel::kNone ? best_frame : -1;
+  result->candidate_location = best.location;
+  result->candidate_frame = map.location(best.location).source_frame;
+  result->geom_correspondences = best.fit.correspondences;
+  result->geom_inliers = best.fit.inliers;
+  result->geom_model = best.fit.model;
+  result->geom_reason = best.fit.reason;
+  result->geom_share = best.judged.share;
+  result->geom_zoom = best.judged.zoom;
+  result->geom_zoom_spread = best.judged.spread;
+  result->geom_shift = best.judged.shift;
+  result->geom_on_track = best.judged.on_track;
+  result->geom_keypoints = best.keypoints;
+  result->geom_coverage = best.judged.coverage;
+  for (int e = 0; e < 9; ++e) result->geom_matrix[e] = best.fit.matrix[e];
+  result->geom_model_frame = best.fit.model != GeometryModel::kNone ? best.view_frame : -1;
   result->score = best_score;
   return result->score >= 1.0;
 }

@@ -307,21 +307,25 @@ class LoopDetector {
     // The margin with the zoom limits left out (the zoom bracket).
     double zoomless = 0.0;
   };
-  // A fit that passed all but the zoom limit, kept for the zoom bracket:
-  // two such fits of successive views of the earlier pass, one seeing the
-  // scene larger and one smaller, place the query between them.
-  struct ZoomedFit {
+  // One fit of one view of a location (its source frame's, its second
+  // view's, or its PIRF matches: view_frame is the frame the model maps
+  // into), as judged: the reported candidate, and the fits kept for the
+  // zoom bracket.
+  struct ViewFit {
     int location = -1;
     int view_frame = -1;
     bool keypoints = false;
     GeometryResult fit;
     Judgement judged;
   };
+  // Fits that passed all but the zoom limit, kept for the zoom bracket:
+  // two of successive views of the earlier pass, one seeing the scene
+  // larger and one smaller, place the query between them.
   static constexpr int kMaxZoomedFits = 8;  // the first 8 of a frame's fits (taken at Init)
   // Among zoomed_[0, n_zoomed_): the bracket's nearer fit and its margin
   // (-1 and 0 when no two fits bracket the query).
   int FindZoomBracket(const std::uint32_t* ordinal, double* margin) const;
-  ZoomedFit* zoomed_ = nullptr;  // kMaxZoomedFits
+  ViewFit* zoomed_ = nullptr;  // kMaxZoomedFits
   int n_zoomed_ = 0;
   // What one location's fit was made from: its PIRF matches, or keypoint
   // matches with its verification set (the floors differ: a fit on a few
