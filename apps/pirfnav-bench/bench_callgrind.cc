@@ -59,8 +59,8 @@ int RunCallgrind(const Options& o, const Config& config) {
   for (std::size_t f = 0; f < run.sift.size(); ++f) {
     FrameResult r;
     if (core->ProcessFrame(offset + static_cast<int>(f), run.sift[f].data(),
-                           run.points[f].data(),
-                           static_cast<int>(run.sift[f].size()), run.widths[f], &r).ok()) {
+                           run.points[f].data(), static_cast<int>(run.sift[f].size()),
+                           run.widths[f], run.verify(f), &r).ok()) {
       ++processed;
     }
   }

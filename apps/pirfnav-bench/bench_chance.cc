@@ -52,6 +52,14 @@ int ChanceTable(const ChanceOptions& o) {
     std::fprintf(stderr, "pirfnav-bench: --chance-profile %s is unknown\n", o.profile.c_str());
     return 1;
   }
+  // --set: the floor under other parameters (e.g. geom_keypoints=300).
+  for (const auto& [name, value] : g_index_overrides) {
+    if (!SetField(&config, name.c_str(), value.c_str()).ok()) {
+      std::fprintf(stderr, "pirfnav-bench: --set %s=%s: not a valid parameter value\n",
+                   name.c_str(), value.c_str());
+      return 1;
+    }
+  }
   GroundTruth gt;
   const std::string loose = o.dir + "/ground_truth_loose.csv";
   const std::string strict = o.dir + "/ground_truth.csv";
@@ -63,14 +71,22 @@ int ChanceTable(const ChanceOptions& o) {
   }
   FileSource files;
   s = files.Open((o.dir + "/frames").c_str(), {});
+  // The keypoints verification sees: those of its own detection where the
+  // profile describes frames finer than geom_feature_max_width (the thesis
+  // profile on a wide frame), else the frame's own. Frames narrower than
+  // that width are described alike either way, and only the strongest
+  // geom_query_keypoints / geom_keypoints are read below.
+  Config detect = config;
+  Config verify;
+  if (VerificationSiftConfig(config, &verify)) detect = verify;
   SiftExtractor sift;
-  if (s.ok()) s = sift.Init(config);
+  if (s.ok()) s = sift.Init(detect);
   if (!s.ok()) {
     std::fprintf(stderr, "pirfnav-bench: %s: %s\n", o.dir.c_str(), s.message());
     return 1;
   }
   std::vector<FrameFeatures> frames;
-  std::vector<Descriptor> d(static_cast<std::size_t>(config.max_keypoints));
+  std::vector<Descriptor> d(static_cast<std::size_t>(detect.max_keypoints));
   std::vector<ImagePoint> p(d.size());
   int width = 0, height = 0;
   for (;;) {

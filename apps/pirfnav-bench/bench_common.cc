@@ -69,6 +69,13 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
                    int sift_sample, int max_frames, SequenceRun* run) {
   SiftExtractor sift;
   PIRFNAV_TRY(sift.Init(config));
+  // Verification's own detection, as the feature stage runs it.
+  Config verify_config;
+  const bool verify_apart = VerificationSiftConfig(config, &verify_config);
+  SiftExtractor verify_sift;
+  if (verify_apart) PIRFNAV_TRY(verify_sift.Init(verify_config));
+  std::vector<Descriptor> verify_d(verify_apart ? verify_config.max_keypoints : 0);
+  std::vector<ImagePoint> verify_p(verify_d.size());
   auto core = std::make_unique<PirfNav>();
   PIRFNAV_TRY(core->Init(config));
   std::vector<Descriptor> descriptors(static_cast<std::size_t>(config.max_keypoints));
@@ -85,12 +92,18 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
     }
     const Clock::time_point t0 = Clock::now();
     Result<int> n = sift.Extract(frame.image, descriptors.data(), points.data());
+    int n_verify = 0;
+    if (n.ok() && verify_apart && frame.image.width > verify_config.feature_max_width) {
+      Result<int> v = verify_sift.Extract(frame.image, verify_d.data(), verify_p.data());
+      n_verify = v.ok() ? v.value() : 0;
+    }
     const double features_ms = MsBetween(t0, Clock::now());
     const int n_desc = n.ok() ? n.value() : 0;
     FrameResult r;
     const float width = static_cast<float>(frame.image.width);
-    PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), points.data(),
-                                   n_desc, width, &r));
+    PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), points.data(), n_desc,
+                                   width, KeypointView{verify_d.data(), verify_p.data(), n_verify},
+                                   &r));
     run->e2e_cpu_ms.push_back(ThreadCpuMs() - cpu0);
     r.time.decode_ms = frame.decode_ms;
     r.time.features_ms = features_ms;
@@ -99,6 +112,8 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
       run->sift.emplace_back(descriptors.begin(), descriptors.begin() + n_desc);
       run->points.emplace_back(points.begin(), points.begin() + n_desc);
       run->widths.push_back(width);
+      run->verify_sift.emplace_back(verify_d.begin(), verify_d.begin() + n_verify);
+      run->verify_points.emplace_back(verify_p.begin(), verify_p.begin() + n_verify);
     } else {
       std::vector<Descriptor> sub;
       for (int k = 0; k < sift_sample && n_desc > 0; ++k) {
@@ -180,10 +195,9 @@ Accuracy Score(const std::vector<FrameResult>& results, const GroundTruth& gt,
 
 Status RunCore(const Config& config,
                const std::vector<std::vector<Descriptor>>& distractors,
-               const std::vector<std::vector<Descriptor>>& frames,
-               const std::vector<std::vector<ImagePoint>>& points,
-               const std::vector<float>& widths, int offset,
+               const SequenceRun& run, int offset,
                std::vector<FrameResult>* results, std::vector<double>* cpu_ms) {
+  const auto& frames = run.sift;
   auto core = std::make_unique<PirfNav>();
   PIRFNAV_TRY(core->Init(config));
   for (std::size_t i = 0; i < distractors.size(); ++i) {
@@ -196,8 +210,8 @@ Status RunCore(const Config& config,
     FrameResult r;
     const double c0 = ThreadCpuMs();
     PIRFNAV_TRY(core->ProcessFrame(offset + static_cast<int>(f), frames[f].data(),
-                                   points[f].data(),
-                                   static_cast<int>(frames[f].size()), widths[f], &r));
+                                   run.points[f].data(), static_cast<int>(frames[f].size()),
+                                   run.widths[f], run.verify(f), &r));
     const double c1 = ThreadCpuMs();
     results->push_back(r);
     if (r.n_candidates > 0) cpu_ms->push_back(c1 - c0);  // as core_step1

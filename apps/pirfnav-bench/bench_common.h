@@ -63,6 +63,15 @@ struct SequenceRun {
   std::vector<std::vector<Descriptor>> sift;    // per frame (keep_sift)
   std::vector<std::vector<ImagePoint>> points;  // their positions (keep_sift)
   std::vector<float> widths;                    // image width per frame (keep_sift)
+  // Verification's own keypoints per frame (keep_sift; empty where the
+  // frame's own serve: VerificationSiftConfig).
+  std::vector<std::vector<Descriptor>> verify_sift;
+  std::vector<std::vector<ImagePoint>> verify_points;
+  KeypointView verify(std::size_t f) const {
+    if (f >= verify_sift.size() || verify_sift[f].empty()) return KeypointView{};
+    return KeypointView{verify_sift[f].data(), verify_points[f].data(),
+                        static_cast<int>(verify_sift[f].size())};
+  }
   std::vector<std::vector<Descriptor>> models;  // per frame M_t (may be empty)
   std::vector<double> e2e_cpu_ms;  // thread CPU of decode + SIFT + core per frame
   int skipped = 0;
@@ -100,13 +109,11 @@ Accuracy Score(const std::vector<FrameResult>& results, const GroundTruth& gt,
 
 // Core only (cached SIFT), optionally behind a preloaded map of distractor
 // locations. Returns the per-frame results.
-// points: each frame's keypoint positions (for geometric verification),
-// widths: its image width (the shift limit's scale).
+// run: a RunSequence with keep_sift (each frame's descriptors, keypoint
+// positions, image width and verification keypoints).
 Status RunCore(const Config& config,
                const std::vector<std::vector<Descriptor>>& distractors,
-               const std::vector<std::vector<Descriptor>>& frames,
-               const std::vector<std::vector<ImagePoint>>& points,
-               const std::vector<float>& widths, int offset,
+               const SequenceRun& run, int offset,
                std::vector<FrameResult>* results, std::vector<double>* cpu_ms);
 
 // ------------------------------------------------------------- headline

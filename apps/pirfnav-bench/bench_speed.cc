@@ -149,7 +149,7 @@ int CoreVariantTable(const Options& o, const BenchRuns& runs, double* mean_angle
         const int offset = load > 0 ? static_cast<int>(distractors.size()) + 100 : 0;
         std::vector<FrameResult> results;
         std::vector<double> cpu;
-        Status s = RunCore(c, distractors, acc_run.sift, acc_run.points, acc_run.widths, offset,
+        Status s = RunCore(c, distractors, acc_run, offset,
                            &results, &cpu);
         if (!s.ok()) {
           std::fprintf(stderr, "pirfnav-bench: %s\n", s.message());

@@ -57,7 +57,7 @@ Status RunStaged(FrameSource* source, const Config& config, int threads, Run* ru
     if (!slot->read.ok()) continue;
     FrameResult r;
     ProcessFeatures(core.get(), slot->index, slot->descriptors, slot->points, slot->count,
-                    slot->width, slot->features, slot->features_ms, &r)
+                    slot->width, slot->verify(), slot->features, slot->features_ms, &r)
         .IgnoreError();  // a feature error is in r, as in pirfnav-run
     run->latency_ms.push_back(
         slot->decode_ms +

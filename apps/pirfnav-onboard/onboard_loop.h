@@ -87,7 +87,7 @@ class CoreProcessor final : public FrameProcessor {
   explicit CoreProcessor(PirfNav* core) : core_(core) {}
   Status Process(int frame_index, const FeatureSlot& frame, FrameResult* result) override {
     return ProcessFeatures(core_, frame_index, frame.descriptors, frame.points, frame.count,
-                           frame.width, frame.features, frame.features_ms, result);
+                           frame.width, frame.verify(), frame.features, frame.features_ms, result);
   }
   StoreFill fill() const override {
     const LocationMap& map = core_->map();

@@ -697,7 +697,7 @@ int main(int argc, char** argv) {
     }
     FrameResult r;
     Status p = ProcessFeatures(&core, frame->index, frame->descriptors, frame->points,
-                               frame->count, frame->width, frame->features,
+                               frame->count, frame->width, frame->verify(), frame->features,
                                frame->features_ms, &r);
     r.time.decode_ms = frame->decode_ms;
     if (!p.ok()) {

@@ -29,18 +29,33 @@ int main(int argc, char** argv) {
   SiftExtractor sift;   // the OpenCV edge: allocates inside OpenCV, per frame
   Status s = core.Init(config, memory.get(), bytes);
   if (s.ok()) s = sift.Init(config);
+  // Verification works on keypoints at geom_feature_max_width (320 px):
+  // frames wider than that after feature_max_width are described a second
+  // time for it (the defaults detect PIRFs at full size).
+  Config verify_config;
+  const bool verify_apart = VerificationSiftConfig(config, &verify_config);
+  SiftExtractor verify_sift;
+  if (s.ok() && verify_apart) s = verify_sift.Init(verify_config);
   if (!s.ok()) return std::fprintf(stderr, "init: %s\n", s.message()), 2;
   std::printf("core: %zu bytes in the caller's buffer\n", bytes);
   // One frame's features: descriptors (64-byte aligned, new[] honours it)
   // and keypoint positions, which geometric verification needs.
   std::unique_ptr<Descriptor[]> desc(new Descriptor[config.max_keypoints]);
   std::unique_ptr<ImagePoint[]> points(new ImagePoint[config.max_keypoints]);
+  const int verify_capacity = verify_apart ? verify_config.max_keypoints : 0;
+  std::unique_ptr<Descriptor[]> verify_desc(new Descriptor[verify_capacity]);
+  std::unique_ptr<ImagePoint[]> verify_points(new ImagePoint[verify_capacity]);
   int closures = 0;
   auto feed = [&](int index, const GrayImageView& image) {
     Result<int> n = sift.Extract(image, desc.get(), points.get());
+    KeypointView verify;  // none: verification uses the frame's own keypoints
+    if (n.ok() && verify_apart && image.width > verify_config.feature_max_width) {
+      Result<int> v = verify_sift.Extract(image, verify_desc.get(), verify_points.get());
+      if (v.ok()) verify = KeypointView{verify_desc.get(), verify_points.get(), v.value()};
+    }
     FrameResult r;  // a failed feature step still reaches the core (no features)
     Status p = core.ProcessFrame(index, desc.get(), points.get(), n.ok() ? n.value() : 0,
-                                 static_cast<float>(image.width), &r);
+                                 static_cast<float>(image.width), verify, &r);
     if (!p.ok()) std::fprintf(stderr, "frame %d: %s\n", index, p.message());
     if (r.decision != Decision::kLoopClosure) return;
     ++closures;

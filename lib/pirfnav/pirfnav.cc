@@ -97,6 +97,13 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   model_points_ = arena->Take<ImagePoint>(static_cast<std::size_t>(config_.max_pirfs_per_image));
   stored_points_ = arena->Take<StoredPoint>(static_cast<std::size_t>(config_.max_pirfs_per_image));
   ok = points_ && model_features_ && model_points_ && stored_points_ && ok;
+  raw_model_ = nullptr;
+  raw_points_ = nullptr;
+  if (config_.bad_image_query && config_.geom_verify) {
+    raw_model_ = arena->Take<Descriptor>(static_cast<std::size_t>(config_.max_pirfs_per_image));
+    raw_points_ = arena->Take<ImagePoint>(static_cast<std::size_t>(config_.max_pirfs_per_image));
+    ok = raw_model_ && raw_points_ && ok;
+  }
   merge_ = nullptr;
   if (config_.model_update) {
     merge_ = arena->Take<Descriptor>(
@@ -292,6 +299,12 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
 Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                              const ImagePoint* points, int n, float image_width,
                              FrameResult* result) {
+  return ProcessFrame(frame_index, descriptors, points, n, image_width, KeypointView{}, result);
+}
+
+Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
+                             const ImagePoint* points, int n, float image_width,
+                             const KeypointView& verify, FrameResult* result) {
   if (!initialised_) {
     return Status::Error(StatusCode::kFailedPrecondition,
                          "PirfNav::ProcessFrame called before Init");
@@ -310,6 +323,14 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   // loop closure would be turned away while the call says Ok: an embedder
   // of the points-less overload would lose every closure without a word.
   // Refused before any state changes, so the caller can retry the frame.
+  if (verify.count < 0 ||
+      (verify.count > 0 && (verify.descriptors == nullptr || verify.points == nullptr))) {
+    return Status::Error(StatusCode::kInvalidArgument,
+                         "frame %d: %d verification keypoints at %p, positions at %p",
+                         frame_index, verify.count,
+                         static_cast<const void*>(verify.descriptors),
+                         static_cast<const void*>(verify.points));
+  }
   if (config_.geom_verify && points == nullptr && n > 0) {
     return Status::Error(StatusCode::kInvalidArgument,
                          "frame %d: geom_verify is on but no keypoint positions were "
@@ -354,10 +375,12 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   if (have_points_) {
     std::memcpy(points_, points, static_cast<std::size_t>(current.count) * sizeof(ImagePoint));
   }
-  // The frame's own keypoints, for verification sets (matched only if a
-  // location with a set is verified).
-  detector_.SetQueryKeypoints(have_points_ ? current.descriptors : nullptr,
-                              have_points_ ? points_ : nullptr, current.count);
+  // The keypoints verification sees: the frame's own, or those detected
+  // apart for it (matched only if a location with a set is verified).
+  KeypointView seen{current.descriptors, points_, current.count};
+  if (verify.count > 0) seen = verify;
+  if (!have_points_) seen = KeypointView{};
+  detector_.SetQueryKeypoints(seen.descriptors, seen.points, seen.count);
   detector_.SetViewWidth(!have_points_     ? 0.f
                          : image_width > 0.f ? image_width
                                              : KeypointSpan(points_, current.count));
@@ -397,14 +420,18 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
 
     start = std::chrono::steady_clock::now();
     detector_.Steps24(step1, map_, model_points, frame_index, result);
-    if (result->decision == Decision::kLoopClosure) {
+    if (result->decision != Decision::kLoopClosure && pirfs.n_pirf < config_.thin_query_pirfs &&
+        raw_model_ != nullptr && have_points_ && current.count >= config_.geom_min_inliers &&
+        QueryThinFrame(frame_index, current, result)) {
+      map_.DropHeldView();
+    } else if (result->decision == Decision::kLoopClosure) {
       map_.DropHeldView();
       OnLoopClosure(frame_index, result->matched_location, pirfs.n_pirf, result);
     } else {
       const bool sets = UsesVerificationSets(config_) && have_points_;
       StoreModel(frame_index, model_, model_points, pirfs.n_pirf,
-                 sets ? current.descriptors : nullptr, sets ? points_ : nullptr,
-                 current.count, result);
+                 sets ? seen.descriptors : nullptr, sets ? seen.points : nullptr,
+                 seen.count, result);
     }
   } else {
     start = std::chrono::steady_clock::now();
@@ -420,10 +447,10 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
     // enough keypoints to pass the lowest bar of a keypoint fit.
     map_.DropHeldView();
     if (result->decision == Decision::kBadImage && have_points_ &&
-        current.count >= std::min(config_.geom_keypoint_min_inliers,
-                                  config_.geom_keypoint_track_min_inliers)) {
-      result->held_keypoints = map_.HoldView(current.descriptors, points_,
-                                             std::min(current.count, config_.geom_keypoints),
+        seen.count >= std::min(config_.geom_keypoint_min_inliers,
+                               config_.geom_keypoint_track_min_inliers)) {
+      result->held_keypoints = map_.HoldView(seen.descriptors, seen.points,
+                                             std::min(seen.count, config_.geom_keypoints),
                                              frame_index);
     }
   }
@@ -432,32 +459,38 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   return Status::Ok();
 }
 
-void PirfNav::QueryBadImage(int frame_index, const WindowFrame& current,
-                            FrameResult* result) {
-  // Too few PIRFs to be a location (an abrupt turn cuts the chains), but
-  // the frame may still show a known place: its raw keypoints go through
-  // steps 1-4 and geometry as M_t would. Up to max_pirfs_per_image of them,
-  // the longest chains first (the most stable), then in the extractor's
-  // order. Nothing is stored whatever the answer: a bad image never
-  // becomes a location (thesis 4.2).
+bool PirfNav::QueryRawKeypoints(int frame_index, const WindowFrame& current,
+                                FrameResult* result) {
+  // The frame may show a known place its PIRFs cannot (an abrupt turn cuts
+  // the chains): its raw keypoints go through steps 1-4 and geometry as
+  // M_t would. Up to max_pirfs_per_image of them, the longest chains first
+  // (the most stable), then in the extractor's order.
   int n = 0;
   for (int len = config_.window_max; len >= 1 && n < config_.max_pirfs_per_image; --len) {
     for (int f = 0; f < current.count && n < config_.max_pirfs_per_image; ++f) {
       if (current.chain_len[f] != len) continue;
-      model_[n] = current.descriptors[f];
-      model_points_[n] = points_[f];
+      raw_model_[n] = current.descriptors[f];
+      raw_points_[n] = points_[f];
       ++n;
     }
   }
   const auto step1_start = std::chrono::steady_clock::now();
-  const Step1Result step1 = detector_.Step1(frame_index, model_, n, map_, &virtual_);
-  result->time.step1_ms = MsSince(step1_start);
-  detector_.Steps24(step1, map_, model_points_, frame_index, result);
+  const Step1Result step1 = detector_.Step1(frame_index, raw_model_, n, map_, &virtual_);
+  result->time.step1_ms += MsSince(step1_start);
+  detector_.Steps24(step1, map_, raw_points_, frame_index, result);
   result->raw_query = true;
-  if (result->decision == Decision::kLoopClosure) {
-    UpdatePirfScores(&map_, detector_.match_ids(), detector_.n_match_ids(),
-                     result->matched_location, config_.omega);
-    map_.MarkSeen(result->matched_location, frame_index);
+  if (result->decision != Decision::kLoopClosure) return false;
+  UpdatePirfScores(&map_, detector_.match_ids(), detector_.n_match_ids(),
+                   result->matched_location, config_.omega);
+  map_.MarkSeen(result->matched_location, frame_index);
+  return true;
+}
+
+void PirfNav::QueryBadImage(int frame_index, const WindowFrame& current,
+                            FrameResult* result) {
+  // Nothing is stored whatever the answer: a bad image never becomes a
+  // location (thesis 4.2).
+  if (QueryRawKeypoints(frame_index, current, result)) {
     result->store = StoreOutcome::kNotStored;
     return;
   }
@@ -467,6 +500,27 @@ void PirfNav::QueryBadImage(int frame_index, const WindowFrame& current,
   result->decision = Decision::kBadImage;
   result->reason = Reason::kNotEnoughPirfs;
   result->store = StoreOutcome::kNotStored;
+}
+
+bool PirfNav::QueryThinFrame(int frame_index, const WindowFrame& current,
+                             FrameResult* result) {
+  // A frame with few PIRFs is a thin model: ten PIRFs that match nothing
+  // say little about where the robot is, while its raw keypoints may
+  // verify. A closure found so is reported as any other (the frame is
+  // not stored, as M_t of a closure is not); otherwise the PIRFs' own
+  // outcome stands and the frame is stored from it.
+  const FrameResult by_pirfs = *result;
+  if (QueryRawKeypoints(frame_index, current, result)) {
+    result->store = StoreOutcome::kDiscarded;
+    return true;
+  }
+  const Reason raw_reason = result->reason;
+  const StageTimes times = result->time;
+  *result = by_pirfs;
+  result->time = times;
+  result->raw_query = true;
+  result->raw_query_reason = raw_reason;
+  return false;
 }
 
 void PirfNav::FinishFrame(FrameResult* result,

@@ -15,6 +15,7 @@
 
 #include "pirfnav/core/arena.h"
 #include "pirfnav/core/config.h"
+#include "pirfnav/core/keypoint_view.h"
 #include "pirfnav/decision/frame_result.h"
 #include "pirfnav/decision/loop_detector.h"
 #include "pirfnav/index/compact_sequential.h"
@@ -79,6 +80,17 @@ class PirfNav {
   Status ProcessFrame(int frame_index, const Descriptor* descriptors,
                       const ImagePoint* points, int n, float image_width,
                       FrameResult* result);
+  // The same with the keypoints geometric verification uses given apart
+  // (`verify`, strongest first, positions in the same pixels as `points`):
+  // the query's keypoints for this frame, and the verification set if it
+  // becomes a location. For a detection at a fixed working width
+  // (geom_feature_max_width) while the PIRFs come from a finer one, so the
+  // verification's bars mean the same at every input size. verify.count 0
+  // (or the overloads above): the frame's own keypoints. Read during the
+  // call only (what is kept is copied).
+  Status ProcessFrame(int frame_index, const Descriptor* descriptors,
+                      const ImagePoint* points, int n, float image_width,
+                      const KeypointView& verify, FrameResult* result);
 
   // Adds a location to the map as if frame `source_frame` had been a new
   // place (M_0 samples included): for loading a map built elsewhere or for
@@ -129,9 +141,20 @@ class PirfNav {
   bool StoreModel(int source_frame, const Descriptor* pirfs,
                   const ImagePoint* points, int n, const Descriptor* keypoints,
                   const ImagePoint* keypoint_points, int n_keypoints, FrameResult* result);
+  // A frame queried with its raw keypoints (Config::bad_image_query,
+  // thin_query_pirfs): steps 1-4 and geometry on up to
+  // max_pirfs_per_image of them. True (result a loop closure, scores and
+  // last-seen updated) when it closes; otherwise result holds the raw
+  // query's own outcome, for the caller to keep or put aside.
+  bool QueryRawKeypoints(int frame_index, const WindowFrame& current,
+                         FrameResult* result);
   // A bad image queried with its raw keypoints (Config::bad_image_query).
   void QueryBadImage(int frame_index, const WindowFrame& current,
                      FrameResult* result);
+  // A thin frame (fewer PIRFs than thin_query_pirfs) its PIRFs did not
+  // close, queried with its raw keypoints too; true when that closes.
+  bool QueryThinFrame(int frame_index, const WindowFrame& current,
+                      FrameResult* result);
   // Loop closure to location j: scores, hits, and model_update's merge.
   void OnLoopClosure(int frame, int j, int n_pirf, FrameResult* result);
 
@@ -152,6 +175,10 @@ class PirfNav {
   bool have_points_ = false;            // the caller gave them for I_t
   int* model_features_ = nullptr;       // I_t's feature of each PIRF of M_t
   ImagePoint* model_points_ = nullptr;  // position of each PIRF of M_t
+  // A raw-keypoint query's model and positions (max_pirfs_per_image), apart
+  // from M_t: a thin frame that the query does not close is stored as M_t.
+  Descriptor* raw_model_ = nullptr;
+  ImagePoint* raw_points_ = nullptr;
   StoredPoint* stored_points_ = nullptr;  // the same as the map keeps them
   int last_window_ = 0;
   int last_frame_ = -1;

@@ -67,12 +67,14 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   keypoints against sets of 150): widened queries 500 x 256 + 64 =
   //   128064, a block of dots 16 x 500 x 4 + 64 = 32064, per query three
   //   ints 3 x (2000 + 64) = 6192, per set keypoint two 2 x (600 + 64) =
-  //   1328 -> 167648; the zoom bracket's fits 8 x 176 + 64 = 1472. Total
-  //   907368 without forgetting (forget_policy 0). Forgetting
+  //   1328 -> 167648; the zoom bracket's fits 8 x 176 + 64 = 1472; a raw
+  //   query's model 150 x 512 + 64 = 76864 and positions 150 x 8 + 64 =
+  //   1264 (bad_image_query, thin_query_pirfs) -> 78128. Total
+  //   985496 without forgetting (forget_policy 0). Forgetting
   //   (policy 3, the default): PIRF marks 120000 bits = 1876 words x 8 =
   //   15008 + 64, location marks 4000 + 64, id map 120000 x 4 = 480000 + 64,
   //   location order 4000 x 4 = 16000 + 64 = 515264, reported apart.
-  CHECK(b.value().scratch == 907368u);
+  CHECK(b.value().scratch == 985496u);
   CHECK(b.value().forgetting == 515264u);
   // Verification sets (geom_keypoint_store 150000 keypoints): offsets 4001
   //   x 4 + 64 = 16068, codes 150000 x 128 + 64 = 19200064, positions
@@ -82,12 +84,12 @@ TEST_CASE("Budget: hand-computed byte counts") {
   //   150 x 4 + 64 = 664 -> 19876316.
   CHECK(b.value().verification_sets == 19876316u);
   CHECK(b.value().total ==
-        window + 62256388u + 19876316u + 1563256u + 515264u + 907368u);
+        window + 62256388u + 19876316u + 1563256u + 515264u + 985496u);
   c.forget_policy = 0;
   Result<MemoryBudget> none = PirfNav::Budget(c);
   REQUIRE(none.ok());
   CHECK(none.value().forgetting == 0u);
-  CHECK(none.value().scratch == 907368u);
+  CHECK(none.value().scratch == 985496u);
   CHECK(none.value().total == b.value().total - 515264u);
   CHECK(b.value().window + b.value().locations + b.value().pirf_store +
             b.value().verification_sets + b.value().virtual_location +
@@ -645,6 +647,154 @@ TEST_CASE("PirfNav run with verification sets: a revisit between two views beyon
     CHECK_FALSE(to_lap1(beyond.results[t]));
     CHECK_FALSE(beyond.results[t].geom_zoom_bracket);
   }
+}
+
+TEST_CASE("PirfNav run with verification keypoints given apart: sets and queries are those") {
+  // What the feature stage passes for a frame wider than
+  // geom_feature_max_width: verification's keypoints from a detection of
+  // their own. Here the first 40 of each frame's own (strongest first),
+  // so every set holds 40, and the revisits still verify on them.
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  constexpr int kApart = 40;
+  PirfNav nav;
+  REQUIRE(nav.Init(c).ok());
+  test::Route route;
+  std::vector<Descriptor> d(static_cast<std::size_t>(route.per_frame));
+  std::vector<ImagePoint> p(d.size());
+  int added = 0, closed = 0;
+  for (int t = 0; t < 120; ++t) {
+    CAPTURE(t);
+    route.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
+    route.Points(t % route.length(), 1000u + static_cast<std::uint64_t>(t), p.data());
+    const KeypointView apart{d.data(), p.data(), kApart};
+    FrameResult r;
+    if (t == 30) {
+      // Verification keypoints without their descriptors or positions:
+      // refused, nothing changed, the frame can be given again.
+      const int size = nav.map().size();
+      CHECK(nav.ProcessFrame(t, d.data(), p.data(), route.per_frame, 640.f,
+                             KeypointView{nullptr, p.data(), kApart}, &r)
+                .code() == StatusCode::kInvalidArgument);
+      CHECK(nav.ProcessFrame(t, d.data(), p.data(), route.per_frame, 640.f,
+                             KeypointView{d.data(), nullptr, kApart}, &r)
+                .code() == StatusCode::kInvalidArgument);
+      CHECK(nav.ProcessFrame(t, d.data(), p.data(), route.per_frame, 640.f,
+                             KeypointView{d.data(), p.data(), -1}, &r)
+                .code() == StatusCode::kInvalidArgument);
+      CHECK(nav.map().size() == size);
+    }
+    REQUIRE(nav.ProcessFrame(t, d.data(), p.data(), route.per_frame, 640.f, apart, &r).ok());
+    if (r.decision == Decision::kBadImage) CHECK(r.held_keypoints == kApart);
+    if (r.store == StoreOutcome::kAdded) {
+      ++added;
+      const int held = t == 1 ? kApart : 0;  // frame 0's view (the first frame)
+      CHECK(r.set_keypoints == kApart + held);
+    }
+    if (t >= 60 && r.decision == Decision::kLoopClosure) {
+      ++closed;
+      CHECK(r.geom_keypoints);
+      CHECK(r.geom_inliers <= kApart);
+      CHECK(std::abs(RouteOffset(t, r.geom_model_frame)) < 8);
+    }
+  }
+  CHECK(added >= 40);
+  CHECK(closed >= 55);
+}
+
+// A frame of the thin-frame test: `own` features of its own (world ids from
+// 100000 + own_first, new to the map) at the left, then the rest of a lap-1
+// route frame at route position `pos` (its features and wall positions from
+// the 12th on), so the frame shares only its own with the frame before.
+void ThinFrame(const test::Route& route, int own_first, int own, int pos, std::uint64_t seed,
+               Descriptor* d, ImagePoint* p) {
+  Rng noise(seed);
+  std::vector<ImagePoint> wall(static_cast<std::size_t>(route.per_frame));
+  route.Points(pos, seed, wall.data());
+  for (int i = 0; i < route.per_frame; ++i) {
+    const bool is_own = i < own;
+    const int f = is_own ? 100000 + own_first + i : (pos * route.shift + i) % route.pool_size;
+    const std::uint64_t id = static_cast<std::uint64_t>(f);
+    d[i] = test::Observe(test::WorldFeature(route.world + id), route.sigma, &noise);
+    p[i] = wall[static_cast<std::size_t>(i)];
+  }
+}
+
+TEST_CASE("PirfNav run with verification sets: a thin frame closes on its raw keypoints") {
+  // Lap 1 of the route, then a cut to a view of its own (a bad image), then
+  // a frame that keeps 12 of that view's features (its only PIRFs: fewer
+  // than thin_query_pirfs, more than n_pirf_min) and shows lap 1's wall at
+  // position 30 with the rest. Its PIRFs match nothing stored; its raw
+  // keypoints find and verify position 30's location.
+  Config c = RouteConfig();
+  c.geom_verify = true;
+  constexpr int kOwn = 12;
+  REQUIRE(kOwn >= c.n_pirf_min);
+  REQUIRE(kOwn < c.thin_query_pirfs);
+  auto run = [](const Config& config, int second_own_first, std::vector<FrameResult>* out,
+                int* locations_before) {
+    PirfNav nav;
+    REQUIRE(nav.Init(config).ok());
+    test::Route route;
+    RunRoute(&nav, 60, 0, Positions::kRoute);
+    std::vector<Descriptor> d(static_cast<std::size_t>(route.per_frame));
+    std::vector<ImagePoint> p(d.size());
+    // Frame 60: the view of its own, all new features (pos is unused: own
+    // covers the frame).
+    ThinFrame(route, 0, route.per_frame, 0, 60, d.data(), p.data());
+    FrameResult r60, r61;
+    REQUIRE(nav.ProcessFrame(60, d.data(), p.data(), route.per_frame, 640.f, &r60).ok());
+    *locations_before = nav.map().size();
+    // Frame 61: 12 of frame 60's features, then lap 1's position 30 (or,
+    // with second_own_first >= 0, more features of its own: nothing known).
+    ThinFrame(route, 0, kOwn, 30, 61, d.data(), p.data());
+    if (second_own_first >= 0) {
+      std::vector<Descriptor> extra(d.size());
+      std::vector<ImagePoint> ep(d.size());
+      ThinFrame(route, second_own_first, route.per_frame, 0, 62, extra.data(), ep.data());
+      for (int i = kOwn; i < route.per_frame; ++i) d[i] = extra[i];
+    }
+    REQUIRE(nav.ProcessFrame(61, d.data(), p.data(), route.per_frame, 640.f, &r61).ok());
+    *out = {r60, r61};
+    out->push_back(FrameResult{});
+    out->back().n_locations = nav.map().size();
+    out->back().n_pirf = nav.map().location(nav.map().size() - 1).n_pirf;
+  };
+  std::vector<FrameResult> r;
+  int before = 0;
+  run(c, -1, &r, &before);
+  CHECK(r[0].decision == Decision::kBadImage);
+  const FrameResult& thin = r[1];
+  CHECK(thin.n_pirf == kOwn);
+  CHECK(thin.raw_query);
+  REQUIRE(thin.decision == Decision::kLoopClosure);
+  CHECK(thin.geom_keypoints);
+  CHECK(thin.geom_inliers >= c.geom_keypoint_min_inliers);
+  CHECK(std::abs(RouteOffset(thin.matched_frame, 30)) <= 2);
+  CHECK(thin.store == StoreOutcome::kDiscarded);  // a closure's M_t is not stored
+  CHECK(r[2].n_locations == before);
+  // Off (thin_query_pirfs 0), or a bar at the frame's own PIRF count (not
+  // fewer than it): the PIRFs' outcome, a new place of 12 PIRFs.
+  for (int bar : {0, kOwn}) {
+    CAPTURE(bar);
+    Config off = c;
+    off.thin_query_pirfs = bar;
+    run(off, -1, &r, &before);
+    CHECK_FALSE(r[1].raw_query);
+    CHECK(r[1].decision == Decision::kNewPlace);
+    CHECK(r[1].store == StoreOutcome::kAdded);
+    CHECK(r[2].n_locations == before + 1);
+  }
+  // Raw keypoints that find nothing either: queried, then stored from its
+  // PIRFs (the location holds the 12 PIRFs, not the raw keypoints), with
+  // the raw query's reason kept apart.
+  run(c, 1000, &r, &before);
+  CHECK(r[1].raw_query);
+  CHECK(r[1].decision == Decision::kNewPlace);
+  CHECK(r[1].store == StoreOutcome::kAdded);
+  CHECK(r[1].reason == r[1].steps_reason);
+  CHECK(r[2].n_locations == before + 1);
+  CHECK(r[2].n_pirf == kOwn);
 }
 
 TEST_CASE("PirfNav run with geometry: a view turned half a frame away is no revisit") {

@@ -7,6 +7,7 @@
 // back (the ring never runs more than its slots ahead).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -217,4 +218,74 @@ TEST_CASE("FeatureStage: Next before Start, and a bad slot count, are refused") 
   CHECK(stage.Start(nullptr).code() == StatusCode::kFailedPrecondition);
 }
 
+
+TEST_CASE("FeatureStage: a frame wider than geom_feature_max_width is described again for verification") {
+  // The noise frames are 160 px wide: with geom_feature_max_width 80 each
+  // also gets SIFT's keypoints at 80 px (positions in the frame's pixels),
+  // exactly what a SiftExtractor of that width gives, on the worker path
+  // as on the one-thread one; at 160 or with 0 none (the frame's own serve).
+  Config config;
+  config.max_keypoints = 200;
+  config.geom_feature_max_width = 80;
+  Config verify;
+  REQUIRE(VerificationSiftConfig(config, &verify));
+  CHECK(verify.feature_max_width == 80);
+  CHECK(verify.max_keypoints == std::max(config.geom_query_keypoints, config.geom_keypoints));
+  SiftExtractor reference;
+  REQUIRE(reference.Init(verify).ok());
+  std::vector<Descriptor> d(static_cast<std::size_t>(verify.max_keypoints));
+  std::vector<ImagePoint> p(d.size());
+  auto run = [&](const Config& c, int threads) {
+    FeatureStage stage;
+    REQUIRE(stage.Init(c, threads).ok());
+    NoiseSource source(6, 0);
+    NoiseSource again(6, 0);  // the same frames, for the reference SIFT
+    REQUIRE(stage.Start(&source).ok());
+    int with_verify = 0;
+    for (;;) {
+      const FeatureSlot* s = nullptr;
+      const Status st = stage.Next(&s);
+      if (st.code() == StatusCode::kOutOfRange) break;
+      REQUIRE(st.ok());
+      Frame f;
+      REQUIRE(again.Next(&f).ok());
+      const KeypointView v = s->verify();
+      if (v.count == 0) continue;
+      ++with_verify;
+      Result<int> n = reference.Extract(f.image, d.data(), p.data());
+      REQUIRE(n.ok());
+      REQUIRE(v.count == n.value());
+      CHECK(v.count < s->count);  // a quarter of the pixels
+      for (int i = 0; i < v.count; ++i) {
+        CHECK(std::memcmp(v.descriptors[i].v, d[i].v, sizeof d[i].v) == 0);
+        CHECK(v.points[i].x == p[i].x);
+        CHECK(v.points[i].y == p[i].y);
+        CHECK(v.points[i].x >= -0.5f);
+        CHECK(v.points[i].x <= 159.5f);
+      }
+    }
+    return with_verify;
+  };
+  CHECK(run(config, 1) == 6);
+  CHECK(run(config, 2) == 6);
+  Config same = config;
+  same.geom_feature_max_width = 160;  // not wider: one detection serves both
+  CHECK(run(same, 1) == 0);
+  same.geom_feature_max_width = 0;
+  CHECK_FALSE(VerificationSiftConfig(same, &verify));
+  CHECK(run(same, 2) == 0);
+  // The realtime profile's frames are at 320 px already; without
+  // verification sets (or without verification) nothing is described again.
+  Config realtime;
+  REQUIRE(ApplyProfile(&realtime, "realtime").ok());
+  CHECK_FALSE(VerificationSiftConfig(realtime, &verify));
+  Config thesis;
+  REQUIRE(ApplyProfile(&thesis, "thesis").ok());
+  CHECK(VerificationSiftConfig(thesis, &verify));
+  thesis.geom_keypoints = 0;
+  CHECK_FALSE(VerificationSiftConfig(thesis, &verify));
+  thesis.geom_keypoints = 150;
+  thesis.geom_verify = false;
+  CHECK_FALSE(VerificationSiftConfig(thesis, &verify));
+}
 }  // namespace pirfnav

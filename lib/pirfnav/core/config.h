@@ -39,6 +39,8 @@ inline constexpr int kMaxGeomKeypoints = 1000;
     "RootSIFT: compare sqrt of L1-normalised SIFT (Hellinger kernel)")          \
   X(int, feature_max_width, 0, 0, 16384, "features",                           \
     "wider frames are area-resized to this width before SIFT (0 = never)")     \
+  X(int, geom_feature_max_width, 320, 0, 16384, "features",                    \
+    "verification keypoints come from a SIFT of their own on the frame area-resized to this width when it is wider after feature_max_width (0 = the PIRFs' own keypoints)") \
   /* ---- sequential matching and PIRF extraction (thesis 4.2) ---- */         \
   X(double, theta, 0.7, 0.01, 1.0, "pirf",                                      \
     "angle ratio test acos(d.d1)/acos(d.d2) < theta for sequential matching")   \
@@ -156,6 +158,8 @@ inline constexpr int kMaxGeomKeypoints = 1000;
     "on the track, its locations are verified whatever steps 1-4 said (tau1, tau2, M_0 only rank them): a continuation may close on geometry alone") \
   X(bool, bad_image_query, true, 0, 1, "geometry",                             \
     "query a bad image with its raw keypoints; report it if geometry verifies (never stored)") \
+  X(int, thin_query_pirfs, 26, 0, 150, "geometry",                            \
+    "a frame with fewer PIRFs than this that its PIRFs do not close is queried with its raw keypoints too, as a bad image (bad_image_query); 0 = off") \
   X(bool, geom_zoom_bracket, true, 0, 1, "geometry",                          \
     "beyond the zoom limit, accept a query two successive views of the earlier pass (frames at most 2 apart) bracket: the one before seen larger, the next smaller; both pass every other test") \
   X(bool, geom_bad_image_views, true, 0, 1, "geometry",                       \

@@ -123,9 +123,12 @@ struct FrameResult {
   // better (map/verification_sets.h, "Two views"); -1 when none.
   int geom_model_frame = -1;
   GeometryReason geom_reason = GeometryReason::kTooFewCorrespondences;
-  // A bad image queried with its raw keypoints (Config::bad_image_query):
-  // decision kLoopClosure if verified, else kBadImage with the reason the
-  // query stopped at in raw_query_reason.
+  // A frame queried with its raw keypoints: a bad image
+  // (Config::bad_image_query), decision kLoopClosure if verified, else
+  // kBadImage; or a thin frame its PIRFs did not close
+  // (Config::thin_query_pirfs), kLoopClosure if verified, else what its
+  // PIRFs decided. Either way the reason the raw query stopped at is in
+  // raw_query_reason when it did not close.
   bool raw_query = false;
   Reason raw_query_reason = Reason::kNotEnoughPirfs;
   double best_step1_score = 0.0;     // max_i s_i over candidate locations

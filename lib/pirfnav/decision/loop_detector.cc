@@ -916,7 +916,7 @@ bool LoopDetector::VerifyTimed(int j, int n, const LocationMap& map,
                                const ImagePoint* query_points, int frame, FrameResult* result) {
   const auto start = std::chrono::steady_clock::now();
   const bool confirmed = VerifyNeighbourhood(j, n, map, query_points, n_query_, frame, result);
-  result->time.geometry_ms =
+  result->time.geometry_ms +=
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
           .count();
   return confirmed;

@@ -159,6 +159,19 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
   return written;
 }
 
+bool VerificationSiftConfig(const Config& config, Config* out) {
+  const int width = config.geom_feature_max_width;
+  if (!config.geom_verify || config.geom_keypoints == 0 || width <= 0 ||
+      (config.feature_max_width > 0 && config.feature_max_width <= width)) {
+    return false;
+  }
+  *out = config;
+  out->feature_max_width = width;
+  // At least the smallest max_keypoints Validate allows.
+  out->max_keypoints = std::max({config.geom_query_keypoints, config.geom_keypoints, 16});
+  return true;
+}
+
 void SetFeatureThreads(int threads) { cv::setNumThreads(threads); }
 
 bool RetainFeatureWorkingMemory() {

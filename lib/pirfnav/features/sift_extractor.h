@@ -40,6 +40,18 @@ class SiftExtractor {
   bool root_sift_ = false;
 };
 
+// The detection geometric verification's keypoints come from
+// (Config::geom_feature_max_width): the PIRFs' own unless the frame is
+// still wider than geom_feature_max_width after feature_max_width, then a
+// SIFT of their own at that width, keeping as many as verification reads
+// (geom_query_keypoints or geom_keypoints, the larger). Its acceptance bars
+// (the chance floor above all) were measured on keypoints at that width: a
+// finer detection gives a frame more keypoints and chance more inliers
+// (pirfnav-bench --chance on a 640x480 city: 20 with a set of the
+// strongest 150 at full size, 30 with 300). True, with *out the config of
+// that detection, when it runs for frames wider than out->feature_max_width.
+bool VerificationSiftConfig(const Config& config, Config* out);
+
 // OpenCV's worker threads for the whole process. Set once at start-up:
 // changing it back and forth gave erratic timings.
 void SetFeatureThreads(int threads);

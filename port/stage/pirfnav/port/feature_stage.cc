@@ -42,6 +42,10 @@ void FeatureStage::FreeAll() {
     delete[] s.points;
     s.descriptors = nullptr;
     s.points = nullptr;
+    ::operator delete[](s.verify_descriptors, std::align_val_t{64});
+    delete[] s.verify_points;
+    s.verify_descriptors = nullptr;
+    s.verify_points = nullptr;
   }
   delete[] inline_.image;
   inline_.image = nullptr;
@@ -62,12 +66,19 @@ Status FeatureStage::Init(const Config& config, int threads, const FrameDescribe
   threads_ = threads < 1 ? 1 : threads;
   n_workers_ = threads_ > 1 ? (threads_ < kMaxWorkers ? threads_ : kMaxWorkers) : 0;
   max_keypoints_ = config.max_keypoints;
+  // A stand-in describer gives the keypoints verification sees too.
+  Config verify;
+  const bool verify_apart = describer_ == nullptr && VerificationSiftConfig(config, &verify);
+  verify_width_ = verify_apart ? verify.feature_max_width : 0;
+  verify_capacity_ = verify_apart ? verify.max_keypoints : 0;
   if (n_workers_ == 0 && describer_ == nullptr) {
     PIRFNAV_TRY(inline_.sift.Init(config));
+    if (verify_apart) PIRFNAV_TRY(inline_.verify_sift.Init(verify));
   }
   for (int i = 0; i < n_workers_; ++i) {
     workers_[i].stage = this;
     if (describer_ == nullptr) PIRFNAV_TRY(workers_[i].sift.Init(config));
+    if (verify_apart) PIRFNAV_TRY(workers_[i].verify_sift.Init(verify));
   }
   // One slot without workers: the frame described is the one the core
   // gets next. With them: one each, the core's, and one ready ahead.
@@ -78,7 +89,14 @@ Status FeatureStage::Init(const Config& config, int threads, const FrameDescribe
     s.descriptors = static_cast<Descriptor*>(
         ::operator new[](sizeof(Descriptor) * n, std::align_val_t{64}, std::nothrow));
     s.points = new (std::nothrow) ImagePoint[n];
-    if (s.descriptors == nullptr || s.points == nullptr) {
+    const auto v = static_cast<std::size_t>(verify_capacity_);
+    if (v > 0) {
+      s.verify_descriptors = static_cast<Descriptor*>(
+          ::operator new[](sizeof(Descriptor) * v, std::align_val_t{64}, std::nothrow));
+      s.verify_points = new (std::nothrow) ImagePoint[v];
+    }
+    if (s.descriptors == nullptr || s.points == nullptr ||
+        (v > 0 && (s.verify_descriptors == nullptr || s.verify_points == nullptr))) {
       FreeAll();
       return Status::Error(StatusCode::kResourceExhausted,
                            "feature stage: cannot allocate its frame slots");
@@ -90,7 +108,7 @@ Status FeatureStage::Init(const Config& config, int threads, const FrameDescribe
 std::size_t FeatureStage::slot_bytes() const {
   return static_cast<std::size_t>(n_slots_) *
          (sizeof(FeatureSlot) + (sizeof(Descriptor) + sizeof(ImagePoint)) *
-                                    static_cast<std::size_t>(max_keypoints_));
+                                    static_cast<std::size_t>(max_keypoints_ + verify_capacity_));
 }
 
 Status FeatureStage::Start(FrameSource* source, int first, int last) {
@@ -150,6 +168,7 @@ bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image, bool co
   s->features_ms = 0.0;
   s->features_cpu_ms = 0.0;
   s->count = 0;
+  s->verify_count = 0;
   s->width = static_cast<float>(frame.image.width);
   s->described = read.ok() && frame.index >= first_ && !frame.image.empty();
   if (!s->described) return true;
@@ -188,13 +207,23 @@ void FeatureStage::Describe(Worker* w, FeatureSlot* s, const GrayImageView& imag
   Result<int> n = describer_ != nullptr
                      ? describer_->Describe(image, s->descriptors, s->points)
                      : w->sift.Extract(image, s->descriptors, s->points);
-  s->features_ms = MsBetween(t0, std::chrono::steady_clock::now());
-  s->features_cpu_ms = ThreadCpuMs() - c0;
   if (n.ok()) {
     s->count = n.value();
   } else {
     s->features = n.status();
   }
+  // Verification's own detection, for a frame wider than its width (a
+  // narrower one is described alike by both: its own keypoints serve).
+  if (n.ok() && verify_width_ > 0 && image.width > verify_width_) {
+    Result<int> v = w->verify_sift.Extract(image, s->verify_descriptors, s->verify_points);
+    if (v.ok()) {
+      s->verify_count = v.value();
+    } else {
+      s->features = v.status();
+    }
+  }
+  s->features_ms = MsBetween(t0, std::chrono::steady_clock::now());
+  s->features_cpu_ms = ThreadCpuMs() - c0;
 }
 
 void FeatureStage::Work(Worker* w) {

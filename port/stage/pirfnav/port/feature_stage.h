@@ -54,6 +54,7 @@
 #include "pirfnav/core/config.h"
 #include "pirfnav/core/descriptor.h"
 #include "pirfnav/core/image_point.h"
+#include "pirfnav/core/keypoint_view.h"
 #include "pirfnav/core/status.h"
 #include "pirfnav/features/sift_extractor.h"
 #include "pirfnav/port/frame_source.h"
@@ -83,6 +84,13 @@ struct FeatureSlot {
   std::chrono::steady_clock::time_point arrived;
   Descriptor* descriptors = nullptr;  // max_keypoints
   ImagePoint* points = nullptr;       // max_keypoints
+  // Geometric verification's keypoints when a detection of their own ran
+  // (VerificationSiftConfig: the frame wider than geom_feature_max_width);
+  // verify_count 0: the frame's own keypoints above serve.
+  int verify_count = 0;
+  Descriptor* verify_descriptors = nullptr;  // VerificationSiftConfig's max_keypoints
+  ImagePoint* verify_points = nullptr;
+  KeypointView verify() const { return KeypointView{verify_descriptors, verify_points, verify_count}; }
 };
 
 // What describes a frame: SIFT by default, or a stand-in (the tests of the
@@ -147,6 +155,7 @@ class FeatureStage {
   struct Worker {
     FeatureStage* stage = nullptr;
     SiftExtractor sift;
+    SiftExtractor verify_sift;  // verify_width_ > 0 only
     std::uint8_t* image = nullptr;  // the frame being described (a copy)
     std::size_t image_bytes = 0;
     pthread_t thread{};
@@ -168,6 +177,8 @@ class FeatureStage {
   int n_slots_ = 0;
   int n_workers_ = 0;
   int max_keypoints_ = 0;
+  int verify_width_ = 0;     // frames wider are described again for verification (0: never)
+  int verify_capacity_ = 0;  // keypoints of that detection
   int threads_ = 1;
   const FrameDescriber* describer_ = nullptr;
   FrameSource* source_ = nullptr;
