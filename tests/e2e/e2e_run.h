@@ -11,12 +11,15 @@
 namespace pirfnav {
 
 // Calls on_result(frame, result) for every processed frame (may be empty).
+// profile: a Config profile applied to the defaults (nullptr: none).
 template <typename OnResult>
 Status RunDefaultPipeline(FrameSource* source, std::vector<Outcome>* outcomes,
-                          OnResult&& on_result) {
+                          OnResult&& on_result, const char* profile = nullptr) {
   SetFeatureThreads(1);
+  Config config;
+  if (profile != nullptr) PIRFNAV_TRY(ApplyProfile(&config, profile));
   Pipeline pipeline;
-  PIRFNAV_TRY(pipeline.Init(Config{}));
+  PIRFNAV_TRY(pipeline.Init(config));
   for (;;) {
     Frame frame;
     Status s = source->Next(&frame);

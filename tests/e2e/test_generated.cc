@@ -16,7 +16,7 @@ namespace {
 // issue's 1: floors only rise, never follow a regression down (docs/ci.md,
 // "Accuracy floors"), so a better measurement raises kRecallFloor.
 constexpr int kTolerance = 0;
-constexpr double kRecallFloor = 121.0 / 125.0;
+constexpr double kRecallFloor = 123.0 / 125.0;
 constexpr double kPrecisionFloor = 1.0;
 
 int Fail(const char* what) {

@@ -18,17 +18,18 @@
 
 namespace {
 
-// Measured with the defaults on x86-64: precision 1.000, recall 0.795
-// (35/44); --profile realtime 0.818 (36/44). Geometric verification fits
-// each verified location on the frame's own keypoints against its
-// verification set (0.682 when it saw step 1's PIRF matches only); the
-// misses are a blank wall, frames steps 1-4 stop, and revisits seen from
-// another distance along the corridor, which the zoom limits turn away
-// (docs/results.md, "The sample").
-// The floor is the best recall main has reached (the figure, 0.90,
-// is not met yet): floors only rise, never follow a regression down
-// (docs/ci.md, "Accuracy floors").
-constexpr double kRecallFloor = 35.0 / 44.0;
+// Measured with the defaults (the thesis profile) on x86-64: precision
+// 1.000, recall 0.909 (40/44); --profile realtime the same. Geometric
+// verification fits each verified location on the frame's own keypoints
+// (detected at 320 px in both profiles) against its verification set,
+// thin frames and bad images are queried with their raw keypoints; the
+// misses are a blank wall, a frame with 37 keypoints, and revisits seen
+// shifted or from another distance along the corridor, which the shift
+// and zoom limits turn away (docs/results.md, "The sample now").
+// The floor is the best recall main has reached, in both profiles (the
+// issue's figure is 0.90): floors only rise, never follow a regression
+// down (docs/ci.md, "Accuracy floors").
+constexpr double kRecallFloor = 40.0 / 44.0;
 
 int Fail(const char* what) {
   std::fprintf(stderr, "FAIL: %s\n", what);
@@ -53,24 +54,25 @@ int main() {
   pirfnav::GroundTruth gt;
   pirfnav::Status s = gt.Load(gt_path.c_str());
   if (!s.ok()) return Fail(s.message());
-  pirfnav::FileSource source;
-  s = source.Open(frames.c_str(), pirfnav::FileSourceOptions{});
-  if (!s.ok()) return Fail(s.message());
-  std::vector<pirfnav::Outcome> outcomes;
-  s = pirfnav::RunDefaultPipeline(
-      &source, &outcomes,
-      [](const pirfnav::Frame&, const pirfnav::FrameResult&) {});
-  if (!s.ok()) return Fail(s.message());
-  const int frames_seen = static_cast<int>(outcomes.size());
-  const pirfnav::Metrics m = pirfnav::Evaluate(outcomes, gt, 0);
-  std::printf("rtabmap-samples: %d frames, %d queries, TP %d, FP %d, "
-              "precision %.3f, recall %.3f (floor %.3f)\n",
-              frames_seen, m.queries, m.true_positives, m.false_positives,
-              m.precision(), m.recall(), kRecallFloor);
-  if (frames_seen != 84) return Fail("expected 84 frames");
-  if (m.queries != 44) return Fail("expected 44 ground-truth queries");
-  if (m.false_positives != 0) return Fail("precision below 1.00");
-  if (m.recall() < kRecallFloor) return Fail("recall below the floor");
+  for (const char* profile : {"thesis", "realtime"}) {
+    pirfnav::FileSource source;
+    s = source.Open(frames.c_str(), pirfnav::FileSourceOptions{});
+    if (!s.ok()) return Fail(s.message());
+    std::vector<pirfnav::Outcome> outcomes;
+    s = pirfnav::RunDefaultPipeline(
+        &source, &outcomes, [](const pirfnav::Frame&, const pirfnav::FrameResult&) {}, profile);
+    if (!s.ok()) return Fail(s.message());
+    const int frames_seen = static_cast<int>(outcomes.size());
+    const pirfnav::Metrics m = pirfnav::Evaluate(outcomes, gt, 0);
+    std::printf("rtabmap-samples, profile %s: %d frames, %d queries, TP %d, FP %d, "
+                "precision %.3f, recall %.3f (floor %.3f)\n",
+                profile, frames_seen, m.queries, m.true_positives, m.false_positives,
+                m.precision(), m.recall(), kRecallFloor);
+    if (frames_seen != 84) return Fail("expected 84 frames");
+    if (m.queries != 44) return Fail("expected 44 ground-truth queries");
+    if (m.false_positives != 0) return Fail("precision below 1.00");
+    if (m.recall() < kRecallFloor) return Fail("recall below the floor");
+  }
   std::printf("PASS\n");
   return 0;
 }
