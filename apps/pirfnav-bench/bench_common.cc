@@ -92,18 +92,22 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
     }
     const Clock::time_point t0 = Clock::now();
     Result<int> n = sift.Extract(frame.image, descriptors.data(), points.data());
-    int n_verify = 0;
-    if (n.ok() && verify_apart && frame.image.width > verify_config.feature_max_width) {
+    // As the feature stage: verification's own detection for a frame wider
+    // than its width; its failure is the frame's feature failure.
+    KeypointView verify;
+    bool described = n.ok();
+    if (described && verify_apart && frame.image.width > verify_config.feature_max_width) {
       Result<int> v = verify_sift.Extract(frame.image, verify_d.data(), verify_p.data());
-      n_verify = v.ok() ? v.value() : 0;
+      described = v.ok();
+      if (v.ok()) verify = KeypointView{verify_d.data(), verify_p.data(), v.value()};
     }
     const double features_ms = MsBetween(t0, Clock::now());
-    const int n_desc = n.ok() ? n.value() : 0;
+    const int n_desc = described ? n.value() : 0;
+    if (!described) verify = KeypointView{};
     FrameResult r;
     const float width = static_cast<float>(frame.image.width);
     PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), points.data(), n_desc,
-                                   width, KeypointView{verify_d.data(), verify_p.data(), n_verify},
-                                   &r));
+                                   width, verify, &r));
     run->e2e_cpu_ms.push_back(ThreadCpuMs() - cpu0);
     r.time.decode_ms = frame.decode_ms;
     r.time.features_ms = features_ms;
@@ -112,8 +116,9 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
       run->sift.emplace_back(descriptors.begin(), descriptors.begin() + n_desc);
       run->points.emplace_back(points.begin(), points.begin() + n_desc);
       run->widths.push_back(width);
-      run->verify_sift.emplace_back(verify_d.begin(), verify_d.begin() + n_verify);
-      run->verify_points.emplace_back(verify_p.begin(), verify_p.begin() + n_verify);
+      run->verify_sift.emplace_back(verify_d.begin(), verify_d.begin() + verify.count);
+      run->verify_points.emplace_back(verify_p.begin(), verify_p.begin() + verify.count);
+      run->verify_given.push_back(verify.descriptors != nullptr ? 1 : 0);
     } else {
       std::vector<Descriptor> sub;
       for (int k = 0; k < sift_sample && n_desc > 0; ++k) {

@@ -63,14 +63,20 @@ struct SequenceRun {
   std::vector<std::vector<Descriptor>> sift;    // per frame (keep_sift)
   std::vector<std::vector<ImagePoint>> points;  // their positions (keep_sift)
   std::vector<float> widths;                    // image width per frame (keep_sift)
-  // Verification's own keypoints per frame (keep_sift; empty where the
-  // frame's own serve: VerificationSiftConfig).
+  // Verification's own keypoints per frame (keep_sift), where that
+  // detection ran (verify_given; VerificationSiftConfig), else the frame's
+  // own serve.
   std::vector<std::vector<Descriptor>> verify_sift;
   std::vector<std::vector<ImagePoint>> verify_points;
+  std::vector<char> verify_given;
   KeypointView verify(std::size_t f) const {
-    if (f >= verify_sift.size() || verify_sift[f].empty()) return KeypointView{};
-    return KeypointView{verify_sift[f].data(), verify_points[f].data(),
-                        static_cast<int>(verify_sift[f].size())};
+    if (f >= verify_given.size() || verify_given[f] == 0) return KeypointView{};
+    // A detection that found nothing is given too, with no keypoint.
+    static const Descriptor kNone{};
+    static const ImagePoint kNoPoint{};
+    const int n = static_cast<int>(verify_sift[f].size());
+    return KeypointView{n > 0 ? verify_sift[f].data() : &kNone,
+                        n > 0 ? verify_points[f].data() : &kNoPoint, n};
   }
   std::vector<std::vector<Descriptor>> models;  // per frame M_t (may be empty)
   std::vector<double> e2e_cpu_ms;  // thread CPU of decode + SIFT + core per frame

@@ -49,12 +49,14 @@ int main(int argc, char** argv) {
   auto feed = [&](int index, const GrayImageView& image) {
     Result<int> n = sift.Extract(image, desc.get(), points.get());
     KeypointView verify;  // none: verification uses the frame's own keypoints
-    if (n.ok() && verify_apart && image.width > verify_config.feature_max_width) {
+    bool described = n.ok();
+    if (described && verify_apart && image.width > verify_config.feature_max_width) {
       Result<int> v = verify_sift.Extract(image, verify_desc.get(), verify_points.get());
+      described = v.ok();  // given even when it finds none
       if (v.ok()) verify = KeypointView{verify_desc.get(), verify_points.get(), v.value()};
     }
     FrameResult r;  // a failed feature step still reaches the core (no features)
-    Status p = core.ProcessFrame(index, desc.get(), points.get(), n.ok() ? n.value() : 0,
+    Status p = core.ProcessFrame(index, desc.get(), points.get(), described ? n.value() : 0,
                                  static_cast<float>(image.width), verify, &r);
     if (!p.ok()) std::fprintf(stderr, "frame %d: %s\n", index, p.message());
     if (r.decision != Decision::kLoopClosure) return;

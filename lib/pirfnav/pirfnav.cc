@@ -99,7 +99,7 @@ Status PirfNav::Carve(Arena* arena, MemoryBudget* budget) {
   ok = points_ && model_features_ && model_points_ && stored_points_ && ok;
   raw_model_ = nullptr;
   raw_points_ = nullptr;
-  if (config_.bad_image_query && config_.geom_verify) {
+  if (config_.bad_image_query && config_.geom_verify && config_.thin_query_pirfs > 0) {
     raw_model_ = arena->Take<Descriptor>(static_cast<std::size_t>(config_.max_pirfs_per_image));
     raw_points_ = arena->Take<ImagePoint>(static_cast<std::size_t>(config_.max_pirfs_per_image));
     ok = raw_model_ && raw_points_ && ok;
@@ -319,18 +319,23 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
                          "frame %d: %d descriptors at %p", frame_index, n,
                          static_cast<const void*>(descriptors));
   }
-  // Without positions nothing can be verified, so with geom_verify every
-  // loop closure would be turned away while the call says Ok: an embedder
-  // of the points-less overload would lose every closure without a word.
-  // Refused before any state changes, so the caller can retry the frame.
-  if (verify.count < 0 ||
-      (verify.count > 0 && (verify.descriptors == nullptr || verify.points == nullptr))) {
+  // Verification keypoints given (any pointer or a count) need both arrays;
+  // given with count 0 is a detection that found nothing (a blank wide
+  // frame), not a request for the frame's own keypoints.
+  const bool verify_given =
+      verify.descriptors != nullptr || verify.points != nullptr || verify.count != 0;
+  if (verify_given &&
+      (verify.count < 0 || verify.descriptors == nullptr || verify.points == nullptr)) {
     return Status::Error(StatusCode::kInvalidArgument,
                          "frame %d: %d verification keypoints at %p, positions at %p",
                          frame_index, verify.count,
                          static_cast<const void*>(verify.descriptors),
                          static_cast<const void*>(verify.points));
   }
+  // Without positions nothing can be verified, so with geom_verify every
+  // loop closure would be turned away while the call says Ok: an embedder
+  // of the points-less overload would lose every closure without a word.
+  // Refused before any state changes, so the caller can retry the frame.
   if (config_.geom_verify && points == nullptr && n > 0) {
     return Status::Error(StatusCode::kInvalidArgument,
                          "frame %d: geom_verify is on but no keypoint positions were "
@@ -378,7 +383,7 @@ Status PirfNav::ProcessFrame(int frame_index, const Descriptor* descriptors,
   // The keypoints verification sees: the frame's own, or those detected
   // apart for it (matched only if a location with a set is verified).
   KeypointView seen{current.descriptors, points_, current.count};
-  if (verify.count > 0) seen = verify;
+  if (verify_given) seen = verify;
   if (!have_points_) seen = KeypointView{};
   detector_.SetQueryKeypoints(seen.descriptors, seen.points, seen.count);
   detector_.SetViewWidth(!have_points_     ? 0.f
@@ -465,19 +470,25 @@ bool PirfNav::QueryRawKeypoints(int frame_index, const WindowFrame& current,
   // the chains): its raw keypoints go through steps 1-4 and geometry as
   // M_t would. Up to max_pirfs_per_image of them, the longest chains first
   // (the most stable), then in the extractor's order.
+  // Its own buffers when a thin frame's M_t must survive it; a bad image
+  // has no M_t, so without thin-frame queries it borrows M_t's.
+  Descriptor* model = raw_model_ != nullptr ? raw_model_ : model_;
+  ImagePoint* points = raw_points_ != nullptr ? raw_points_ : model_points_;
   int n = 0;
   for (int len = config_.window_max; len >= 1 && n < config_.max_pirfs_per_image; --len) {
     for (int f = 0; f < current.count && n < config_.max_pirfs_per_image; ++f) {
       if (current.chain_len[f] != len) continue;
-      raw_model_[n] = current.descriptors[f];
-      raw_points_[n] = points_[f];
+      model[n] = current.descriptors[f];
+      points[n] = points_[f];
       ++n;
     }
   }
   const auto step1_start = std::chrono::steady_clock::now();
-  const Step1Result step1 = detector_.Step1(frame_index, raw_model_, n, map_, &virtual_);
-  result->time.step1_ms += MsSince(step1_start);
-  detector_.Steps24(step1, map_, raw_points_, frame_index, result);
+  const Step1Result step1 = detector_.Step1(frame_index, model, n, map_, &virtual_);
+  // Step 1 time, not steps 2-4's (which FinishFrame measures around it).
+  raw_step1_ms_ = MsSince(step1_start);
+  result->time.step1_ms += raw_step1_ms_;
+  detector_.Steps24(step1, map_, points, frame_index, result);
   result->raw_query = true;
   if (result->decision != Decision::kLoopClosure) return false;
   UpdatePirfScores(&map_, detector_.match_ids(), detector_.n_match_ids(),
@@ -506,9 +517,11 @@ bool PirfNav::QueryThinFrame(int frame_index, const WindowFrame& current,
                              FrameResult* result) {
   // A frame with few PIRFs is a thin model: ten PIRFs that match nothing
   // say little about where the robot is, while its raw keypoints may
-  // verify. A closure found so is reported as any other (the frame is
-  // not stored, as M_t of a closure is not); otherwise the PIRFs' own
-  // outcome stands and the frame is stored from it.
+  // verify. A closure found so is reported as any other (the frame is not
+  // stored, as M_t of a closure is not; nor merged by model_update: the
+  // raw keypoints are no PIRFs); otherwise the PIRFs' own outcome stands
+  // and the frame is stored from it. The detector's step-1 state is then
+  // the raw query's (PirfNav::detector() is diagnostics only).
   const FrameResult by_pirfs = *result;
   if (QueryRawKeypoints(frame_index, current, result)) {
     result->store = StoreOutcome::kDiscarded;
@@ -531,9 +544,13 @@ void PirfNav::FinishFrame(FrameResult* result,
     virtual_.Rebuild(map_);
   }
   detector_.EndFrame(*result, map_);
+  // The verification keypoints may be the caller's (KeypointView): not
+  // kept past the call.
+  detector_.SetQueryKeypoints(nullptr, nullptr, 0);
   result->n_locations = map_.size();
   result->n_stored_pirfs = map_.stored_pirfs();
-  result->time.steps24_ms = MsSince(start) - result->time.geometry_ms;
+  result->time.steps24_ms = MsSince(start) - result->time.geometry_ms - raw_step1_ms_;
+  raw_step1_ms_ = 0.0;
 }
 
 }  // namespace pirfnav

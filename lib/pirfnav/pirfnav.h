@@ -177,8 +177,9 @@ class PirfNav {
   ImagePoint* model_points_ = nullptr;  // position of each PIRF of M_t
   // A raw-keypoint query's model and positions (max_pirfs_per_image), apart
   // from M_t: a thin frame that the query does not close is stored as M_t.
-  Descriptor* raw_model_ = nullptr;
+  Descriptor* raw_model_ = nullptr;  // thin_query_pirfs > 0 only
   ImagePoint* raw_points_ = nullptr;
+  double raw_step1_ms_ = 0.0;  // this frame's raw-query step 1 (timing only)
   StoredPoint* stored_points_ = nullptr;  // the same as the map keeps them
   int last_window_ = 0;
   int last_frame_ = -1;

@@ -662,12 +662,15 @@ TEST_CASE("PirfNav run with verification keypoints given apart: sets and queries
   test::Route route;
   std::vector<Descriptor> d(static_cast<std::size_t>(route.per_frame));
   std::vector<ImagePoint> p(d.size());
-  int added = 0, closed = 0;
+  int added = 0, closed = 0, on_pirfs = 0;
   for (int t = 0; t < 120; ++t) {
     CAPTURE(t);
     route.Frame(t % route.length(), 1000u + static_cast<std::uint64_t>(t), d.data());
     route.Points(t % route.length(), 1000u + static_cast<std::uint64_t>(t), p.data());
-    const KeypointView apart{d.data(), p.data(), kApart};
+    // Frame 31: a detection of their own that found nothing (a blank wide
+    // frame) is given too, with no keypoint: its location has no set, and
+    // it is not the frame's own keypoints instead.
+    const KeypointView apart{d.data(), p.data(), t == 31 ? 0 : kApart};
     FrameResult r;
     if (t == 30) {
       // Verification keypoints without their descriptors or positions:
@@ -689,17 +692,25 @@ TEST_CASE("PirfNav run with verification keypoints given apart: sets and queries
     if (r.store == StoreOutcome::kAdded) {
       ++added;
       const int held = t == 1 ? kApart : 0;  // frame 0's view (the first frame)
-      CHECK(r.set_keypoints == kApart + held);
+      CHECK(r.set_keypoints == (t == 31 ? 0 : kApart + held));
     }
+    if (t == 31) CHECK(r.store == StoreOutcome::kAdded);
     if (t >= 60 && r.decision == Decision::kLoopClosure) {
       ++closed;
-      CHECK(r.geom_keypoints);
-      CHECK(r.geom_inliers <= kApart);
-      CHECK(std::abs(RouteOffset(t, r.geom_model_frame)) < 8);
+      if (r.matched_frame == 31) {
+        // No set: verified on step 1's PIRF matches, as a location without one.
+        ++on_pirfs;
+        CHECK_FALSE(r.geom_keypoints);
+      } else {
+        CHECK(r.geom_keypoints);
+        CHECK(r.geom_inliers <= kApart);
+        CHECK(std::abs(RouteOffset(t, r.geom_model_frame)) < 8);
+      }
     }
   }
   CHECK(added >= 40);
   CHECK(closed >= 55);
+  CHECK(on_pirfs >= 1);
 }
 
 // A frame of the thin-frame test: `own` features of its own (world ids from

@@ -95,7 +95,8 @@ struct FrameResult {
   // Geometric verification (geom_verify; zeros when it did not run).
   bool verified = false;      // verification ran: steps 1-4 accepted, or
                               // the frame is on the track (geom_track_verify)
-  int geom_locations = 0;     // locations verified (j' and its neighbours)
+  int geom_locations = 0;     // locations verified (j' and its neighbours; a
+                              // thin frame's raw query adds its own)
   int geom_correspondences = 0;  // of candidate_location
   int geom_inliers = 0;          // of candidate_location's model
   double geom_share = 0.0;       // geom_inliers / PIRFs of M_t (keypoint fits:

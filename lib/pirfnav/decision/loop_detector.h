@@ -41,7 +41,8 @@
 // once steps 1-4 accept, the re-localised j' and the locations within
 // geom_neighbours creation ordinals of it are verified (pirfnav/geometry).
 // A location with a verification set (map/verification_sets.h,
-// geom_keypoints) is fitted on the query frame's own keypoints matched
+// geom_keypoints) is fitted on the query frame's keypoints (its own, or
+// those detected apart for verification: PirfNav's KeypointView) matched
 // against its set (KeypointMatcher); one without is fitted on step 1's own
 // matches (PIRF q of M_t -> the nearest stored PIRF of that location, with
 // both keypoint positions). A neighbour is only tried when step 1 matched
@@ -171,8 +172,10 @@ class LoopDetector {
   // position). Writes at most kMaxPirfsPerImageCap pairs; returns how many.
   int Correspondences(int g, const LocationMap& map,
                       const ImagePoint* query_points, PointPair* pairs) const;
-  // The query frame's own keypoints (strongest first; descriptors and
-  // positions stay valid until Steps24 returns): with verification sets
+  // The query frame's keypoints for verification (strongest first; its
+  // own or those detected apart; descriptors and positions stay valid
+  // through every Steps24 of the frame: PirfNav clears them when the frame
+  // ends): with verification sets
   // (geom_keypoints > 0) a location that has one is verified on matches of
   // these against its set instead of step 1's PIRF matches.
   void SetQueryKeypoints(const Descriptor* descriptors, const ImagePoint* points, int n) {
@@ -366,7 +369,7 @@ class LoopDetector {
   void RejectUnlessTrackVerifies(Reason why, int n, const LocationMap& map,
                                  const ImagePoint* query_points, int frame,
                                  FrameResult* result);
-  // VerifyNeighbourhood, timed into result->time.geometry_ms.
+  // VerifyNeighbourhood, its time added to result->time.geometry_ms.
   bool VerifyTimed(int j, int n, const LocationMap& map, const ImagePoint* query_points,
                    int frame, FrameResult* result);
   // The frame closes the loop on its candidate.

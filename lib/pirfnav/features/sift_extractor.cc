@@ -161,7 +161,7 @@ Result<int> SiftExtractor::Extract(const GrayImageView& image,
 
 bool VerificationSiftConfig(const Config& config, Config* out) {
   const int width = config.geom_feature_max_width;
-  if (!config.geom_verify || config.geom_keypoints == 0 || width <= 0 ||
+  if (!UsesVerificationSets(config) || width <= 0 ||
       (config.feature_max_width > 0 && config.feature_max_width <= width)) {
     return false;
   }

@@ -169,6 +169,7 @@ bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image, bool co
   s->features_cpu_ms = 0.0;
   s->count = 0;
   s->verify_count = 0;
+  s->verify_given = false;
   s->width = static_cast<float>(frame.image.width);
   s->described = read.ok() && frame.index >= first_ && !frame.image.empty();
   if (!s->described) return true;
@@ -218,6 +219,7 @@ void FeatureStage::Describe(Worker* w, FeatureSlot* s, const GrayImageView& imag
     Result<int> v = w->verify_sift.Extract(image, s->verify_descriptors, s->verify_points);
     if (v.ok()) {
       s->verify_count = v.value();
+      s->verify_given = true;
     } else {
       s->features = v.status();
     }

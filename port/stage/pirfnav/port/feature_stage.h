@@ -29,7 +29,8 @@
 // workers still take every cycle it leaves (docs/speed.md, "All cores").
 //
 // Memory: the slots (descriptors and positions of max_keypoints keypoints
-// each) are taken in Init(); each worker keeps a copy of the frame it
+// each, and of verification's own detection where it runs) are taken in
+// Init(); each worker keeps a copy of the frame it
 // describes (the source's buffer is only valid until its next read), grown
 // only when a frame is larger than any before it (for a camera: once; the
 // one-thread path describes the source's own buffer, no copy);
@@ -85,12 +86,17 @@ struct FeatureSlot {
   Descriptor* descriptors = nullptr;  // max_keypoints
   ImagePoint* points = nullptr;       // max_keypoints
   // Geometric verification's keypoints when a detection of their own ran
-  // (VerificationSiftConfig: the frame wider than geom_feature_max_width);
-  // verify_count 0: the frame's own keypoints above serve.
+  // (verify_given: VerificationSiftConfig, the frame wider than
+  // geom_feature_max_width; it may find none); otherwise verify() is empty
+  // and the frame's own keypoints above serve.
+  bool verify_given = false;
   int verify_count = 0;
   Descriptor* verify_descriptors = nullptr;  // VerificationSiftConfig's max_keypoints
   ImagePoint* verify_points = nullptr;
-  KeypointView verify() const { return KeypointView{verify_descriptors, verify_points, verify_count}; }
+  KeypointView verify() const {
+    return verify_given ? KeypointView{verify_descriptors, verify_points, verify_count}
+                        : KeypointView{};
+  }
 };
 
 // What describes a frame: SIFT by default, or a stand-in (the tests of the
