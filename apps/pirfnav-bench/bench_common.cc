@@ -70,11 +70,9 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
   SiftExtractor sift;
   PIRFNAV_TRY(sift.Init(config));
   // Verification's own detection, as the feature stage runs it.
-  Config verify_config;
-  const bool verify_apart = VerificationSiftConfig(config, &verify_config);
-  SiftExtractor verify_sift;
-  if (verify_apart) PIRFNAV_TRY(verify_sift.Init(verify_config));
-  std::vector<Descriptor> verify_d(verify_apart ? verify_config.max_keypoints : 0);
+  VerificationSift verify_sift;
+  PIRFNAV_TRY(verify_sift.Init(config));
+  std::vector<Descriptor> verify_d(static_cast<std::size_t>(verify_sift.capacity()));
   std::vector<ImagePoint> verify_p(verify_d.size());
   auto core = std::make_unique<PirfNav>();
   PIRFNAV_TRY(core->Init(config));
@@ -96,14 +94,13 @@ Status RunSequence(FrameSource* source, const Config& config, bool keep_sift,
     // than its width; its failure is the frame's feature failure.
     KeypointView verify;
     bool described = n.ok();
-    if (described && verify_apart && frame.image.width > verify_config.feature_max_width) {
-      Result<int> v = verify_sift.Extract(frame.image, verify_d.data(), verify_p.data());
+    if (described) {
+      Result<KeypointView> v = verify_sift.Describe(frame.image, verify_d.data(), verify_p.data());
       described = v.ok();
-      if (v.ok()) verify = KeypointView{verify_d.data(), verify_p.data(), v.value()};
+      if (v.ok()) verify = v.value();
     }
     const double features_ms = MsBetween(t0, Clock::now());
     const int n_desc = described ? n.value() : 0;
-    if (!described) verify = KeypointView{};
     FrameResult r;
     const float width = static_cast<float>(frame.image.width);
     PIRFNAV_TRY(core->ProcessFrame(frame.index, descriptors.data(), points.data(), n_desc,

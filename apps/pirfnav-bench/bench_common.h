@@ -64,7 +64,7 @@ struct SequenceRun {
   std::vector<std::vector<ImagePoint>> points;  // their positions (keep_sift)
   std::vector<float> widths;                    // image width per frame (keep_sift)
   // Verification's own keypoints per frame (keep_sift), where that
-  // detection ran (verify_given; VerificationSiftConfig), else the frame's
+  // detection ran (verify_given; VerificationSift::Describe), else the frame's
   // own serve.
   std::vector<std::vector<Descriptor>> verify_sift;
   std::vector<std::vector<ImagePoint>> verify_points;

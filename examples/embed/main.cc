@@ -32,28 +32,25 @@ int main(int argc, char** argv) {
   // Verification works on keypoints at geom_feature_max_width (320 px):
   // frames wider than that after feature_max_width are described a second
   // time for it (the defaults detect PIRFs at full size).
-  Config verify_config;
-  const bool verify_apart = VerificationSiftConfig(config, &verify_config);
-  SiftExtractor verify_sift;
-  if (s.ok() && verify_apart) s = verify_sift.Init(verify_config);
+  VerificationSift verify_sift;
+  if (s.ok()) s = verify_sift.Init(config);
   if (!s.ok()) return std::fprintf(stderr, "init: %s\n", s.message()), 2;
   std::printf("core: %zu bytes in the caller's buffer\n", bytes);
   // One frame's features: descriptors (64-byte aligned, new[] honours it)
   // and keypoint positions, which geometric verification needs.
   std::unique_ptr<Descriptor[]> desc(new Descriptor[config.max_keypoints]);
   std::unique_ptr<ImagePoint[]> points(new ImagePoint[config.max_keypoints]);
-  const int verify_capacity = verify_apart ? verify_config.max_keypoints : 0;
-  std::unique_ptr<Descriptor[]> verify_desc(new Descriptor[verify_capacity]);
-  std::unique_ptr<ImagePoint[]> verify_points(new ImagePoint[verify_capacity]);
+  std::unique_ptr<Descriptor[]> verify_desc(new Descriptor[verify_sift.capacity()]);
+  std::unique_ptr<ImagePoint[]> verify_points(new ImagePoint[verify_sift.capacity()]);
   int closures = 0;
   auto feed = [&](int index, const GrayImageView& image) {
     Result<int> n = sift.Extract(image, desc.get(), points.get());
     KeypointView verify;  // none: verification uses the frame's own keypoints
     bool described = n.ok();
-    if (described && verify_apart && image.width > verify_config.feature_max_width) {
-      Result<int> v = verify_sift.Extract(image, verify_desc.get(), verify_points.get());
-      described = v.ok();  // given even when it finds none
-      if (v.ok()) verify = KeypointView{verify_desc.get(), verify_points.get(), v.value()};
+    if (described) {
+      Result<KeypointView> v = verify_sift.Describe(image, verify_desc.get(), verify_points.get());
+      described = v.ok();
+      if (v.ok()) verify = v.value();
     }
     FrameResult r;  // a failed feature step still reaches the core (no features)
     Status p = core.ProcessFrame(index, desc.get(), points.get(), described ? n.value() : 0,

@@ -40,18 +40,12 @@ Status Pipeline::Init(const Config& config) {
   PIRFNAV_TRY(sift_.Init(config));
   FreeKeypoints(&descriptors_, &points_);
   FreeKeypoints(&verify_descriptors_, &verify_points_);
+  PIRFNAV_TRY(verify_sift_.Init(config));
   capacity_ = config.max_keypoints;
-  verify_capacity_ = 0;
-  verify_width_ = 0;
-  Config verify;
-  if (VerificationSiftConfig(config, &verify)) {
-    PIRFNAV_TRY(verify_sift_.Init(verify));
-    verify_capacity_ = verify.max_keypoints;
-    verify_width_ = verify.feature_max_width;
-  }
+  const int verify_capacity = verify_sift_.capacity();
   if (!AllocateKeypoints(capacity_, &descriptors_, &points_) ||
-      (verify_capacity_ > 0 &&
-       !AllocateKeypoints(verify_capacity_, &verify_descriptors_, &verify_points_))) {
+      (verify_capacity > 0 &&
+       !AllocateKeypoints(verify_capacity, &verify_descriptors_, &verify_points_))) {
     return Status::Error(StatusCode::kResourceExhausted,
                          "cannot allocate the descriptor buffers");
   }
@@ -60,7 +54,7 @@ Status Pipeline::Init(const Config& config) {
 
 std::size_t Pipeline::fixed_bytes() const {
   return core_.budget().total + (sizeof(Descriptor) + sizeof(ImagePoint)) *
-                                    static_cast<std::size_t>(capacity_ + verify_capacity_);
+                                    static_cast<std::size_t>(capacity_ + verify_sift_.capacity());
 }
 
 Status ProcessFeatures(PirfNav* core, int frame_index, const Descriptor* descriptors,
@@ -85,11 +79,10 @@ Status Pipeline::Process(int frame_index, const GrayImageView& image,
   Result<int> n = sift_.Extract(image, descriptors_, points_);
   KeypointView verify;
   Status features = n.status();
-  // Verification's own detection, for a frame wider than its width.
-  if (n.ok() && verify_capacity_ > 0 && image.width > verify_width_) {
-    Result<int> v = verify_sift_.Extract(image, verify_descriptors_, verify_points_);
+  if (n.ok()) {
+    Result<KeypointView> v = verify_sift_.Describe(image, verify_descriptors_, verify_points_);
     if (v.ok()) {
-      verify = KeypointView{verify_descriptors_, verify_points_, v.value()};
+      verify = v.value();
     } else {
       features = v.status();
     }

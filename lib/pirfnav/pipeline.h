@@ -17,7 +17,7 @@ namespace pirfnav {
 // kFeatureError), which (with skip_featureless_frames) stays out of the
 // window like any blank view; the Status returned says what went wrong.
 // `verify`: geometric verification's keypoints when they were detected
-// apart (VerificationSiftConfig; count 0: the frame's own).
+// apart (VerificationSift::Describe; no view: the frame's own).
 Status ProcessFeatures(PirfNav* core, int frame_index, const Descriptor* descriptors,
                        const ImagePoint* points, int n, float width, const KeypointView& verify,
                        const Status& features, double features_ms, FrameResult* result);
@@ -47,17 +47,13 @@ class Pipeline {
 
  private:
   SiftExtractor sift_;
-  SiftExtractor verify_sift_;  // verify_capacity_ > 0 only
+  VerificationSift verify_sift_;
   PirfNav core_;
   Descriptor* descriptors_ = nullptr;  // max_keypoints
   ImagePoint* points_ = nullptr;       // max_keypoints
   int capacity_ = 0;
-  // Verification's own detection (VerificationSiftConfig), for frames
-  // wider than verify_width_.
-  Descriptor* verify_descriptors_ = nullptr;
+  Descriptor* verify_descriptors_ = nullptr;  // verify_sift_.capacity()
   ImagePoint* verify_points_ = nullptr;
-  int verify_capacity_ = 0;
-  int verify_width_ = 0;
 };
 
 }  // namespace pirfnav

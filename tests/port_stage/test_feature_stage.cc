@@ -250,8 +250,10 @@ TEST_CASE("FeatureStage: a frame wider than geom_feature_max_width is described 
       Frame f;
       REQUIRE(again.Next(&f).ok());
       const KeypointView v = s->verify();
-      CHECK(s->verify_given == (v.descriptors != nullptr));
-      if (!s->verify_given) continue;
+      if (v.descriptors == nullptr) {  // no view: the frame's own serve
+        CHECK(v.count == 0);
+        continue;
+      }
       ++with_verify;
       Result<int> n = reference.Extract(f.image, d.data(), p.data());
       REQUIRE(n.ok());

@@ -172,6 +172,25 @@ bool VerificationSiftConfig(const Config& config, Config* out) {
   return true;
 }
 
+Status VerificationSift::Init(const Config& config) {
+  width_ = 0;
+  capacity_ = 0;
+  Config verify;
+  if (!VerificationSiftConfig(config, &verify)) return Status::Ok();
+  PIRFNAV_TRY(sift_.Init(verify));
+  width_ = verify.feature_max_width;
+  capacity_ = verify.max_keypoints;
+  return Status::Ok();
+}
+
+Result<KeypointView> VerificationSift::Describe(const GrayImageView& image, Descriptor* out,
+                                                ImagePoint* points) {
+  if (capacity_ == 0 || image.width <= width_) return KeypointView{};
+  Result<int> n = sift_.Extract(image, out, points);
+  if (!n.ok()) return n.status();
+  return KeypointView{out, points, n.value()};
+}
+
 void SetFeatureThreads(int threads) { cv::setNumThreads(threads); }
 
 bool RetainFeatureWorkingMemory() {

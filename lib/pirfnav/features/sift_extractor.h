@@ -12,6 +12,7 @@
 #include "pirfnav/core/descriptor.h"
 #include "pirfnav/core/image.h"
 #include "pirfnav/core/image_point.h"
+#include "pirfnav/core/keypoint_view.h"
 #include "pirfnav/core/status.h"
 
 namespace pirfnav {
@@ -51,6 +52,29 @@ class SiftExtractor {
 // strongest 150 at full size, 30 with 300). True, with *out the config of
 // that detection, when it runs for frames wider than out->feature_max_width.
 bool VerificationSiftConfig(const Config& config, Config* out);
+
+// That detection, for every caller of the SIFT edge (the feature stage,
+// Pipeline, the bench, embedders): Init reads the config (nothing to run
+// when VerificationSiftConfig says so); Describe runs it on a frame wider
+// than its width.
+class VerificationSift {
+ public:
+  Status Init(const Config& config);
+  // Keypoints Describe writes at most (0: it never runs).
+  int capacity() const { return capacity_; }
+  // A frame wider than the detection's width: its keypoints, written to
+  // out / points (capacity() of each), as the view ProcessFrame takes,
+  // given even when it finds none (a blank frame: nothing to verify on).
+  // Otherwise no view (KeypointView{}): the frame's own keypoints serve. A
+  // SIFT error is the frame's feature error.
+  Result<KeypointView> Describe(const GrayImageView& image, Descriptor* out,
+                                ImagePoint* points);
+
+ private:
+  SiftExtractor sift_;
+  int width_ = 0;
+  int capacity_ = 0;
+};
 
 // OpenCV's worker threads for the whole process. Set once at start-up:
 // changing it back and forth gave erratic timings.

@@ -67,18 +67,18 @@ Status FeatureStage::Init(const Config& config, int threads, const FrameDescribe
   n_workers_ = threads_ > 1 ? (threads_ < kMaxWorkers ? threads_ : kMaxWorkers) : 0;
   max_keypoints_ = config.max_keypoints;
   // A stand-in describer gives the keypoints verification sees too.
-  Config verify;
-  const bool verify_apart = describer_ == nullptr && VerificationSiftConfig(config, &verify);
-  verify_width_ = verify_apart ? verify.feature_max_width : 0;
-  verify_capacity_ = verify_apart ? verify.max_keypoints : 0;
+  verify_capacity_ = 0;
   if (n_workers_ == 0 && describer_ == nullptr) {
     PIRFNAV_TRY(inline_.sift.Init(config));
-    if (verify_apart) PIRFNAV_TRY(inline_.verify_sift.Init(verify));
+    PIRFNAV_TRY(inline_.verify_sift.Init(config));
+    verify_capacity_ = inline_.verify_sift.capacity();
   }
   for (int i = 0; i < n_workers_; ++i) {
     workers_[i].stage = this;
-    if (describer_ == nullptr) PIRFNAV_TRY(workers_[i].sift.Init(config));
-    if (verify_apart) PIRFNAV_TRY(workers_[i].verify_sift.Init(verify));
+    if (describer_ != nullptr) continue;
+    PIRFNAV_TRY(workers_[i].sift.Init(config));
+    PIRFNAV_TRY(workers_[i].verify_sift.Init(config));
+    verify_capacity_ = workers_[i].verify_sift.capacity();
   }
   // One slot without workers: the frame described is the one the core
   // gets next. With them: one each, the core's, and one ready ahead.
@@ -168,8 +168,7 @@ bool FeatureStage::Read(Worker* w, FeatureSlot* s, GrayImageView* image, bool co
   s->features_ms = 0.0;
   s->features_cpu_ms = 0.0;
   s->count = 0;
-  s->verify_count = 0;
-  s->verify_given = false;
+  s->verify_view = KeypointView{};
   s->width = static_cast<float>(frame.image.width);
   s->described = read.ok() && frame.index >= first_ && !frame.image.empty();
   if (!s->described) return true;
@@ -213,13 +212,13 @@ void FeatureStage::Describe(Worker* w, FeatureSlot* s, const GrayImageView& imag
   } else {
     s->features = n.status();
   }
-  // Verification's own detection, for a frame wider than its width (a
-  // narrower one is described alike by both: its own keypoints serve).
-  if (n.ok() && verify_width_ > 0 && image.width > verify_width_) {
-    Result<int> v = w->verify_sift.Extract(image, s->verify_descriptors, s->verify_points);
+  // Verification's own detection (SIFT only: verify_capacity_ is 0 with
+  // a describer, whatever a worker's extractor kept from an earlier Init).
+  if (n.ok() && verify_capacity_ > 0) {
+    Result<KeypointView> v =
+        w->verify_sift.Describe(image, s->verify_descriptors, s->verify_points);
     if (v.ok()) {
-      s->verify_count = v.value();
-      s->verify_given = true;
+      s->verify_view = v.value();
     } else {
       s->features = v.status();
     }

@@ -85,18 +85,15 @@ struct FeatureSlot {
   std::chrono::steady_clock::time_point arrived;
   Descriptor* descriptors = nullptr;  // max_keypoints
   ImagePoint* points = nullptr;       // max_keypoints
-  // Geometric verification's keypoints when a detection of their own ran
-  // (verify_given: VerificationSiftConfig, the frame wider than
-  // geom_feature_max_width; it may find none); otherwise verify() is empty
-  // and the frame's own keypoints above serve.
-  bool verify_given = false;
-  int verify_count = 0;
-  Descriptor* verify_descriptors = nullptr;  // VerificationSiftConfig's max_keypoints
+  // Geometric verification's keypoints, in verify_descriptors /
+  // verify_points, when a detection of their own ran
+  // (VerificationSift::Describe: the frame wider than
+  // geom_feature_max_width; it may find none); otherwise verify() is no
+  // view and the frame's own keypoints above serve.
+  Descriptor* verify_descriptors = nullptr;  // VerificationSift::capacity()
   ImagePoint* verify_points = nullptr;
-  KeypointView verify() const {
-    return verify_given ? KeypointView{verify_descriptors, verify_points, verify_count}
-                        : KeypointView{};
-  }
+  KeypointView verify_view;
+  const KeypointView& verify() const { return verify_view; }
 };
 
 // What describes a frame: SIFT by default, or a stand-in (the tests of the
@@ -161,7 +158,7 @@ class FeatureStage {
   struct Worker {
     FeatureStage* stage = nullptr;
     SiftExtractor sift;
-    SiftExtractor verify_sift;  // verify_width_ > 0 only
+    VerificationSift verify_sift;  // SIFT only (no describer)
     std::uint8_t* image = nullptr;  // the frame being described (a copy)
     std::size_t image_bytes = 0;
     pthread_t thread{};
@@ -183,8 +180,7 @@ class FeatureStage {
   int n_slots_ = 0;
   int n_workers_ = 0;
   int max_keypoints_ = 0;
-  int verify_width_ = 0;     // frames wider are described again for verification (0: never)
-  int verify_capacity_ = 0;  // keypoints of that detection
+  int verify_capacity_ = 0;  // keypoints of verification's own detection (0: it never runs)
   int threads_ = 1;
   const FrameDescriber* describer_ = nullptr;
   FrameSource* source_ = nullptr;
